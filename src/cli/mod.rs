@@ -1,0 +1,4 @@
+//! Subcommands of the binary, one module each.
+
+pub mod contact;
+pub mod run;

@@ -1,0 +1,37 @@
+//! The `edgas` command line: parse, call the library, print. No physics here.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+
+/// edgas: event-driven simulation of granular gases with geometry-corrected
+/// collision rules.
+#[derive(Parser)]
+#[command(name = "edgas", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Solve one soft-sphere collision exactly and print its outcome.
+    Collide(cli::contact::CollideArgs),
+    /// Solve many collisions over eccentricity (and speed) in parallel.
+    Sweep(cli::contact::SweepArgs),
+    /// Run a scenario file with the event-driven engine.
+    Run(cli::run::RunArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Collide(args) => cli::contact::collide(args),
+        Command::Sweep(args) => cli::contact::sweep(args),
+        Command::Run(args) => cli::run::run(args),
+    };
+    if let Err(error) = result {
+        eprintln!("edgas: {error}");
+        std::process::exit(error.exit_code());
+    }
+}
