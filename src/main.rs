@@ -21,6 +21,8 @@ enum Command {
     Sweep(cli::contact::SweepArgs),
     /// Run a scenario file with the event-driven engine.
     Run(cli::run::RunArgs),
+    /// Summarise an MCAP log: topics, schemas, counts, time range, metadata.
+    Inspect(cli::inspect::InspectArgs),
 }
 
 fn main() {
@@ -29,6 +31,7 @@ fn main() {
         Command::Collide(args) => cli::contact::collide(args),
         Command::Sweep(args) => cli::contact::sweep(args),
         Command::Run(args) => cli::run::run(args),
+        Command::Inspect(args) => cli::inspect::inspect(args),
     };
     if let Err(error) = result {
         eprintln!("edgas: {error}");

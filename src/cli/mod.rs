@@ -1,4 +1,5 @@
 //! Subcommands of the binary, one module each.
 
 pub mod contact;
+pub mod inspect;
 pub mod run;

@@ -1,1 +1,7 @@
 //! (to be written)
+
+pub mod mcap_inspect;
+pub mod mcap_log;
+pub mod mcap_records;
+pub mod mcap_scene;
+pub mod mcap_time;

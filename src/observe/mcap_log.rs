@@ -1,0 +1,580 @@
+//! The MCAP trajectory log of a run: 3-D frames Foxglove can play back,
+//! statistics and sampled collisions a Python user can read.
+//!
+//! Topics (see README, "MCAP trajectory logs"):
+//! - `/spheres`: `foxglove.SceneUpdate` (protobuf, schema embedded): one
+//!   entity `gas` in frame `box`, one sphere per particle (position as f64,
+//!   diameter, colour by speed relative to the current rms speed);
+//! - `/box`: `foxglove.SceneUpdate`: the periodic box [0, L]^3 as lines, once;
+//! - `/stats`: JSON ([`StatsRecord`], schema `edgas.Stats`, `jsonschema`);
+//! - `/collisions`: JSON ([`CollisionRecord`], schema `edgas.Collision`).
+//!
+//! Metadata record `edgas`: program version, scenario hash, seed, rule,
+//! material, and the log time scale (`log_time_per_simulated_second`, see
+//! [`TimeScale`]). Metadata record `edgas.end` at close: whether the run was
+//! interrupted and how many records each topic got.
+//!
+//! The file is written at its final path as the run goes, in zstd-compressed
+//! chunks. Every `/spheres` frame ends its chunk and hands the bytes to the
+//! operating system, so a killed process leaves a file whose completed
+//! chunks (every frame written before the kill) a streaming reader still
+//! reads; only the summary at the end is missing.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use foxglove::Encode;
+use foxglove::messages::SceneUpdate;
+use glam::DVec3;
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, Compression, WriteOptions, Writer};
+
+use super::mcap_records::{
+    COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, CollisionRecord, STATS_SCHEMA, STATS_SCHEMA_NAME,
+    StatsRecord,
+};
+use super::mcap_scene::{box_update, spheres_update};
+use super::mcap_time::TimeScale;
+use crate::{Error, Result};
+
+/// Name of the run's metadata record.
+pub const METADATA_NAME: &str = "edgas";
+/// Name of the metadata record written when the log is closed.
+pub const END_METADATA_NAME: &str = "edgas.end";
+/// Version of the log layout described here, stored as `log_format`.
+pub const LOG_FORMAT: &str = "edgas-mcap-1";
+/// Metadata key of the time scale.
+pub const TIME_SCALE_KEY: &str = "log_time_per_simulated_second";
+
+/// A topic of the log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Topic {
+    /// `/spheres`: the particles as `foxglove.SceneUpdate` frames.
+    Spheres,
+    /// `/box`: the box edges, once.
+    Box,
+    /// `/stats`: statistics samples.
+    Stats,
+    /// `/collisions`: sampled collisions.
+    Collisions,
+}
+
+impl Topic {
+    /// Every topic, in the order channels are created.
+    pub const ALL: [Topic; 4] = [Topic::Spheres, Topic::Box, Topic::Stats, Topic::Collisions];
+
+    /// The topic's name, e.g. `/spheres`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::Spheres => "/spheres",
+            Topic::Box => "/box",
+            Topic::Stats => "/stats",
+            Topic::Collisions => "/collisions",
+        }
+    }
+
+    /// The topic of a name (with or without the leading `/`); an unknown
+    /// name is an input error listing the allowed ones.
+    pub fn parse(name: &str) -> Result<Topic> {
+        let bare = name.strip_prefix('/').unwrap_or(name);
+        Topic::ALL
+            .into_iter()
+            .find(|topic| &topic.name()[1..] == bare)
+            .ok_or_else(|| {
+                Error::input(format!(
+                    "unknown MCAP topic {name:?}; allowed: /spheres, /box, /stats, /collisions"
+                ))
+            })
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Which topics a log records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TopicSet([bool; 4]);
+
+impl TopicSet {
+    /// Every topic.
+    pub fn all() -> TopicSet {
+        TopicSet([true; 4])
+    }
+
+    /// No topic.
+    pub fn none() -> TopicSet {
+        TopicSet([false; 4])
+    }
+
+    /// The topics named (see [`Topic::parse`]); duplicates are harmless.
+    pub fn parse<S: AsRef<str>>(names: &[S]) -> Result<TopicSet> {
+        let mut set = TopicSet::none();
+        for name in names {
+            set = set.with(Topic::parse(name.as_ref())?);
+        }
+        Ok(set)
+    }
+
+    /// This set plus `topic`.
+    pub fn with(mut self, topic: Topic) -> TopicSet {
+        self.0[topic.index()] = true;
+        self
+    }
+
+    /// This set without `topic`.
+    pub fn without(mut self, topic: Topic) -> TopicSet {
+        self.0[topic.index()] = false;
+        self
+    }
+
+    /// Whether `topic` is in the set.
+    pub fn contains(&self, topic: Topic) -> bool {
+        self.0[topic.index()]
+    }
+}
+
+impl Default for TopicSet {
+    fn default() -> Self {
+        TopicSet::all()
+    }
+}
+
+/// How a log is written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogOptions {
+    /// Topics recorded; writes to the others are no-ops.
+    pub topics: TopicSet,
+    /// Simulated time to log time (see [`TimeScale::for_run`]).
+    pub time_scale: TimeScale,
+    /// Target uncompressed chunk size (bytes); a frame larger than this is
+    /// one chunk of its own.
+    pub chunk_size: u64,
+    /// zstd level (1 … 22; 3 is zstd's default).
+    pub zstd_level: u32,
+}
+
+impl LogOptions {
+    /// Default chunk size: 1 MiB, the mcap crate's default.
+    pub const DEFAULT_CHUNK_SIZE: u64 = 1024 * 1024;
+    /// Default zstd level.
+    pub const DEFAULT_ZSTD_LEVEL: u32 = 3;
+
+    /// All topics, the natural time scale, default chunks and compression.
+    pub fn new() -> LogOptions {
+        LogOptions {
+            topics: TopicSet::all(),
+            time_scale: TimeScale::NATURAL,
+            chunk_size: Self::DEFAULT_CHUNK_SIZE,
+            zstd_level: Self::DEFAULT_ZSTD_LEVEL,
+        }
+    }
+
+    /// Default options with the time scale for a run of `duration_s`
+    /// simulated seconds and `records` evenly spaced records.
+    pub fn for_run(duration_s: f64, records: u64) -> Result<LogOptions> {
+        Ok(LogOptions {
+            time_scale: TimeScale::for_run(duration_s, records)?,
+            ..LogOptions::new()
+        })
+    }
+
+    fn check(&self) -> Result<()> {
+        if self.chunk_size == 0 {
+            return Err(Error::input(
+                "MCAP chunk size is 0; it must be at least 1 byte",
+            ));
+        }
+        if !(1..=22).contains(&self.zstd_level) {
+            return Err(Error::input(format!(
+                "MCAP zstd level is {}; allowed 1 to 22",
+                self.zstd_level
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Default for LogOptions {
+    fn default() -> Self {
+        LogOptions::new()
+    }
+}
+
+/// What the `edgas` metadata record says about the run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunMetadata<'a> {
+    /// Program version (e.g. `env!("CARGO_PKG_VERSION")`).
+    pub program_version: &'a str,
+    /// Hash of the scenario as run (after `--set`).
+    pub scenario_hash: &'a str,
+    /// Base seed of the run.
+    pub seed: u64,
+    /// Collision rule (e.g. `constant eps=0.9 tc=1e-6`).
+    pub rule: &'a str,
+    /// Material (preset name or a description).
+    pub material: &'a str,
+}
+
+/// Records written per topic.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LogCounts {
+    /// `/spheres` frames.
+    pub frames: u64,
+    /// `/box` messages.
+    pub boxes: u64,
+    /// `/stats` samples.
+    pub stats: u64,
+    /// `/collisions` records.
+    pub collisions: u64,
+}
+
+/// An MCAP log being written. Close it with [`McapLog::finish`] (or
+/// [`McapLog::finish_interrupted`]); dropping it closes the file too, but
+/// without the `edgas.end` record and without reporting errors.
+pub struct McapLog {
+    writer: Writer<BufWriter<File>>,
+    path: PathBuf,
+    options: LogOptions,
+    channels: [Option<u16>; 4],
+    sequences: [u32; 4],
+    counts: LogCounts,
+    last_time_s: f64,
+    buffer: Vec<u8>,
+}
+
+impl McapLog {
+    /// Create (or replace) the log at `path` and write its header, schemas
+    /// and channels. A path that cannot be written (missing folder, no
+    /// permission, a directory) is an input error naming it: call this
+    /// before the run starts.
+    pub fn create(path: &Path, options: &LogOptions) -> Result<McapLog> {
+        options.check()?;
+        let file = File::create(path).map_err(|e| {
+            Error::input(format!("cannot write the MCAP log {}: {e}", path.display()))
+        })?;
+        let internal = |e: mcap::McapError| {
+            Error::internal(format!("writing MCAP log {}: {e}", path.display()))
+        };
+        let write_options = WriteOptions::new()
+            .profile("")
+            .library(format!("edgas {}", env!("CARGO_PKG_VERSION")))
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.zstd_level)
+            // One thread: the bytes of the file must not depend on the core
+            // count (zstd's multi-threaded framing differs from its
+            // single-threaded one).
+            .compression_threads(0)
+            .chunk_size(Some(options.chunk_size));
+        let mut writer = write_options
+            .create(BufWriter::new(file))
+            .map_err(internal)?;
+        let mut channels = [None; 4];
+        for topic in Topic::ALL {
+            if !options.topics.contains(topic) {
+                continue;
+            }
+            let (name, encoding, data, message_encoding) = schema_of(topic);
+            let schema = writer
+                .add_schema(&name, &encoding, &data)
+                .map_err(internal)?;
+            let id = writer
+                .add_channel(schema, topic.name(), &message_encoding, &BTreeMap::new())
+                .map_err(internal)?;
+            channels[topic.index()] = Some(id);
+        }
+        Ok(McapLog {
+            writer,
+            path: path.to_path_buf(),
+            options: options.clone(),
+            channels,
+            sequences: [0; 4],
+            counts: LogCounts::default(),
+            last_time_s: 0.0,
+            buffer: Vec::new(),
+        })
+    }
+
+    /// The options the log was created with.
+    pub fn options(&self) -> &LogOptions {
+        &self.options
+    }
+
+    /// Whether `topic` is recorded (lets the caller skip building a record).
+    pub fn wants(&self, topic: Topic) -> bool {
+        self.options.topics.contains(topic)
+    }
+
+    /// Records written so far.
+    pub fn counts(&self) -> LogCounts {
+        self.counts
+    }
+
+    /// Write the `edgas` metadata record (once, before the run).
+    pub fn write_metadata(&mut self, run: &RunMetadata) -> Result<()> {
+        let mut metadata = BTreeMap::new();
+        metadata.insert("log_format".to_string(), LOG_FORMAT.to_string());
+        metadata.insert(
+            "program_version".to_string(),
+            run.program_version.to_string(),
+        );
+        metadata.insert("scenario_hash".to_string(), run.scenario_hash.to_string());
+        metadata.insert("seed".to_string(), run.seed.to_string());
+        metadata.insert("rule".to_string(), run.rule.to_string());
+        metadata.insert("material".to_string(), run.material.to_string());
+        metadata.insert(
+            TIME_SCALE_KEY.to_string(),
+            self.options.time_scale.to_metadata(),
+        );
+        self.write_metadata_record(METADATA_NAME, metadata)
+    }
+
+    /// Attach a file: `name` (e.g. `scenario.toml`), its media type (e.g.
+    /// `application/toml`) and its bytes. Log and create times are 0 so
+    /// that the same run gives the same bytes.
+    pub fn attach(&mut self, name: &str, media_type: &str, bytes: &[u8]) -> Result<()> {
+        let attachment = Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: name.to_string(),
+            media_type: media_type.to_string(),
+            data: bytes.into(),
+        };
+        let result = self.writer.attach(&attachment);
+        result.map_err(|e| self.internal(e))
+    }
+
+    /// Write the periodic box [0, `edge`]^3 (m) on `/box` at simulated time
+    /// `time_s` (s); once per run, at t = 0.
+    pub fn write_box(&mut self, time_s: f64, edge: f64) -> Result<()> {
+        if !self.wants(Topic::Box) {
+            return Ok(());
+        }
+        if !(edge.is_finite() && edge > 0.0) {
+            return Err(Error::internal(format!(
+                "MCAP log /box: box edge {edge} m is not a positive number"
+            )));
+        }
+        let log_time = self.options.time_scale.log_time(time_s)?;
+        let update = box_update(log_time, edge);
+        self.write_scene(Topic::Box, log_time, &update)?;
+        self.counts.boxes += 1;
+        self.note_time(time_s);
+        Ok(())
+    }
+
+    /// Write one `/spheres` frame at simulated time `time_s` (s): every
+    /// particle at its position (m, stored as f64 bit for bit) as a sphere of
+    /// the given `radius` (m), coloured by speed relative to the rms speed
+    /// of `velocities` (m/s). The frame ends the current chunk and is handed
+    /// to the operating system.
+    pub fn write_frame(
+        &mut self,
+        time_s: f64,
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        radius: f64,
+    ) -> Result<()> {
+        if !self.wants(Topic::Spheres) {
+            return Ok(());
+        }
+        if positions.len() != velocities.len() {
+            return Err(Error::internal(format!(
+                "MCAP log /spheres: {} positions but {} velocities",
+                positions.len(),
+                velocities.len()
+            )));
+        }
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(Error::internal(format!(
+                "MCAP log /spheres: radius {radius} m is not a positive number"
+            )));
+        }
+        let log_time = self.options.time_scale.log_time(time_s)?;
+        let update = spheres_update(log_time, positions, velocities, radius);
+        self.write_scene(Topic::Spheres, log_time, &update)?;
+        self.counts.frames += 1;
+        self.note_time(time_s);
+        let flushed = self.writer.flush();
+        flushed.map_err(|e| self.internal(e))
+    }
+
+    /// Write one statistics sample on `/stats`.
+    pub fn write_stats(&mut self, record: &StatsRecord) -> Result<()> {
+        if !self.wants(Topic::Stats) {
+            return Ok(());
+        }
+        let json = record.to_json()?;
+        self.write_message(Topic::Stats, record.time, &json)?;
+        self.counts.stats += 1;
+        Ok(())
+    }
+
+    /// Write one sampled collision on `/collisions`.
+    pub fn write_collision(&mut self, record: &CollisionRecord) -> Result<()> {
+        if !self.wants(Topic::Collisions) {
+            return Ok(());
+        }
+        let json = record.to_json()?;
+        self.write_message(Topic::Collisions, record.time, &json)?;
+        self.counts.collisions += 1;
+        Ok(())
+    }
+
+    /// Close the log of a run that ended normally: the `edgas.end` record
+    /// (`interrupted = false`), then the summary and indexes.
+    pub fn finish(self) -> Result<()> {
+        self.close(false)
+    }
+
+    /// Close the log of a run stopped by a signal: as [`McapLog::finish`]
+    /// with `interrupted = true` in `edgas.end`.
+    pub fn finish_interrupted(self) -> Result<()> {
+        self.close(true)
+    }
+
+    fn close(mut self, interrupted: bool) -> Result<()> {
+        let mut end = BTreeMap::new();
+        end.insert("interrupted".to_string(), interrupted.to_string());
+        end.insert("frames".to_string(), self.counts.frames.to_string());
+        end.insert("stats".to_string(), self.counts.stats.to_string());
+        end.insert("collisions".to_string(), self.counts.collisions.to_string());
+        end.insert(
+            "last_simulated_time_s".to_string(),
+            format!("{:?}", self.last_time_s),
+        );
+        self.write_metadata_record(END_METADATA_NAME, end)?;
+        let finished = self.writer.finish();
+        finished.map_err(|e| self.internal(e))?;
+        let file = self.writer.into_inner();
+        let file = file.into_inner().map_err(|e| {
+            Error::internal(format!(
+                "writing MCAP log {}: {}",
+                self.path.display(),
+                e.error()
+            ))
+        })?;
+        file.sync_all()
+            .map_err(|e| Error::internal(format!("writing MCAP log {}: {e}", self.path.display())))
+    }
+
+    fn write_metadata_record(
+        &mut self,
+        name: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<()> {
+        let record = Metadata {
+            name: name.to_string(),
+            metadata,
+        };
+        let result = self.writer.write_metadata(&record);
+        result.map_err(|e| self.internal(e))
+    }
+
+    fn write_scene(&mut self, topic: Topic, log_time: u64, update: &SceneUpdate) -> Result<()> {
+        let mut buffer = std::mem::take(&mut self.buffer);
+        buffer.clear();
+        update
+            .encode(&mut buffer)
+            .map_err(|e| Error::internal(format!("encoding {}: {e}", topic.name())))?;
+        let result = self.write_raw(topic, log_time, &buffer);
+        self.buffer = buffer;
+        result
+    }
+
+    fn write_message(&mut self, topic: Topic, time_s: f64, data: &[u8]) -> Result<()> {
+        let log_time = self.options.time_scale.log_time(time_s)?;
+        self.write_raw(topic, log_time, data)?;
+        self.note_time(time_s);
+        Ok(())
+    }
+
+    fn write_raw(&mut self, topic: Topic, log_time: u64, data: &[u8]) -> Result<()> {
+        let Some(channel_id) = self.channels[topic.index()] else {
+            return Ok(());
+        };
+        let sequence = &mut self.sequences[topic.index()];
+        let header = MessageHeader {
+            channel_id,
+            sequence: *sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        *sequence = sequence.wrapping_add(1);
+        let result = self.writer.write_to_known_channel(&header, data);
+        result.map_err(|e| self.internal(e))
+    }
+
+    fn note_time(&mut self, time_s: f64) {
+        self.last_time_s = self.last_time_s.max(time_s);
+    }
+
+    fn internal(&self, error: mcap::McapError) -> Error {
+        Error::internal(format!("writing MCAP log {}: {error}", self.path.display()))
+    }
+}
+
+/// Schema name, schema encoding, schema data and message encoding of a topic.
+fn schema_of(topic: Topic) -> (String, String, Vec<u8>, String) {
+    match topic {
+        Topic::Spheres | Topic::Box => {
+            let schema = SceneUpdate::get_schema()
+                .expect("foxglove.SceneUpdate carries its protobuf schema");
+            (
+                schema.name,
+                schema.encoding,
+                schema.data.into_owned(),
+                SceneUpdate::get_message_encoding(),
+            )
+        }
+        Topic::Stats => json_schema(STATS_SCHEMA_NAME, STATS_SCHEMA),
+        Topic::Collisions => json_schema(COLLISION_SCHEMA_NAME, COLLISION_SCHEMA),
+    }
+}
+
+fn json_schema(name: &str, schema: &str) -> (String, String, Vec<u8>, String) {
+    (
+        name.to_string(),
+        "jsonschema".to_string(),
+        schema.as_bytes().to_vec(),
+        "json".to_string(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn topic_names_parse_with_or_without_slash() {
+        assert_eq!(Topic::parse("/spheres").unwrap(), Topic::Spheres);
+        assert_eq!(Topic::parse("stats").unwrap(), Topic::Stats);
+        let error = Topic::parse("/velocities").unwrap_err();
+        assert!(matches!(error, Error::Input(_)));
+        assert!(error.to_string().contains("/collisions"));
+    }
+
+    #[test]
+    fn topic_sets_hold_what_was_named() {
+        let set = TopicSet::parse(&["/spheres", "stats", "/spheres"]).unwrap();
+        assert!(set.contains(Topic::Spheres) && set.contains(Topic::Stats));
+        assert!(!set.contains(Topic::Box) && !set.contains(Topic::Collisions));
+        assert!(!TopicSet::all().without(Topic::Box).contains(Topic::Box));
+    }
+
+    #[test]
+    fn bad_options_are_input_errors() {
+        let options = LogOptions {
+            zstd_level: 0,
+            ..LogOptions::new()
+        };
+        let path = std::env::temp_dir().join("edgas-mcap-unit-bad-options.mcap");
+        assert!(matches!(
+            McapLog::create(&path, &options),
+            Err(Error::Input(_))
+        ));
+        assert!(!path.exists());
+    }
+}
