@@ -61,8 +61,10 @@ fn render(path: &std::path::Path, s: &LogSummary) -> String {
         (Some((a, b)), Some((ta, tb))) => {
             let _ = writeln!(
                 out,
-                "time         log {a} .. {b} ticks = simulated {ta:e} .. {tb:e} s \
+                "time         log {a} .. {b} ticks = simulated {} .. {} s \
                  ({:e} ticks per simulated second)",
+                seconds(ta),
+                seconds(tb),
                 s.log_time_per_simulated_second.unwrap_or(f64::NAN)
             );
         }
@@ -101,4 +103,13 @@ fn render(path: &std::path::Path, s: &LogSummary) -> String {
         let _ = writeln!(out, "  {}  {}  {} bytes", a.name, a.media_type, a.bytes);
     }
     out
+}
+
+/// A time in seconds, plain for ordinary magnitudes, in e-notation otherwise.
+fn seconds(t: f64) -> String {
+    if t == 0.0 || (1e-3..1e6).contains(&t.abs()) {
+        format!("{t}")
+    } else {
+        format!("{t:e}")
+    }
 }

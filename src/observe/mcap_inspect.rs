@@ -114,6 +114,9 @@ impl LogSummary {
             .map_err(|e| bad(format!("cannot read the MCAP file: {e}")))?
             .len();
         let header = read_header(&mut file).map_err(bad)?;
+        if !ends_with_magic(&mut file, file_bytes) {
+            return Err(bad(UNCLOSED.to_string()));
+        }
         let summary = read_summary(&mut file, file_bytes)
             .map_err(|e| bad(format!("not a valid MCAP file ({e})")))?
             .ok_or_else(|| {
@@ -241,6 +244,19 @@ impl LogSummary {
     pub fn topic(&self, topic: &str) -> Option<&TopicSummary> {
         self.topics.iter().find(|t| t.topic == topic)
     }
+}
+
+const UNCLOSED: &str = "the MCAP file was not closed (no summary or footer at its end: \
+    killed run or copy in progress?); its completed chunks can still be read by a streaming \
+    reader";
+
+/// Whether the file ends with the MCAP magic, as a closed file does.
+fn ends_with_magic(file: &mut File, file_bytes: u64) -> bool {
+    let mut end = [0u8; 8];
+    file_bytes >= 16
+        && file.seek(SeekFrom::Start(file_bytes - 8)).is_ok()
+        && file.read_exact(&mut end).is_ok()
+        && end == mcap::MAGIC
 }
 
 /// Profile and library of the header record that follows the magic.
