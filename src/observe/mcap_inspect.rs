@@ -316,7 +316,7 @@ fn read_record(
     length: u64,
     file_bytes: u64,
 ) -> std::result::Result<RecordCopy, String> {
-    if length < 9 || length > MAX_RECORD || offset.saturating_add(length) > file_bytes {
+    if !(9..=MAX_RECORD).contains(&length) || offset.saturating_add(length) > file_bytes {
         return Err("index points outside the file".to_string());
     }
     let mut bytes = vec![0u8; length as usize];

@@ -68,7 +68,11 @@ pub fn stats_at(k: usize, time: f64) -> StatsRecord {
         kinetic_energy: 0.1 + 1.0 / 3.0 * k as f64,
         collisions: 1000 * k as u64,
         collisions_per_particle: 2.0 * 1000.0 * k as f64 / 300.0,
-        tc_collisions: if k % 2 == 0 { Some(k as u64) } else { None },
+        tc_collisions: if k.is_multiple_of(2) {
+            Some(k as u64)
+        } else {
+            None
+        },
         contact_conflicts: None,
     }
 }
