@@ -294,11 +294,14 @@ fn a_truncated_log_keeps_its_completed_chunks() {
 #[test]
 fn a_killed_writer_leaves_every_frame_readable() {
     // A writer that is never closed (std::mem::forget: no finish, no drop),
-    // as after SIGKILL: every frame was handed to the OS when written.
+    // as after SIGKILL: every frame the writing thread has taken from its
+    // queue was handed to the OS. `flush` waits for the queue to drain, so
+    // that the test does not race the thread.
     let dir = scratch("killed");
     let path = dir.join("run.mcap");
     let gas = synthetic_gas(100, 4, EDGE, 12);
-    let log = write_log(&path, &LogOptions::new(), &gas);
+    let mut log = write_log(&path, &LogOptions::new(), &gas);
+    log.flush().unwrap();
     std::mem::forget(log);
     let bytes = std::fs::read(&path).unwrap();
     let mut frames = Vec::new();
@@ -390,4 +393,38 @@ fn ten_thousand_spheres_times_a_hundred_frames_fit_in_sixty_megabytes() {
     );
     std::fs::remove_file(&path).unwrap();
     assert!(bytes <= 60_000_000, "{bytes} bytes");
+}
+
+#[test]
+fn a_failing_disk_is_reported_as_an_internal_error() {
+    // /dev/full accepts the open and fails every write with ENOSPC. The
+    // failure shows already when the header is written (the mcap writer
+    // seeks, which flushes the write buffer), so this checks the kind and
+    // the message, not which call reports it.
+    let path = std::path::Path::new("/dev/full");
+    if !path.exists() {
+        return; // not a Linux machine
+    }
+    let gas = synthetic_gas(100, 1, EDGE, 15);
+    let result = McapLog::create(path, &LogOptions::new()).and_then(|mut log| {
+        log.write_frame(0.0, &gas[0].positions, &gas[0].velocities, RADIUS)?;
+        log.flush()?;
+        log.finish()
+    });
+    let error = result.expect_err("the disk is full");
+    assert!(matches!(error, Error::Internal(_)), "{error}");
+    assert!(error.to_string().contains("/dev/full"), "{error}");
+    assert_eq!(error.exit_code(), 1);
+}
+
+#[test]
+fn a_dropped_log_is_closed_without_the_end_record() {
+    let dir = scratch("dropped");
+    let path = dir.join("run.mcap");
+    let gas = synthetic_gas(30, 2, EDGE, 16);
+    drop(write_log(&path, &LogOptions::new(), &gas));
+    let summary = LogSummary::read(&path).unwrap();
+    assert_eq!(summary.topic("/spheres").unwrap().message_count, 2);
+    assert!(summary.metadata("edgas").is_some());
+    assert!(summary.metadata("edgas.end").is_none());
 }

@@ -15,28 +15,23 @@
 //! interrupted and how many records each topic got.
 //!
 //! The file is written at its final path as the run goes, in zstd-compressed
-//! chunks. Every `/spheres` frame ends its chunk and hands the bytes to the
-//! operating system, so a killed process leaves a file whose completed
-//! chunks (every frame written before the kill) a streaming reader still
-//! reads; only the summary at the end is missing.
+//! chunks, by a thread of its own (see [`McapLog`]). Every `/spheres` frame
+//! ends its chunk and hands the bytes to the operating system, so a killed
+//! process leaves a file whose completed chunks a streaming reader still
+//! reads: every frame but those still queued (at most [`McapLog::QUEUE`]
+//! commands); only the summary at the end is missing.
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::thread::JoinHandle;
 
-use foxglove::Encode;
-use foxglove::messages::SceneUpdate;
 use glam::DVec3;
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{Attachment, Compression, WriteOptions, Writer};
 
-use super::mcap_records::{
-    COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, CollisionRecord, STATS_SCHEMA, STATS_SCHEMA_NAME,
-    StatsRecord,
-};
-use super::mcap_scene::{box_update, spheres_update};
+use super::mcap_records::{CollisionRecord, StatsRecord};
+use super::mcap_scene::box_update;
 use super::mcap_time::TimeScale;
+use super::mcap_worker::{Command, Worker};
 use crate::{Error, Result};
 
 /// Name of the run's metadata record.
@@ -152,7 +147,8 @@ pub struct LogOptions {
     /// Target uncompressed chunk size (bytes); a frame larger than this is
     /// one chunk of its own.
     pub chunk_size: u64,
-    /// zstd level (1 … 22; 3 is zstd's default).
+    /// zstd level (1 … 22). Default 1: on gas frames level 3 gives the same
+    /// size (27.7 bytes per sphere-frame) at 1.3 times the cost (BENCHMARKS.md).
     pub zstd_level: u32,
 }
 
@@ -160,7 +156,7 @@ impl LogOptions {
     /// Default chunk size: 1 MiB, the mcap crate's default.
     pub const DEFAULT_CHUNK_SIZE: u64 = 1024 * 1024;
     /// Default zstd level.
-    pub const DEFAULT_ZSTD_LEVEL: u32 = 3;
+    pub const DEFAULT_ZSTD_LEVEL: u32 = 1;
 
     /// All topics, the natural time scale, default chunks and compression.
     pub fn new() -> LogOptions {
@@ -231,69 +227,47 @@ pub struct LogCounts {
     pub collisions: u64,
 }
 
-/// An MCAP log being written. Close it with [`McapLog::finish`] (or
-/// [`McapLog::finish_interrupted`]); dropping it closes the file too, but
+/// An MCAP log being written. Encoding, compression and writing run on a
+/// thread of their own (`edgas-mcap`), fed in order through a bounded
+/// queue of [`McapLog::QUEUE`] commands; the calling thread checks its
+/// arguments and copies the particle state. An error of the writing thread
+/// is returned by the next call.
+///
+/// Close it with [`McapLog::finish`] (or [`McapLog::finish_interrupted`]).
+/// Dropping it closes the file too (summary written, the thread joined), but
 /// without the `edgas.end` record and without reporting errors.
 pub struct McapLog {
-    writer: Writer<BufWriter<File>>,
+    sender: Option<SyncSender<Command>>,
+    worker: Option<JoinHandle<Result<()>>>,
     path: PathBuf,
     options: LogOptions,
-    channels: [Option<u16>; 4],
-    sequences: [u32; 4],
     counts: LogCounts,
     last_time_s: f64,
-    buffer: Vec<u8>,
 }
 
 impl McapLog {
+    /// Commands the writing thread may lag behind by before a call waits.
+    pub const QUEUE: usize = 4;
+
     /// Create (or replace) the log at `path` and write its header, schemas
     /// and channels. A path that cannot be written (missing folder, no
     /// permission, a directory) is an input error naming it: call this
     /// before the run starts.
     pub fn create(path: &Path, options: &LogOptions) -> Result<McapLog> {
         options.check()?;
-        let file = File::create(path).map_err(|e| {
-            Error::input(format!("cannot write the MCAP log {}: {e}", path.display()))
-        })?;
-        let internal = |e: mcap::McapError| {
-            Error::internal(format!("writing MCAP log {}: {e}", path.display()))
-        };
-        let write_options = WriteOptions::new()
-            .profile("")
-            .library(format!("edgas {}", env!("CARGO_PKG_VERSION")))
-            .compression(Some(Compression::Zstd))
-            .compression_level(options.zstd_level)
-            // One thread: the bytes of the file must not depend on the core
-            // count (zstd's multi-threaded framing differs from its
-            // single-threaded one).
-            .compression_threads(0)
-            .chunk_size(Some(options.chunk_size));
-        let mut writer = write_options
-            .create(BufWriter::new(file))
-            .map_err(internal)?;
-        let mut channels = [None; 4];
-        for topic in Topic::ALL {
-            if !options.topics.contains(topic) {
-                continue;
-            }
-            let (name, encoding, data, message_encoding) = schema_of(topic);
-            let schema = writer
-                .add_schema(&name, &encoding, &data)
-                .map_err(internal)?;
-            let id = writer
-                .add_channel(schema, topic.name(), &message_encoding, &BTreeMap::new())
-                .map_err(internal)?;
-            channels[topic.index()] = Some(id);
-        }
+        let worker = Worker::create(path, options)?;
+        let (sender, receiver) = sync_channel(Self::QUEUE);
+        let handle = std::thread::Builder::new()
+            .name("edgas-mcap".to_string())
+            .spawn(move || worker.run(receiver))
+            .map_err(|e| Error::internal(format!("starting the MCAP log writer: {e}")))?;
         Ok(McapLog {
-            writer,
+            sender: Some(sender),
+            worker: Some(handle),
             path: path.to_path_buf(),
             options: options.clone(),
-            channels,
-            sequences: [0; 4],
             counts: LogCounts::default(),
             last_time_s: 0.0,
-            buffer: Vec::new(),
         })
     }
 
@@ -307,7 +281,7 @@ impl McapLog {
         self.options.topics.contains(topic)
     }
 
-    /// Records written so far.
+    /// Records handed to the log so far.
     pub fn counts(&self) -> LogCounts {
         self.counts
     }
@@ -328,22 +302,18 @@ impl McapLog {
             TIME_SCALE_KEY.to_string(),
             self.options.time_scale.to_metadata(),
         );
-        self.write_metadata_record(METADATA_NAME, metadata)
+        self.send(Command::Metadata(METADATA_NAME.to_string(), metadata))
     }
 
     /// Attach a file: `name` (e.g. `scenario.toml`), its media type (e.g.
     /// `application/toml`) and its bytes. Log and create times are 0 so
     /// that the same run gives the same bytes.
     pub fn attach(&mut self, name: &str, media_type: &str, bytes: &[u8]) -> Result<()> {
-        let attachment = Attachment {
-            log_time: 0,
-            create_time: 0,
-            name: name.to_string(),
-            media_type: media_type.to_string(),
-            data: bytes.into(),
-        };
-        let result = self.writer.attach(&attachment);
-        result.map_err(|e| self.internal(e))
+        self.send(Command::Attach(
+            name.to_string(),
+            media_type.to_string(),
+            bytes.to_vec(),
+        ))
     }
 
     /// Write the periodic box [0, `edge`]^3 (m) on `/box` at simulated time
@@ -358,8 +328,8 @@ impl McapLog {
             )));
         }
         let log_time = self.options.time_scale.log_time(time_s)?;
-        let update = box_update(log_time, edge);
-        self.write_scene(Topic::Box, log_time, &update)?;
+        let update = Box::new(box_update(log_time, edge));
+        self.send(Command::Scene(Topic::Box, log_time, update))?;
         self.counts.boxes += 1;
         self.note_time(time_s);
         Ok(())
@@ -367,9 +337,9 @@ impl McapLog {
 
     /// Write one `/spheres` frame at simulated time `time_s` (s): every
     /// particle at its position (m, stored as f64 bit for bit) as a sphere of
-    /// the given `radius` (m), coloured by speed relative to the rms speed
-    /// of `velocities` (m/s). The frame ends the current chunk and is handed
-    /// to the operating system.
+    /// the given `radius` (m), coloured by its speed relative to the rms
+    /// speed of `velocities` (m/s). The writing thread ends the chunk with
+    /// the frame and hands it to the operating system.
     pub fn write_frame(
         &mut self,
         time_s: f64,
@@ -393,12 +363,15 @@ impl McapLog {
             )));
         }
         let log_time = self.options.time_scale.log_time(time_s)?;
-        let update = spheres_update(log_time, positions, velocities, radius);
-        self.write_scene(Topic::Spheres, log_time, &update)?;
+        self.send(Command::Frame(
+            log_time,
+            positions.to_vec(),
+            velocities.to_vec(),
+            radius,
+        ))?;
         self.counts.frames += 1;
         self.note_time(time_s);
-        let flushed = self.writer.flush();
-        flushed.map_err(|e| self.internal(e))
+        Ok(())
     }
 
     /// Write one statistics sample on `/stats`.
@@ -407,8 +380,10 @@ impl McapLog {
             return Ok(());
         }
         let json = record.to_json()?;
-        self.write_message(Topic::Stats, record.time, &json)?;
+        let log_time = self.options.time_scale.log_time(record.time)?;
+        self.send(Command::Message(Topic::Stats, log_time, json))?;
         self.counts.stats += 1;
+        self.note_time(record.time);
         Ok(())
     }
 
@@ -418,13 +393,27 @@ impl McapLog {
             return Ok(());
         }
         let json = record.to_json()?;
-        self.write_message(Topic::Collisions, record.time, &json)?;
+        let log_time = self.options.time_scale.log_time(record.time)?;
+        self.send(Command::Message(Topic::Collisions, log_time, json))?;
         self.counts.collisions += 1;
+        self.note_time(record.time);
+        Ok(())
+    }
+
+    /// Wait until everything handed to the log so far is written and given
+    /// to the operating system (as after a frame: the current chunk ends).
+    pub fn flush(&mut self) -> Result<()> {
+        let (done, wait) = sync_channel(1);
+        self.send(Command::Flush(done))?;
+        if wait.recv().is_err() {
+            return Err(self.stopped());
+        }
         Ok(())
     }
 
     /// Close the log of a run that ended normally: the `edgas.end` record
-    /// (`interrupted = false`), then the summary and indexes.
+    /// (`interrupted = false`), then the summary and indexes; waits for the
+    /// writing thread and returns its first error, if any.
     pub fn finish(self) -> Result<()> {
         self.close(false)
     }
@@ -445,102 +434,62 @@ impl McapLog {
             "last_simulated_time_s".to_string(),
             format!("{:?}", self.last_time_s),
         );
-        self.write_metadata_record(END_METADATA_NAME, end)?;
-        let finished = self.writer.finish();
-        finished.map_err(|e| self.internal(e))?;
-        let file = self.writer.into_inner();
-        let file = file.into_inner().map_err(|e| {
-            Error::internal(format!(
-                "writing MCAP log {}: {}",
-                self.path.display(),
-                e.error()
-            ))
-        })?;
-        file.sync_all()
-            .map_err(|e| Error::internal(format!("writing MCAP log {}: {e}", self.path.display())))
+        self.send(Command::Close(end))?;
+        self.sender = None;
+        self.join()
     }
 
-    fn write_metadata_record(
-        &mut self,
-        name: &str,
-        metadata: BTreeMap<String, String>,
-    ) -> Result<()> {
-        let record = Metadata {
-            name: name.to_string(),
-            metadata,
+    fn send(&mut self, command: Command) -> Result<()> {
+        let Some(sender) = &self.sender else {
+            return Err(Error::internal(format!(
+                "MCAP log {}: the writer stopped after an earlier error",
+                self.path.display()
+            )));
         };
-        let result = self.writer.write_metadata(&record);
-        result.map_err(|e| self.internal(e))
-    }
-
-    fn write_scene(&mut self, topic: Topic, log_time: u64, update: &SceneUpdate) -> Result<()> {
-        let mut buffer = std::mem::take(&mut self.buffer);
-        buffer.clear();
-        update
-            .encode(&mut buffer)
-            .map_err(|e| Error::internal(format!("encoding {}: {e}", topic.name())))?;
-        let result = self.write_raw(topic, log_time, &buffer);
-        self.buffer = buffer;
-        result
-    }
-
-    fn write_message(&mut self, topic: Topic, time_s: f64, data: &[u8]) -> Result<()> {
-        let log_time = self.options.time_scale.log_time(time_s)?;
-        self.write_raw(topic, log_time, data)?;
-        self.note_time(time_s);
+        if sender.send(command).is_err() {
+            return Err(self.stopped());
+        }
         Ok(())
     }
 
-    fn write_raw(&mut self, topic: Topic, log_time: u64, data: &[u8]) -> Result<()> {
-        let Some(channel_id) = self.channels[topic.index()] else {
-            return Ok(());
-        };
-        let sequence = &mut self.sequences[topic.index()];
-        let header = MessageHeader {
-            channel_id,
-            sequence: *sequence,
-            log_time,
-            publish_time: log_time,
-        };
-        *sequence = sequence.wrapping_add(1);
-        let result = self.writer.write_to_known_channel(&header, data);
-        result.map_err(|e| self.internal(e))
+    /// The error of a writing thread that stopped early.
+    fn stopped(&mut self) -> Error {
+        self.sender = None;
+        match self.join() {
+            Err(error) => error,
+            Ok(()) => Error::internal(format!(
+                "MCAP log {}: the writer stopped early",
+                self.path.display()
+            )),
+        }
+    }
+
+    fn join(&mut self) -> Result<()> {
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(Error::internal(format!(
+                "MCAP log {}: the writer thread panicked",
+                self.path.display()
+            ))),
+            None => Err(Error::internal(format!(
+                "MCAP log {}: the writer already stopped",
+                self.path.display()
+            ))),
+        }
     }
 
     fn note_time(&mut self, time_s: f64) {
         self.last_time_s = self.last_time_s.max(time_s);
     }
-
-    fn internal(&self, error: mcap::McapError) -> Error {
-        Error::internal(format!("writing MCAP log {}: {error}", self.path.display()))
-    }
 }
 
-/// Schema name, schema encoding, schema data and message encoding of a topic.
-fn schema_of(topic: Topic) -> (String, String, Vec<u8>, String) {
-    match topic {
-        Topic::Spheres | Topic::Box => {
-            let schema = SceneUpdate::get_schema()
-                .expect("foxglove.SceneUpdate carries its protobuf schema");
-            (
-                schema.name,
-                schema.encoding,
-                schema.data.into_owned(),
-                SceneUpdate::get_message_encoding(),
-            )
+impl Drop for McapLog {
+    fn drop(&mut self) {
+        self.sender = None;
+        if let Some(worker) = self.worker.take() {
+            let _ = worker.join();
         }
-        Topic::Stats => json_schema(STATS_SCHEMA_NAME, STATS_SCHEMA),
-        Topic::Collisions => json_schema(COLLISION_SCHEMA_NAME, COLLISION_SCHEMA),
     }
-}
-
-fn json_schema(name: &str, schema: &str) -> (String, String, Vec<u8>, String) {
-    (
-        name.to_string(),
-        "jsonschema".to_string(),
-        schema.as_bytes().to_vec(),
-        "json".to_string(),
-    )
 }
 
 #[cfg(test)]

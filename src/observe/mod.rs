@@ -5,3 +5,5 @@ pub mod mcap_log;
 pub mod mcap_records;
 pub mod mcap_scene;
 pub mod mcap_time;
+pub mod mcap_wire;
+mod mcap_worker;

@@ -1,0 +1,229 @@
+//! The thread that encodes, compresses and writes an MCAP log, so that the
+//! run's thread only copies the particle state (about 50 µs per frame of
+//! 10^4 particles instead of about 3 ms; BENCHMARKS.md).
+//!
+//! It takes commands in order from one channel, so the file's bytes do not
+//! depend on timing. It stops at the first error and returns it; the handle
+//! ([`super::mcap_log::McapLog`]) reports it at its next call.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender};
+
+use foxglove::Encode;
+use foxglove::messages::SceneUpdate;
+use glam::DVec3;
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, Compression, WriteOptions, Writer};
+
+use super::mcap_log::{LogOptions, Topic};
+use super::mcap_records::{
+    COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, STATS_SCHEMA, STATS_SCHEMA_NAME,
+};
+use super::mcap_wire::encode_spheres_update;
+use crate::{Error, Result};
+
+/// One thing to write, in file order.
+pub(super) enum Command {
+    /// A metadata record.
+    Metadata(String, BTreeMap<String, String>),
+    /// An attachment: name, media type, bytes.
+    Attach(String, String, Vec<u8>),
+    /// A scene update (the box) on a topic at a log time.
+    Scene(Topic, u64, Box<SceneUpdate>),
+    /// A `/spheres` frame: log time, positions, velocities, radius. Ends the
+    /// chunk and hands the bytes to the operating system.
+    Frame(u64, Vec<DVec3>, Vec<DVec3>, f64),
+    /// An encoded message on a topic at a log time.
+    Message(Topic, u64, Vec<u8>),
+    /// Write out everything so far, then answer.
+    Flush(SyncSender<()>),
+    /// Write the end record, the summary and the footer, sync, and stop.
+    Close(BTreeMap<String, String>),
+}
+
+/// The writing side of a log.
+pub(super) struct Worker {
+    writer: Writer<BufWriter<File>>,
+    path: PathBuf,
+    channels: [Option<u16>; 4],
+    sequences: [u32; 4],
+    buffer: Vec<u8>,
+}
+
+impl Worker {
+    /// Create the file and write the header, schemas and channels. An
+    /// unwritable path is an input error naming it.
+    pub(super) fn create(path: &Path, options: &LogOptions) -> Result<Worker> {
+        let file = File::create(path).map_err(|e| {
+            Error::input(format!("cannot write the MCAP log {}: {e}", path.display()))
+        })?;
+        let internal = |e: mcap::McapError| {
+            Error::internal(format!("writing MCAP log {}: {e}", path.display()))
+        };
+        let write_options = WriteOptions::new()
+            .profile("")
+            .library(format!("edgas {}", env!("CARGO_PKG_VERSION")))
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.zstd_level)
+            // No zstd worker threads: the file's bytes must not depend on
+            // the core count (zstd's multi-threaded framing differs from its
+            // single-threaded one). This thread already runs beside the run.
+            .compression_threads(0)
+            .chunk_size(Some(options.chunk_size));
+        let mut writer = write_options
+            .create(BufWriter::new(file))
+            .map_err(internal)?;
+        let mut channels = [None; 4];
+        for topic in Topic::ALL {
+            if !options.topics.contains(topic) {
+                continue;
+            }
+            let (name, encoding, data, message_encoding) = schema_of(topic);
+            let schema = writer
+                .add_schema(&name, &encoding, &data)
+                .map_err(internal)?;
+            let id = writer
+                .add_channel(schema, topic.name(), &message_encoding, &BTreeMap::new())
+                .map_err(internal)?;
+            channels[topic as usize] = Some(id);
+        }
+        Ok(Worker {
+            writer,
+            path: path.to_path_buf(),
+            channels,
+            sequences: [0; 4],
+            buffer: Vec::new(),
+        })
+    }
+
+    /// Apply commands until `Close` or until the handle goes away (then the
+    /// file is closed with its summary but without the end record).
+    pub(super) fn run(mut self, commands: Receiver<Command>) -> Result<()> {
+        while let Ok(command) = commands.recv() {
+            if let Command::Close(end) = command {
+                return self.close(Some(end));
+            }
+            self.apply(command)?;
+        }
+        self.close(None)
+    }
+
+    fn apply(&mut self, command: Command) -> Result<()> {
+        match command {
+            Command::Metadata(name, metadata) => {
+                let record = Metadata { name, metadata };
+                let result = self.writer.write_metadata(&record);
+                result.map_err(|e| self.internal(e))
+            }
+            Command::Attach(name, media_type, data) => {
+                let attachment = Attachment {
+                    log_time: 0,
+                    create_time: 0,
+                    name,
+                    media_type,
+                    data: data.into(),
+                };
+                let result = self.writer.attach(&attachment);
+                result.map_err(|e| self.internal(e))
+            }
+            Command::Scene(topic, log_time, update) => {
+                let mut buffer = std::mem::take(&mut self.buffer);
+                buffer.clear();
+                update
+                    .encode(&mut buffer)
+                    .map_err(|e| Error::internal(format!("encoding {}: {e}", topic.name())))?;
+                let result = self.write(topic, log_time, &buffer);
+                self.buffer = buffer;
+                result
+            }
+            Command::Frame(log_time, positions, velocities, radius) => {
+                let mut buffer = std::mem::take(&mut self.buffer);
+                encode_spheres_update(&mut buffer, log_time, &positions, &velocities, radius);
+                let result = self.write(Topic::Spheres, log_time, &buffer);
+                self.buffer = buffer;
+                result?;
+                let flushed = self.writer.flush();
+                flushed.map_err(|e| self.internal(e))
+            }
+            Command::Message(topic, log_time, data) => self.write(topic, log_time, &data),
+            Command::Flush(done) => {
+                let flushed = self.writer.flush();
+                flushed.map_err(|e| self.internal(e))?;
+                let _ = done.send(());
+                Ok(())
+            }
+            Command::Close(_) => unreachable!("handled in run"),
+        }
+    }
+
+    fn write(&mut self, topic: Topic, log_time: u64, data: &[u8]) -> Result<()> {
+        let Some(channel_id) = self.channels[topic as usize] else {
+            return Ok(());
+        };
+        let sequence = &mut self.sequences[topic as usize];
+        let header = MessageHeader {
+            channel_id,
+            sequence: *sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        *sequence = sequence.wrapping_add(1);
+        let result = self.writer.write_to_known_channel(&header, data);
+        result.map_err(|e| self.internal(e))
+    }
+
+    fn close(mut self, end: Option<BTreeMap<String, String>>) -> Result<()> {
+        if let Some(end) = end {
+            self.apply(Command::Metadata(
+                super::mcap_log::END_METADATA_NAME.to_string(),
+                end,
+            ))?;
+        }
+        let finished = self.writer.finish();
+        finished.map_err(|e| self.internal(e))?;
+        let path = self.path.clone();
+        let file = self.writer.into_inner().into_inner().map_err(|e| {
+            Error::internal(format!(
+                "writing MCAP log {}: {}",
+                path.display(),
+                e.error()
+            ))
+        })?;
+        file.sync_all()
+            .map_err(|e| Error::internal(format!("writing MCAP log {}: {e}", path.display())))
+    }
+
+    fn internal(&self, error: mcap::McapError) -> Error {
+        Error::internal(format!("writing MCAP log {}: {error}", self.path.display()))
+    }
+}
+
+/// Schema name, schema encoding, schema data and message encoding of a topic.
+fn schema_of(topic: Topic) -> (String, String, Vec<u8>, String) {
+    match topic {
+        Topic::Spheres | Topic::Box => {
+            let schema = SceneUpdate::get_schema()
+                .expect("foxglove.SceneUpdate carries its protobuf schema");
+            (
+                schema.name,
+                schema.encoding,
+                schema.data.into_owned(),
+                SceneUpdate::get_message_encoding(),
+            )
+        }
+        Topic::Stats => json_schema(STATS_SCHEMA_NAME, STATS_SCHEMA),
+        Topic::Collisions => json_schema(COLLISION_SCHEMA_NAME, COLLISION_SCHEMA),
+    }
+}
+
+fn json_schema(name: &str, schema: &str) -> (String, String, Vec<u8>, String) {
+    (
+        name.to_string(),
+        "jsonschema".to_string(),
+        schema.as_bytes().to_vec(),
+        "json".to_string(),
+    )
+}
