@@ -64,6 +64,13 @@ def main(fixture_dir):
     diameters = read_mcap.read_frame_diameters(log, 0)
     check("diameters are twice the radius", np.all(diameters == 2 * fixture["radius"]))
 
+    # The whole file through the PyPI reader with chunk CRCs checked.
+    from mcap.reader import make_reader
+    with open(log, "rb") as stream:
+        count = sum(1 for _ in make_reader(stream, validate_crcs=True).iter_messages())
+    # 1 box + one frame and one stats sample per frame.
+    check("every message reads with valid CRCs", count == 1 + 2 * fixture["frames"], f"{count}")
+
     metadata = read_mcap.read_metadata(log)
     check("edgas metadata has the seed", metadata.get("edgas", {}).get("seed") == "2012")
     check("time scale is read", read_mcap.ticks_per_second(log) == 1e9)
