@@ -13,6 +13,9 @@ Log format (README, "MCAP trajectory logs"): ``/spheres`` holds
 the particles (positions as f64); ``/stats`` holds JSON samples; the
 ``edgas`` metadata record gives ``log_time_per_simulated_second``.
 
+A log that was never closed (killed run: no summary, no end magic) is read
+as far as its last complete chunk with a warning, instead of failing.
+
 Run as a script it prints a short summary: ``python3 read_mcap.py run.mcap``.
 """
 
@@ -20,21 +23,68 @@ from __future__ import annotations
 
 import json
 import sys
-from typing import Dict, List
+import warnings
+from typing import Dict, Iterator, List, Tuple
 
 import numpy as np
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
+
+MAGIC = b"\x89MCAP0\r\n"
 
 STATS_FLOATS = ("time", "temperature", "kinetic_energy", "collisions_per_particle")
 STATS_COUNTERS = ("collisions",)
 OPTIONAL_COUNTERS = ("tc_collisions", "contact_conflicts")
 
 
+def is_closed(path: str) -> bool:
+    """Whether the log ends with the MCAP magic, as a closed log does."""
+    with open(path, "rb") as stream:
+        stream.seek(0, 2)
+        size = stream.tell()
+        if size < 16:
+            return False
+        stream.seek(size - 8)
+        return stream.read(8) == MAGIC
+
+
+def _stream_records(path: str) -> Iterator[object]:
+    """The records of an unclosed log up to its last complete one."""
+    warnings.warn(f"{path} was not closed (killed run?): reading its complete chunks only")
+    with open(path, "rb") as stream:
+        try:
+            yield from StreamReader(stream).records
+        except McapError:
+            return
+
+
+def _messages(path: str, topic: str) -> Iterator[Tuple[object, object, Message]]:
+    """(schema, channel, message) of every message on ``topic``, in log order."""
+    if is_closed(path):
+        with open(path, "rb") as stream:
+            yield from make_reader(stream).iter_messages(topics=[topic])
+        return
+    schemas, channels = {}, {}
+    for record in _stream_records(path):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            channel = channels.get(record.channel_id)
+            if channel is not None and channel.topic == topic:
+                yield schemas.get(channel.schema_id), channel, record
+
+
 def read_metadata(path: str) -> Dict[str, Dict[str, str]]:
     """Every metadata record of the log, by name (e.g. ``edgas``)."""
-    with open(path, "rb") as stream:
-        return {m.name: dict(m.metadata) for m in make_reader(stream).iter_metadata()}
+    if is_closed(path):
+        with open(path, "rb") as stream:
+            return {m.name: dict(m.metadata) for m in make_reader(stream).iter_metadata()}
+    return {r.name: dict(r.metadata) for r in _stream_records(path) if isinstance(r, Metadata)}
 
 
 def ticks_per_second(path: str) -> float:
@@ -48,10 +98,7 @@ def read_stats(path: str) -> Dict[str, np.ndarray]:
     kinetic_energy (J) and collisions_per_particle; int64 for collisions;
     the optional counters (tc_collisions, contact_conflicts) as float64 with
     NaN where a sample lacks them, only if some sample has them."""
-    records: List[dict] = []
-    with open(path, "rb") as stream:
-        for _schema, _channel, message in make_reader(stream).iter_messages(topics=["/stats"]):
-            records.append(json.loads(message.data))
+    records: List[dict] = [json.loads(m.data) for _s, _c, m in _messages(path, "/stats")]
     out: Dict[str, np.ndarray] = {}
     for key in STATS_FLOATS:
         out[key] = np.array([r[key] for r in records], dtype=np.float64)
@@ -66,8 +113,7 @@ def read_stats(path: str) -> Dict[str, np.ndarray]:
 def frame_times(path: str) -> np.ndarray:
     """Simulated time (s) of every ``/spheres`` frame, from the log times."""
     scale = ticks_per_second(path)
-    with open(path, "rb") as stream:
-        times = [m.log_time for _s, _c, m in make_reader(stream).iter_messages(topics=["/spheres"])]
+    times = [m.log_time for _s, _c, m in _messages(path, "/spheres")]
     return np.array(times, dtype=np.float64) / scale
 
 
@@ -83,11 +129,17 @@ def read_frame_diameters(path: str, index: int = -1) -> np.ndarray:
 
 
 def _decode_frame(path: str, index: int):
-    with open(path, "rb") as stream:
-        frames = list(make_reader(stream).iter_messages(topics=["/spheres"]))
+    frames = []
+    for k, frame in enumerate(_messages(path, "/spheres")):
+        frames.append(frame)
+        if k == index:
+            break
     if not frames:
         raise ValueError(f"{path}: no /spheres frames")
-    schema, channel, message = frames[index]
+    try:
+        schema, channel, message = frames[index if index < 0 else min(index, len(frames))]
+    except IndexError:
+        raise IndexError(f"{path}: frame {index} does not exist ({len(frames)} frames)") from None
     decode = DecoderFactory().decoder_for(channel.message_encoding, schema)
     if decode is None:
         raise ValueError(f"{path}: /spheres is not protobuf foxglove.SceneUpdate")

@@ -14,6 +14,7 @@ No test framework: prints one line per check and a closing
 import json
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -74,6 +75,25 @@ def main(fixture_dir):
     metadata = read_mcap.read_metadata(log)
     check("edgas metadata has the seed", metadata.get("edgas", {}).get("seed") == "2012")
     check("time scale is read", read_mcap.ticks_per_second(log) == 1e9)
+
+    # A killed run's log: the first two thirds of the file, no summary. The
+    # reader keeps the complete chunks: a non-empty prefix of the samples.
+    cut = os.path.join(fixture_dir, "cut.mcap")
+    with open(log, "rb") as f:
+        data = f.read()
+    with open(cut, "wb") as f:
+        f.write(data[: len(data) * 2 // 3])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cut_stats = read_mcap.read_stats(cut)
+        cut_times = read_mcap.frame_times(cut)
+        last = read_mcap.read_frame(cut, -1)
+    m = len(cut_stats["time"])
+    check("cut log: a warning says it was not closed", any("not closed" in str(w.message) for w in caught))
+    check("cut log: some but not all samples", 0 < m < fixture["frames"], f"{m}")
+    check("cut log: samples are the CSV's first ones", np.array_equal(cut_stats["temperature"], csv["temperature"][:m]))
+    check("cut log: frames are the first ones", np.array_equal(cut_times, times[: len(cut_times)]) and len(cut_times) >= m)
+    check("cut log: last complete frame has every sphere", last.shape == (n, 3))
 
     passed = sum(RESULTS)
     failed = len(RESULTS) - passed
