@@ -231,4 +231,48 @@ mod tests {
         encode_spheres_update(&mut mine, 5, &[], &[], 0.1);
         assert_eq!(mine, prost_bytes(5, &[], &[], 0.1));
     }
+
+    fn coordinate() -> impl proptest::strategy::Strategy<Value = f64> {
+        use proptest::prelude::*;
+        prop_oneof![
+            proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL,
+            Just(0.0),
+            Just(-0.0),
+            0.0..10.0f64,
+        ]
+    }
+
+    proptest::proptest! {
+        // Reference: prost's decoder gives back every coordinate bit for
+        // bit, and prost's encoder gives the same bytes whenever no
+        // coordinate is −0.0 (which prost, unlike this encoder, drops).
+        #[test]
+        fn decodes_to_the_input_and_matches_prost(
+            coords in proptest::collection::vec((coordinate(), coordinate(), coordinate()), 0..40),
+            speeds in proptest::collection::vec(0.0..5.0f64, 40),
+            radius in 1e-6..1.0f64,
+            log_time in 0u64..crate::observe::mcap_time::MAX_LOG_TIME,
+        ) {
+            let positions: Vec<DVec3> = coords.iter().map(|&(x, y, z)| DVec3::new(x, y, z)).collect();
+            let velocities: Vec<DVec3> = positions.iter().zip(&speeds).map(|(_, &s)| DVec3::new(s, 0.0, 0.0)).collect();
+            let mut mine = Vec::new();
+            encode_spheres_update(&mut mine, log_time, &positions, &velocities, radius);
+            let decoded = SceneUpdate::decode(&mine[..]).unwrap();
+            let spheres = &decoded.entities[0].spheres;
+            proptest::prop_assert_eq!(spheres.len(), positions.len());
+            for (sphere, p) in spheres.iter().zip(&positions) {
+                let q = sphere.pose.unwrap().position.unwrap();
+                proptest::prop_assert_eq!(
+                    [q.x.to_bits(), q.y.to_bits(), q.z.to_bits()],
+                    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+                );
+            }
+            let has_negative_zero = positions
+                .iter()
+                .any(|p| [p.x, p.y, p.z].iter().any(|c| c.to_bits() == (-0.0f64).to_bits()));
+            if !has_negative_zero {
+                proptest::prop_assert_eq!(mine, prost_bytes(log_time, &positions, &velocities, radius));
+            }
+        }
+    }
 }
