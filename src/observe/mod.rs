@@ -3,6 +3,7 @@
 pub mod mcap_inspect;
 pub mod mcap_log;
 pub mod mcap_records;
+pub mod mcap_sampling;
 pub mod mcap_scene;
 pub mod mcap_time;
 pub mod mcap_wire;
