@@ -31,6 +31,7 @@ use glam::DVec3;
 use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_scene::box_update;
 use super::mcap_time::TimeScale;
+use super::mcap_wire::speed_levels;
 use super::mcap_worker::{Command, Worker};
 use crate::{Error, Result};
 
@@ -230,8 +231,9 @@ pub struct LogCounts {
 /// An MCAP log being written. Encoding, compression and writing run on a
 /// thread of their own (`edgas-mcap`), fed in order through a bounded
 /// queue of [`McapLog::QUEUE`] commands; the calling thread checks its
-/// arguments and copies the particle state. An error of the writing thread
-/// is returned by the next call.
+/// arguments, copies the positions and computes the colour levels (25 bytes
+/// per particle and frame; at most `QUEUE` + 1 frames are in flight). An
+/// error of the writing thread is returned by the next call.
 ///
 /// Close it with [`McapLog::finish`] (or [`McapLog::finish_interrupted`]).
 /// Dropping it closes the file too (summary written, the thread joined), but
@@ -247,7 +249,7 @@ pub struct McapLog {
 
 impl McapLog {
     /// Commands the writing thread may lag behind by before a call waits.
-    pub const QUEUE: usize = 4;
+    pub const QUEUE: usize = 2;
 
     /// Create (or replace) the log at `path` and write its header, schemas
     /// and channels. A path that cannot be written (missing folder, no
@@ -366,7 +368,7 @@ impl McapLog {
         self.send(Command::Frame(
             log_time,
             positions.to_vec(),
-            velocities.to_vec(),
+            speed_levels(velocities),
             radius,
         ))?;
         self.counts.frames += 1;

@@ -73,6 +73,16 @@ fn nested(field: u8, body: &[u8]) -> Vec<u8> {
     out
 }
 
+/// The colour level of every particle: its speed relative to the rms
+/// speed of all, binned by [`speed_level`].
+pub fn speed_levels(velocities: &[DVec3]) -> Vec<u8> {
+    let rms = rms_speed(velocities);
+    velocities
+        .iter()
+        .map(|v| speed_level(v.length() / rms) as u8)
+        .collect()
+}
+
 /// Encode the `/spheres` frame of [`super::mcap_scene::spheres_update`]
 /// (same arguments, same meaning) into `out`, which is cleared first.
 pub fn encode_spheres_update(
@@ -82,8 +92,21 @@ pub fn encode_spheres_update(
     velocities: &[DVec3],
     radius: f64,
 ) {
+    encode_spheres_frame(out, log_time, positions, &speed_levels(velocities), radius);
+}
+
+/// Encode a `/spheres` frame from positions (m) and colour levels (see
+/// [`speed_levels`]; one per position, each below
+/// [`SPEED_COLOUR_LEVELS`]) into `out`, which is cleared first.
+pub fn encode_spheres_frame(
+    out: &mut Vec<u8>,
+    log_time: u64,
+    positions: &[DVec3],
+    levels: &[u8],
+    radius: f64,
+) {
+    debug_assert_eq!(positions.len(), levels.len());
     out.clear();
-    let rms = rms_speed(velocities);
     // Parts that are the same for every sphere, encoded once.
     let diameter = 2.0 * radius;
     let size = nested(2, &doubles_body(&[diameter, diameter, diameter]));
@@ -101,14 +124,10 @@ pub fn encode_spheres_update(
         let position = position_len(p);
         1 + varint_len(position as u64) + position + orientation.len()
     };
-    let sphere_len = |p: &DVec3, level: usize| {
+    let sphere_len = |p: &DVec3, level: u8| {
         let pose = pose_len(p);
-        1 + varint_len(pose as u64) + pose + size.len() + colours[level].len()
+        1 + varint_len(pose as u64) + pose + size.len() + colours[level as usize].len()
     };
-    let levels: Vec<usize> = velocities
-        .iter()
-        .map(|v| speed_level(v.length() / rms))
-        .collect();
 
     // Entity header: timestamp, frame id, id.
     let sec = log_time / 1_000_000_000;
@@ -128,7 +147,7 @@ pub fn encode_spheres_update(
 
     let spheres_len: usize = positions
         .iter()
-        .zip(&levels)
+        .zip(levels)
         .map(|(p, &level)| {
             let sphere = sphere_len(p, level);
             1 + varint_len(sphere as u64) + sphere
@@ -139,7 +158,7 @@ pub fn encode_spheres_update(
     out.push(tag(2, LEN));
     put_varint(out, entity_len as u64);
     out.extend_from_slice(&header);
-    for (p, &level) in positions.iter().zip(&levels) {
+    for (p, &level) in positions.iter().zip(levels) {
         out.push(tag(9, LEN));
         put_varint(out, sphere_len(p, level) as u64);
         out.push(tag(1, LEN));
@@ -154,7 +173,7 @@ pub fn encode_spheres_update(
         }
         out.extend_from_slice(&orientation);
         out.extend_from_slice(&size);
-        out.extend_from_slice(&colours[level]);
+        out.extend_from_slice(&colours[level as usize]);
     }
 }
 

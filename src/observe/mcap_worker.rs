@@ -1,6 +1,7 @@
 //! The thread that encodes, compresses and writes an MCAP log, so that the
-//! run's thread only copies the particle state (about 50 µs per frame of
-//! 10^4 particles instead of about 3 ms; BENCHMARKS.md).
+//! run's thread only copies the positions and computes the colour levels
+//! (about 0.03 ms per frame of 10^4 particles instead of about 3 ms;
+//! BENCHMARKS.md).
 //!
 //! It takes commands in order from one channel, so the file's bytes do not
 //! depend on timing. It stops at the first error and returns it; the handle
@@ -22,7 +23,7 @@ use super::mcap_log::{LogOptions, Topic};
 use super::mcap_records::{
     COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, STATS_SCHEMA, STATS_SCHEMA_NAME,
 };
-use super::mcap_wire::encode_spheres_update;
+use super::mcap_wire::encode_spheres_frame;
 use crate::{Error, Result};
 
 /// One thing to write, in file order.
@@ -33,9 +34,9 @@ pub(super) enum Command {
     Attach(String, String, Vec<u8>),
     /// A scene update (the box) on a topic at a log time.
     Scene(Topic, u64, Box<SceneUpdate>),
-    /// A `/spheres` frame: log time, positions, velocities, radius. Ends the
-    /// chunk and hands the bytes to the operating system.
-    Frame(u64, Vec<DVec3>, Vec<DVec3>, f64),
+    /// A `/spheres` frame: log time, positions, colour levels, radius. Ends
+    /// the chunk and hands the bytes to the operating system.
+    Frame(u64, Vec<DVec3>, Vec<u8>, f64),
     /// An encoded message on a topic at a log time.
     Message(Topic, u64, Vec<u8>),
     /// Write out everything so far, then answer.
@@ -139,9 +140,9 @@ impl Worker {
                 self.buffer = buffer;
                 result
             }
-            Command::Frame(log_time, positions, velocities, radius) => {
+            Command::Frame(log_time, positions, levels, radius) => {
                 let mut buffer = std::mem::take(&mut self.buffer);
-                encode_spheres_update(&mut buffer, log_time, &positions, &velocities, radius);
+                encode_spheres_frame(&mut buffer, log_time, &positions, &levels, radius);
                 let result = self.write(Topic::Spheres, log_time, &buffer);
                 self.buffer = buffer;
                 result?;
