@@ -20,6 +20,24 @@
 //! process leaves a file whose completed chunks a streaming reader still
 //! reads: every frame but those still queued (at most [`McapLog::QUEUE`]
 //! commands); only the summary at the end is missing.
+//!
+//! # Use in a run
+//!
+//! 1. After the scenario is validated and before any work:
+//!    [`LogOptions::for_run`] with the planned duration (an estimate when
+//!    the run ends on a collision count) and the larger of the frame and
+//!    statistics-sample counts; topics from [`TopicSet::parse`];
+//!    [`McapLog::create`] (an unwritable path is an input error, exit 2).
+//! 2. [`McapLog::write_metadata`], [`McapLog::attach`] (the scenario as
+//!    run), [`McapLog::write_box`] at t = 0.
+//! 3. At each frame time, with all particles advanced to that time:
+//!    [`McapLog::write_frame`]; at each statistics sample:
+//!    [`McapLog::write_stats`]; at each collision:
+//!    [`super::mcap_sampling::CollisionSampler::offer`], and only when it
+//!    says so, build the record and `keep` it.
+//! 4. At the end: the sampler's records through
+//!    [`McapLog::write_collision`], then [`McapLog::finish`], or
+//!    [`McapLog::finish_interrupted`] after SIGINT/SIGTERM.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
