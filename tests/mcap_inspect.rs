@@ -86,6 +86,20 @@ fn a_missing_file_exits_with_status_2() {
 }
 
 #[test]
+fn a_directory_exits_with_status_2() {
+    let dir = scratch("inspect_directory");
+    assert_input_error(&dir, "is a directory");
+}
+
+#[test]
+fn an_empty_file_exits_with_status_2() {
+    let dir = scratch("inspect_empty");
+    let path = dir.join("empty.mcap");
+    std::fs::write(&path, b"").unwrap();
+    assert_input_error(&path, "too short");
+}
+
+#[test]
 fn a_file_that_is_not_mcap_exits_with_status_2() {
     let dir = scratch("inspect_garbage");
     let path = dir.join("garbage.mcap");

@@ -109,10 +109,13 @@ impl LogSummary {
         let bad = |what: String| Error::input(format!("{}: {what}", path.display()));
         let mut file =
             File::open(path).map_err(|e| bad(format!("cannot open the MCAP file: {e}")))?;
-        let file_bytes = file
+        let file_metadata = file
             .metadata()
-            .map_err(|e| bad(format!("cannot read the MCAP file: {e}")))?
-            .len();
+            .map_err(|e| bad(format!("cannot read the MCAP file: {e}")))?;
+        if file_metadata.is_dir() {
+            return Err(bad("is a directory, not an MCAP file".to_string()));
+        }
+        let file_bytes = file_metadata.len();
         let header = read_header(&mut file).map_err(bad)?;
         if !ends_with_magic(&mut file, file_bytes) {
             return Err(bad(UNCLOSED.to_string()));
