@@ -10,14 +10,35 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 
-/// A fresh scratch folder for one test (removed first if it exists).
-pub fn scratch(test: &str) -> PathBuf {
+/// A scratch folder for one test, removed when dropped.
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+        // The per-process parent goes once its last test is done (removing
+        // a non-empty folder fails, harmlessly).
+        if let Some(parent) = self.0.parent() {
+            let _ = std::fs::remove_dir(parent);
+        }
+    }
+}
+
+/// A fresh scratch folder for one test (emptied first if it exists).
+pub fn scratch(test: &str) -> Scratch {
     let dir = std::env::temp_dir()
         .join(format!("edgas-mcap-tests-{}", std::process::id()))
         .join(test);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
 }
 
 /// One snapshot of a synthetic gas.
