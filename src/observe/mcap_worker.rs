@@ -19,7 +19,7 @@ use glam::DVec3;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, Compression, WriteOptions, Writer};
 
-use super::mcap_log::{LogOptions, Topic};
+use super::mcap_options::{LogOptions, Topic};
 use super::mcap_records::{
     COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, STATS_SCHEMA, STATS_SCHEMA_NAME,
 };
