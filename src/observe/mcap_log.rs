@@ -11,8 +11,9 @@
 //!
 //! Metadata record `edgas`: program version, scenario hash, seed, rule,
 //! material, and the log time scale (`log_time_per_simulated_second`, see
-//! [`TimeScale`](super::mcap_time::TimeScale)). Metadata record `edgas.end` at close: whether the run was
-//! interrupted and how many records each topic got.
+//! [`TimeScale`](super::mcap_time::TimeScale)). Metadata record
+//! `edgas.end` at close: whether the run was interrupted and how many
+//! records each topic got.
 //!
 //! The file is written at its final path as the run goes, in zstd-compressed
 //! chunks, by a thread of its own (see [`McapLog`]). Every `/spheres` frame
