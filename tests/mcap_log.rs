@@ -428,3 +428,48 @@ fn a_dropped_log_is_closed_without_the_end_record() {
     assert!(summary.metadata("edgas").is_some());
     assert!(summary.metadata("edgas.end").is_none());
 }
+
+#[test]
+fn read_log_returns_what_was_written() {
+    use edgas::observe::mcap_read::read_log;
+    let dir = scratch("read_log");
+    let path = dir.join("run.mcap");
+    let gas = synthetic_gas(64, 3, EDGE, 17);
+    write_log(&path, &LogOptions::new(), &gas).finish().unwrap();
+    let contents = read_log(&path).unwrap();
+    assert!(contents.complete);
+    assert_eq!(contents.frames.len(), 3);
+    for (frame, snapshot) in contents.frames.iter().zip(&gas) {
+        assert_eq!(frame.log_time, (snapshot.time * 1e9) as u64);
+        let written: Vec<[u64; 3]> = snapshot
+            .positions
+            .iter()
+            .map(|p| [p.x, p.y, p.z].map(f64::to_bits))
+            .collect();
+        let read: Vec<[u64; 3]> = frame
+            .positions
+            .iter()
+            .map(|p| [p.x, p.y, p.z].map(f64::to_bits))
+            .collect();
+        assert_eq!(read, written);
+        assert!(frame.diameters.iter().all(|&d| d == 2.0 * RADIUS));
+    }
+    let stats: Vec<StatsRecord> = (0..3).map(|k| stats_at(k, gas[k].time)).collect();
+    assert_eq!(contents.stats, stats);
+    assert_eq!(contents.collisions[2], collision_at(gas[2].time + 0.1));
+
+    // A cut copy: incomplete, with a prefix of the frames.
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let partial = read_log(&cut).unwrap();
+    assert!(!partial.complete);
+    assert!(partial.frames.len() < 3);
+    assert_eq!(partial.frames[..], contents.frames[..partial.frames.len()]);
+
+    // Not a file of ours.
+    assert!(matches!(
+        read_log(&dir.join("absent.mcap")),
+        Err(Error::Input(_))
+    ));
+}
