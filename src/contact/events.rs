@@ -1,0 +1,138 @@
+//! Event functions and their location on a step: a sign change of g from
+//! > 0 to ≤ 0 is bracketed on the step, refined on the dense output by the
+//! Illinois method, then polished by re-stepping from the step start with
+//! the exact 5th-order formula (Newton on the step fraction).
+
+use super::dynamics::{Dynamics, Formulation, Kernel, Mode, N, XI, XI_DOT, ZETA};
+use super::law::FrictionCap;
+use super::rk::{self, Step};
+
+/// Number of event functions.
+pub const EVENTS: usize = 3;
+/// End of contact, Eq. 8: F_n (dashpot) or σ (Hertz) crossing zero downward.
+pub const END: usize = 0;
+/// End of contact, Hertz with damping: σ² + a ξ̇ = F_n/(ρ_el σ) crossing zero.
+pub const END_DAMPED: usize = 1;
+/// Stick/slip (Coulomb) or spring/cap (paper) switch of Eq. 31.
+pub const SWITCH: usize = 2;
+
+/// The event functions at `y` in the current mode; disabled ones are +∞.
+/// Each fires when it crosses from > 0 to ≤ 0.
+pub fn values(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
+    let mut g = [f64::INFINITY; EVENTS];
+    match (dy.kernel, dy.formulation) {
+        (Kernel::Hertz { a, .. }, Formulation::Sundman) => {
+            g[END] = y[XI];
+            if a > 0.0 {
+                g[END_DAMPED] = y[XI] * y[XI] + a * y[XI_DOT];
+            }
+        }
+        _ => g[END] = dy.normal_force(y),
+    }
+    if let Some(t) = dy.tangential {
+        let loc = dy.local(y);
+        let paper_load = dy.m_eff * loc.r * loc.phi_dot * loc.phi_dot + loc.normal_force;
+        g[SWITCH] = match (dy.mode, t.cap) {
+            (Mode::Stick, _) => t.mu * loc.normal_force - t.kt * y[ZETA].abs(),
+            (Mode::Slip(s), _) => {
+                s * t.kt * loc.tangential_velocity - t.mu * dy.normal_force_rate(y, &loc)
+            }
+            (Mode::Spring, FrictionCap::Paper) => t.mu * paper_load - t.kt * y[ZETA].abs(),
+            (Mode::Cap(s), FrictionCap::Paper) => t.kt * s * y[ZETA] - t.mu * paper_load,
+            _ => f64::INFINITY,
+        };
+    }
+    g
+}
+
+/// Result of locating an event inside an accepted step.
+pub struct Located {
+    /// Which event fired.
+    pub which: usize,
+    /// The state at the event (from an exact re-step).
+    pub state: [f64; N],
+    /// Right-hand-side evaluations spent on the location.
+    pub rhs_evaluations: u64,
+}
+
+/// Find the earliest event that changes sign on `step` (from `g0` at its
+/// start to `g1` at its end), or `None`. `k1` is f(step.y0).
+pub fn locate(
+    dy: &Dynamics,
+    step: &Step<N>,
+    k1: &[f64; N],
+    g0: &[f64; EVENTS],
+    g1: &[f64; EVENTS],
+) -> Option<Located> {
+    let mut best: Option<(usize, f64)> = None;
+    for i in 0..EVENTS {
+        if g0[i] > 0.0 && g1[i] <= 0.0 {
+            let theta = illinois(|th| values(dy, &step.dense(th))[i], g0[i], g1[i]);
+            if best.is_none_or(|(_, b)| theta < b) {
+                best = Some((i, theta));
+            }
+        }
+    }
+    let (which, mut theta) = best?;
+    // Polish with exact steps: Newton on θ, slope from the dense output.
+    let mut evaluations = 0;
+    let mut state = step.y1;
+    for _ in 0..4 {
+        let exact = rk::step(dy, &step.y0, k1, theta * step.h);
+        evaluations += 6;
+        state = exact.y1;
+        let g = values(dy, &state)[which];
+        let d = 1e-7;
+        let (lo, hi) = ((theta - d).max(0.0), (theta + d).min(1.0));
+        let slope = (values(dy, &step.dense(hi))[which] - values(dy, &step.dense(lo))[which])
+            / (hi - lo);
+        if !(slope.is_finite() && slope != 0.0) {
+            break;
+        }
+        let next = (theta - g / slope).clamp(0.0, 1.0);
+        let change = (next - theta).abs();
+        theta = next;
+        if change < 4.0 * f64::EPSILON {
+            break;
+        }
+    }
+    if theta < 1.0 {
+        let exact = rk::step(dy, &step.y0, k1, theta * step.h);
+        evaluations += 6;
+        state = exact.y1;
+    }
+    Some(Located { which, state, rhs_evaluations: evaluations })
+}
+
+/// Root of `f` on [0, 1] with f(0) = `f0` > 0 ≥ `f1` = f(1): Illinois
+/// (modified regula falsi), to a few ulps of θ.
+fn illinois(f: impl Fn(f64) -> f64, f0: f64, f1: f64) -> f64 {
+    let (mut a, mut fa, mut b, mut fb) = (0.0_f64, f0, 1.0_f64, f1);
+    let mut side = 0;
+    for _ in 0..100 {
+        let c = (a * fb - b * fa) / (fb - fa);
+        if !c.is_finite() || (b - a).abs() < 4.0 * f64::EPSILON {
+            break;
+        }
+        let fc = f(c);
+        if fc > 0.0 {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        }
+        if fc == 0.0 {
+            return c;
+        }
+    }
+    b
+}

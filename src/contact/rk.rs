@@ -1,0 +1,127 @@
+//! Dormand–Prince 5(4) embedded Runge–Kutta pair with its 4th-order dense
+//! output (Dormand & Prince, J. Comput. Appl. Math. 6, 19 (1980); dense
+//! output coefficients of Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6).
+//! Fixed-size state arrays: no allocation per step.
+
+/// An autonomous system y' = f(y) of dimension `N`.
+pub trait System<const N: usize> {
+    /// Write f(y) into `dy`.
+    fn rhs(&self, y: &[f64; N], dy: &mut [f64; N]);
+}
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const B1: f64 = 35.0 / 384.0;
+const B3: f64 = 500.0 / 1113.0;
+const B4: f64 = 125.0 / 192.0;
+const B5: f64 = -2187.0 / 6784.0;
+const B6: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// One attempted step from `y0` with step `h`: the 5th-order result, the
+/// stage derivatives needed for dense output, and the embedded error.
+#[derive(Clone, Copy, Debug)]
+pub struct Step<const N: usize> {
+    pub h: f64,
+    pub y0: [f64; N],
+    pub y1: [f64; N],
+    /// Stage derivatives k1..k7 (k7 = f(y1), reused as the next k1).
+    pub k: [[f64; N]; 7],
+    /// Local error estimate y1 − ŷ1 of the embedded 4th-order solution.
+    pub err: [f64; N],
+}
+
+fn combine<const N: usize>(y0: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
+    let mut out = *y0;
+    for (c, k) in terms {
+        let ch = c * h;
+        for i in 0..N {
+            out[i] += ch * k[i];
+        }
+    }
+    out
+}
+
+/// Take one Dormand–Prince step of size `h` from `y0`, where `k1 = f(y0)`.
+/// Costs six evaluations of the right-hand side.
+pub fn step<const N: usize, S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N], h: f64) -> Step<N> {
+    let mut k = [[0.0; N]; 7];
+    k[0] = *k1;
+    let y = combine(y0, h, &[(A21, &k[0])]);
+    sys.rhs(&y, &mut k[1]);
+    let y = combine(y0, h, &[(A31, &k[0]), (A32, &k[1])]);
+    sys.rhs(&y, &mut k[2]);
+    let y = combine(y0, h, &[(A41, &k[0]), (A42, &k[1]), (A43, &k[2])]);
+    sys.rhs(&y, &mut k[3]);
+    let y = combine(y0, h, &[(A51, &k[0]), (A52, &k[1]), (A53, &k[2]), (A54, &k[3])]);
+    sys.rhs(&y, &mut k[4]);
+    let y = combine(
+        y0,
+        h,
+        &[(A61, &k[0]), (A62, &k[1]), (A63, &k[2]), (A64, &k[3]), (A65, &k[4])],
+    );
+    sys.rhs(&y, &mut k[5]);
+    let y1 = combine(
+        y0,
+        h,
+        &[(B1, &k[0]), (B3, &k[2]), (B4, &k[3]), (B5, &k[4]), (B6, &k[5])],
+    );
+    sys.rhs(&y1, &mut k[6]);
+    let mut err = [0.0; N];
+    for i in 0..N {
+        err[i] = h
+            * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i]
+                + E7 * k[6][i]);
+    }
+    Step { h, y0: *y0, y1, k, err }
+}
+
+/// The stage nodes c2..c5 (used by tests of the tableau).
+pub const NODES: [f64; 4] = [C2, C3, C4, C5];
+
+impl<const N: usize> Step<N> {
+    /// Dense output y(u0 + θ h) for θ in [0, 1] (4th order, continuous).
+    pub fn dense(&self, theta: f64) -> [f64; N] {
+        let t1 = 1.0 - theta;
+        let mut out = [0.0; N];
+        let k = &self.k;
+        for i in 0..N {
+            let ydiff = self.y1[i] - self.y0[i];
+            let bspl = self.h * k[0][i] - ydiff;
+            let r4 = ydiff - self.h * k[6][i] - bspl;
+            let r5 = self.h
+                * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i]
+                    + D7 * k[6][i]);
+            out[i] = self.y0[i] + theta * (ydiff + t1 * (bspl + theta * (r4 + t1 * r5)));
+        }
+        out
+    }
+}

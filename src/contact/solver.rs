@@ -1,0 +1,283 @@
+//! The driver: adaptive Dormand–Prince integration from first contact to the
+//! end of contact, with friction-mode switches as located events.
+
+use super::dynamics::{
+    Dynamics, Formulation, Kernel, Mode, TangentialKernel, N, PHI, PHI_DOT, SPIN1, SPIN2,
+    TIME, XI, XI_DOT, ZETA,
+};
+use super::events::{self, END, END_DAMPED, SWITCH};
+use super::law::{hertz_constant, Friction, FrictionCap, NormalLaw, SolverOptions};
+use super::outcome::{free_flight, EndState, Outcome};
+use super::pair::{positive, Pair};
+use super::rk::{self, System};
+use crate::theory::collision::hertz_time_constant;
+use crate::{Error, Result};
+use std::f64::consts::PI;
+
+/// The local error of each step is held below `tolerance × LOCAL_SAFETY`
+/// (relative to the component scales), so that the accumulated error of the
+/// outcomes stays below `tolerance` (checked in tests/contact_accuracy.rs).
+const LOCAL_SAFETY: f64 = 0.05;
+
+/// Solve one collision of the pair `pair` under the normal law `law` and the
+/// optional friction law, at impact speed `speed` v (m/s, > 0) and
+/// eccentricity `eccentricity` e = d/l in [0, 1).
+///
+/// Integrates Eq. 6 (smooth) or Eq. 28 (friction) from first contact
+/// (r = l, ṙ = −v√(1−e²), φ̇ = e v/l; Eq. 13, 29) to the end of contact
+/// (Eq. 8), then the free flight back to r = l. Allocation-free.
+pub fn solve(
+    pair: &Pair,
+    law: &NormalLaw,
+    friction: Option<&Friction>,
+    speed: f64,
+    eccentricity: f64,
+    options: &SolverOptions,
+) -> Result<Outcome> {
+    law.validate()?;
+    options.validate()?;
+    if let Some(f) = friction {
+        Friction::new(f.stiffness, f.coefficient, f.cap)?;
+    }
+    positive("speed", speed, "m/s")?;
+    if !(eccentricity.is_finite() && (0.0..1.0).contains(&eccentricity)) {
+        return Err(Error::input(format!(
+            "eccentricity = {eccentricity} is out of range (allowed: 0 <= eccentricity < 1)"
+        )));
+    }
+    let v = speed;
+    let e = eccentricity;
+    let w = v * (1.0 - e * e).sqrt();
+    let l = pair.l;
+    let m = pair.m_eff;
+    let phi_dot0 = e * v / l;
+
+    let (kernel, formulation, central_time) = match *law {
+        NormalLaw::LinearDashpot { stiffness, damping } => (
+            Kernel::Dashpot { k: stiffness, gamma: damping },
+            Formulation::Time,
+            // Elastic τ (Eq. 22), or the damping time 2 m_eff/γ if shorter
+            // (over-damped contacts end within a few of those).
+            (PI * (m / stiffness).sqrt()).min(2.0 * m / damping),
+        ),
+        NormalLaw::Viscoelastic { young, poisson, dissipation } => {
+            let rho = hertz_constant(young, poisson, pair.r_eff);
+            (
+                Kernel::Hertz { rho, a: 1.5 * dissipation },
+                Formulation::Sundman,
+                hertz_time_constant() * (m / rho).powf(0.4) * w.powf(-0.2),
+            )
+        }
+    };
+    // Contact time estimate: the central one, or the chord time of a grazing
+    // straight line through the overlap region if that is shorter.
+    let time_scale = central_time.min(2.0 * l * w / (v * v));
+    let xi_scale = w * time_scale / 3.0;
+
+    let tangential = friction.map(|f| TangentialKernel {
+        kt: f.stiffness,
+        mu: f.coefficient,
+        cap: f.cap,
+    });
+    let mode = initial_mode(tangential.as_ref(), kernel, w, e * v);
+    let mut dy = Dynamics {
+        m_eff: m,
+        l,
+        radius1: pair.radius1,
+        radius2: pair.radius2,
+        inertia1: pair.inertia1,
+        inertia2: pair.inertia2,
+        kernel,
+        formulation,
+        l_per_mass: v * e * l,
+        tangential,
+        mode,
+    };
+
+    let mut y = [0.0; N];
+    y[XI_DOT] = w;
+    y[PHI_DOT] = phi_dot0;
+    // Component scales for the error norm (relative accuracy asked of each).
+    let mut scale = [0.0; N];
+    let (u_scale, first_scale) = match formulation {
+        Formulation::Time => (time_scale, xi_scale),
+        Formulation::Sundman => (2.0 * (time_scale / w).sqrt(), xi_scale.sqrt()),
+    };
+    scale[XI] = first_scale;
+    scale[XI_DOT] = w;
+    scale[TIME] = time_scale;
+    scale[PHI] = phi_dot0 * time_scale;
+    scale[PHI_DOT] = v / l;
+    scale[SPIN1] = v / pair.radius1;
+    scale[SPIN2] = v / pair.radius2;
+    scale[ZETA] = v * time_scale;
+    let tolerance = options.tolerance * LOCAL_SAFETY;
+
+    let mut k1 = [0.0; N];
+    dy.rhs(&y, &mut k1);
+    let mut rhs_evaluations: u64 = 1;
+    let mut steps: u64 = 0;
+    let mut rejected: u64 = 0;
+    let mut switches: u64 = 0;
+    let mut g0 = events::values(&dy, &y);
+    let mut h = 0.02 * u_scale;
+    let h_min = 1e-13 * u_scale;
+
+    loop {
+        if steps + rejected >= options.max_steps {
+            return Err(Error::input(format!(
+                "the collision did not end within --max-steps {} integration steps \
+                 (t = {:.6e} s, {:.3e} estimated contact times, overlap {:.3e} m): \
+                 the force law does not release the spheres for these parameters",
+                options.max_steps,
+                y[TIME],
+                y[TIME] / time_scale,
+                dy.overlap(&y)
+            )));
+        }
+        let step = rk::step(&dy, &y, &k1, h);
+        rhs_evaluations += 6;
+        let norm = error_norm(&step.err, &step.y0, &step.y1, &scale, tolerance);
+        if !norm.is_finite() || norm > 1.0 {
+            rejected += 1;
+            let factor = if norm.is_finite() { (0.9 * norm.powf(-0.2)).clamp(0.1, 0.9) } else { 0.1 };
+            h *= factor;
+            if h < h_min {
+                return Err(Error::internal(format!(
+                    "contact solver: step size underflow at t = {:.6e} s (overlap {:.3e} m)",
+                    y[TIME],
+                    dy.overlap(&y)
+                )));
+            }
+            continue;
+        }
+        steps += 1;
+        let g1 = events::values(&dy, &step.y1);
+        if let Some(hit) = events::locate(&dy, &step, &k1, &g0, &g1) {
+            rhs_evaluations += hit.rhs_evaluations;
+            y = hit.state;
+            if hit.which == END || hit.which == END_DAMPED {
+                if y[XI_DOT] < 0.0 {
+                    break;
+                }
+                return Err(Error::internal(format!(
+                    "contact solver: F_n = 0 while approaching at t = {:.6e} s",
+                    y[TIME]
+                )));
+            }
+            debug_assert_eq!(hit.which, SWITCH);
+            switches += 1;
+            if switches > 10_000 {
+                return Err(Error::internal(
+                    "contact solver: more than 10000 stick/slip switches (chattering)",
+                ));
+            }
+            switch_mode(&mut dy, &mut y);
+            dy.rhs(&y, &mut k1);
+            rhs_evaluations += 1;
+            g0 = events::values(&dy, &y);
+            continue;
+        }
+        y = step.y1;
+        k1 = step.k[6];
+        g0 = g1;
+        h *= (0.9 * norm.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
+    }
+    Ok(outcome(&dy, &y, v, e, pair, [steps, rejected, rhs_evaluations, switches]))
+}
+
+/// Weighted max-norm of the local error: component i is measured against
+/// `tolerance × max(scale_i, |y0_i|, |y1_i|)`.
+fn error_norm(err: &[f64; N], y0: &[f64; N], y1: &[f64; N], scale: &[f64; N], tolerance: f64) -> f64 {
+    let mut norm: f64 = 0.0;
+    for i in 0..N {
+        let size = scale[i].max(y0[i].abs()).max(y1[i].abs());
+        if size > 0.0 {
+            norm = norm.max(err[i].abs() / (tolerance * size));
+        } else if err[i] != 0.0 {
+            return f64::INFINITY;
+        }
+    }
+    norm
+}
+
+/// The friction branch at first contact (ζ = 0). Coulomb cap: sticking if
+/// the cap μF_n is already positive or grows faster than the spring load,
+/// else sliding; paper cap: the spring branch (its cap starts at
+/// μ m_eff l φ̇0² > 0).
+fn initial_mode(t: Option<&TangentialKernel>, kernel: Kernel, w: f64, vt0: f64) -> Mode {
+    let Some(t) = t else { return Mode::Smooth };
+    if t.cap == FrictionCap::Paper {
+        return Mode::Spring;
+    }
+    if vt0 == 0.0 {
+        return Mode::Stick;
+    }
+    if t.mu == 0.0 {
+        // No friction force at all: stay on the (zero) sliding branch.
+        return Mode::Slip(vt0.signum());
+    }
+    let sticks = match kernel {
+        // F_n(0) = γ w > 0, or F_n ≈ k w t against k_t |ζ| ≈ k_t v_t t.
+        Kernel::Dashpot { k, gamma } => gamma > 0.0 || t.mu * k * w >= t.kt * vt0,
+        // F_n ≈ ρ a w^{3/2} t^{1/2} outgrows k_t v_t t; elastic F_n ∝ t^{3/2} does not.
+        Kernel::Hertz { a, .. } => a > 0.0,
+    };
+    if sticks { Mode::Stick } else { Mode::Slip(vt0.signum()) }
+}
+
+/// Switch the friction branch at a located switch event.
+fn switch_mode(dy: &mut Dynamics, y: &mut [f64; N]) {
+    let Some(t) = dy.tangential else { return };
+    dy.mode = match dy.mode {
+        Mode::Stick => Mode::Slip(if y[ZETA] >= 0.0 { 1.0 } else { -1.0 }),
+        Mode::Slip(s) => {
+            y[ZETA] = s * t.mu * dy.normal_force(y) / t.kt;
+            Mode::Stick
+        }
+        Mode::Spring => Mode::Cap(if y[ZETA] >= 0.0 { 1.0 } else { -1.0 }),
+        Mode::Cap(_) => Mode::Spring,
+        Mode::Smooth => Mode::Smooth,
+    };
+}
+
+fn outcome(dy: &Dynamics, y: &[f64; N], v: f64, e: f64, pair: &Pair, work: [u64; 4]) -> Outcome {
+    let loc = dy.local(y);
+    let w = v * (1.0 - e * e).sqrt();
+    let end = EndState {
+        time: y[TIME],
+        r: loc.r,
+        r_dot: -loc.xi_dot,
+        phi: y[PHI],
+        phi_dot: loc.phi_dot,
+    };
+    let (flight, turn) = free_flight(&end, pair.l);
+    let (sin, cos) = end.phi.sin_cos();
+    let radial = end.r_dot;
+    let tangential = end.r * end.phi_dot;
+    let g_normal = radial * cos - tangential * sin;
+    let g_tangential = radial * sin + tangential * cos;
+    let spring = match dy.tangential {
+        Some(t) => loc.tangential_force * loc.tangential_force / (2.0 * t.kt),
+        None => 0.0,
+    };
+    Outcome {
+        contact_time: end.time,
+        rotation: end.phi,
+        eps_n: end.r_dot / w,
+        eps_n_hs: g_normal / w,
+        separation: end.r / pair.l,
+        energy_ratio: (radial * radial + tangential * tangential) / (v * v),
+        release_rotation: end.phi + turn,
+        release_time: end.time + flight,
+        out_normal: g_normal / v,
+        out_tangential: g_tangential / v,
+        spin1: y[SPIN1],
+        spin2: y[SPIN2],
+        spring_energy_fraction: spring / (0.5 * dy.m_eff * v * v),
+        steps: work[0],
+        rejected_steps: work[1],
+        rhs_evaluations: work[2],
+        friction_switches: work[3],
+    }
+}
