@@ -152,6 +152,13 @@ pub fn solve(
             continue;
         }
         steps += 1;
+        if dy.overlap(&step.y1) >= 0.999 * l {
+            return Err(Error::input(format!(
+                "the overlap reached {:.4e} m, the whole separation l = {l:.4e} m: the force law \
+                 is far too soft for speed {v} m/s (no physical collision)",
+                dy.overlap(&step.y1)
+            )));
+        }
         let g1 = events::values(&dy, &step.y1);
         if let Some(hit) = events::locate(&dy, &step, &k1, &g0, &g1) {
             rhs_evaluations += hit.rhs_evaluations;
