@@ -1,4 +1,6 @@
 //! Subcommands of the binary, one module each.
 
 pub mod contact;
+pub mod contact_plot;
+pub mod model_args;
 pub mod run;
