@@ -17,10 +17,10 @@ pub struct CollideArgs {
     #[command(flatten)]
     pub solver: SolverArgs,
     /// Impact speed v = |g| (m/s), > 0.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub speed: Option<f64>,
     /// Eccentricity e = d/l, in [0, 1).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub eccentricity: f64,
     /// Print one JSON object instead of a readable summary.
     #[arg(long)]

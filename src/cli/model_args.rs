@@ -31,10 +31,10 @@ pub struct ModelArgs {
     #[arg(long, value_enum)]
     pub model: Option<ModelName>,
     /// Linear dashpot stiffness k (N/m), > 0.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub stiffness: Option<f64>,
     /// Linear dashpot damping γ (kg/s), >= 0 (default 0: elastic).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub damping: Option<f64>,
     /// Material preset of the seed's Table I (iron, copper, magnesium, nylon,
     /// hard-silicon-rubber, soft-silicon-rubber): gives Young's modulus,
@@ -42,32 +42,32 @@ pub struct ModelArgs {
     #[arg(long)]
     pub material: Option<String>,
     /// Young's modulus Y (Pa), > 0 (viscoelastic).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub young: Option<f64>,
     /// Poisson ratio ν, in (-1, 0.5] (viscoelastic).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub poisson: Option<f64>,
     /// Dissipative constant A (s), >= 0 (viscoelastic; default 0: elastic).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dissipation: Option<f64>,
     /// Radius of sphere 1 (m), > 0; sphere 2 is equal unless --radius2.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub radius: Option<f64>,
     /// Radius of sphere 2 (m), > 0 (default: --radius).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub radius2: Option<f64>,
     /// Density of sphere 1 (kg/m^3), > 0 (default: the material's).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub density: Option<f64>,
     /// Density of sphere 2 (kg/m^3), > 0 (default: --density).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub density2: Option<f64>,
     /// Cundall–Strack tangential stiffness k_t (N/m), > 0; with
     /// --friction-coefficient adds friction (Eq. 31–33).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub friction_stiffness: Option<f64>,
     /// Friction coefficient μ, >= 0.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub friction_coefficient: Option<f64>,
     /// Coulomb cap of the friction force.
     #[arg(long, value_enum, default_value = "coulomb")]
@@ -78,7 +78,7 @@ pub struct ModelArgs {
 #[derive(clap::Args, Clone, Debug)]
 pub struct SolverArgs {
     /// Relative accuracy of every outcome, in [1e-14, 1e-3].
-    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
     pub tolerance: f64,
     /// Stop a collision that has not ended after this many steps, >= 1.
     #[arg(long, default_value_t = 200_000)]
