@@ -11,13 +11,16 @@
 //!   right-hand side is a polynomial in σ: the integrator keeps its order
 //!   (tested in `tests/contact_hertz_order.rs`).
 //!
-//! State layout (`N = 8`): ξ or σ, ξ̇ (m/s), t (s), φ (rad), φ̇ (rad/s, only
-//! integrated with friction), ω1, ω2 (rad/s, along ê_L), ζ (m, Eq. 32).
+//! State layout: ξ or σ, ξ̇ (m/s), t (s), φ (rad), then, with friction only
+//! (`N = 8`), φ̇ (rad/s), ω1, ω2 (rad/s, along ê_L), ζ (m, Eq. 32). Smooth
+//! spheres use the first `SMOOTH = 4` components (φ̇ follows from L, Eq. 14).
 
 use super::law::FrictionCap;
 use super::rk::System;
 
 pub const N: usize = 8;
+/// State length for smooth spheres.
+pub const SMOOTH: usize = 4;
 pub const XI: usize = 0;
 pub const XI_DOT: usize = 1;
 pub const TIME: usize = 2;
@@ -98,9 +101,15 @@ pub struct Local {
     pub xi_ddot: f64,
 }
 
+/// Component `i` of a state, 0 if the state is shorter (smooth spheres).
+#[inline]
+pub fn at<const M: usize>(y: &[f64; M], i: usize) -> f64 {
+    if i < M { y[i] } else { 0.0 }
+}
+
 impl Dynamics {
     /// Overlap ξ (m) of a state.
-    pub fn overlap(&self, y: &[f64; N]) -> f64 {
+    pub fn overlap<const M: usize>(&self, y: &[f64; M]) -> f64 {
         match self.formulation {
             Formulation::Time => y[XI],
             Formulation::Sundman => y[XI] * y[XI],
@@ -108,7 +117,7 @@ impl Dynamics {
     }
 
     /// Normal force F_n (N), positive repulsive.
-    pub fn normal_force(&self, y: &[f64; N]) -> f64 {
+    pub fn normal_force<const M: usize>(&self, y: &[f64; M]) -> f64 {
         match self.kernel {
             Kernel::Dashpot { k, gamma } => k * self.overlap(y) + gamma * y[XI_DOT],
             Kernel::Hertz { rho, a } => {
@@ -122,16 +131,16 @@ impl Dynamics {
     }
 
     /// φ̇ (rad/s): from L for smooth spheres (Eq. 14), else the state.
-    pub fn phi_dot(&self, y: &[f64; N], r: f64) -> f64 {
+    pub fn phi_dot<const M: usize>(&self, y: &[f64; M], r: f64) -> f64 {
         if self.tangential.is_none() {
             self.l_per_mass / (r * r)
         } else {
-            y[PHI_DOT]
+            at(y, PHI_DOT)
         }
     }
 
     /// Everything the right-hand side and the events need.
-    pub fn local(&self, y: &[f64; N]) -> Local {
+    pub fn local<const M: usize>(&self, y: &[f64; M]) -> Local {
         let xi = self.overlap(y);
         let xi_dot = y[XI_DOT];
         let r = self.l - xi;
@@ -139,10 +148,10 @@ impl Dynamics {
         let normal_force = self.normal_force(y);
         let arm1 = self.radius1 - 0.5 * xi;
         let arm2 = self.radius2 - 0.5 * xi;
-        let tangential_velocity = r * phi_dot - arm1 * y[SPIN1] - arm2 * y[SPIN2];
+        let tangential_velocity = r * phi_dot - arm1 * at(y, SPIN1) - arm2 * at(y, SPIN2);
         let tangential_force = match (self.mode, self.tangential) {
             (Mode::Smooth, _) | (_, None) => 0.0,
-            (Mode::Stick | Mode::Spring, Some(t)) => -t.kt * y[ZETA],
+            (Mode::Stick | Mode::Spring, Some(t)) => -t.kt * at(y, ZETA),
             (Mode::Slip(s), Some(t)) => -s * t.mu * normal_force,
             (Mode::Cap(s), Some(t)) => {
                 -s * t.mu * (self.m_eff * r * phi_dot * phi_dot + normal_force)
@@ -162,7 +171,7 @@ impl Dynamics {
     }
 
     /// dF_n/dt (N/s) along the motion (for the Coulomb slip → stick event).
-    pub fn normal_force_rate(&self, y: &[f64; N], loc: &Local) -> f64 {
+    pub fn normal_force_rate<const M: usize>(&self, y: &[f64; M], loc: &Local) -> f64 {
         match self.kernel {
             Kernel::Dashpot { k, gamma } => k * loc.xi_dot + gamma * loc.xi_ddot,
             Kernel::Hertz { rho, a } => {
@@ -182,8 +191,49 @@ impl Dynamics {
     }
 }
 
+impl Dynamics {
+    /// The right-hand side of Eq. 6 (no friction): only ξ, ξ̇, t, φ move.
+    #[inline]
+    fn smooth_rhs<const M: usize>(&self, y: &[f64; M], dy: &mut [f64; M]) {
+        let xi_dot = y[XI_DOT];
+        let (xi, factor, first) = match self.formulation {
+            Formulation::Time => (y[XI], 1.0, xi_dot),
+            Formulation::Sundman => (y[XI] * y[XI], y[XI], 0.5 * xi_dot),
+        };
+        let force = match self.kernel {
+            Kernel::Dashpot { k, gamma } => k * xi + gamma * xi_dot,
+            Kernel::Hertz { rho, a } => {
+                let s = match self.formulation {
+                    Formulation::Sundman => y[XI],
+                    Formulation::Time => xi.max(0.0).sqrt(),
+                };
+                rho * s * (s * s + a * xi_dot)
+            }
+        };
+        let r = self.l - xi;
+        let inv_r2 = 1.0 / (r * r);
+        let phi_dot = self.l_per_mass * inv_r2;
+        *dy = [0.0; M];
+        dy[XI] = first;
+        dy[XI_DOT] = -factor * (r * phi_dot * phi_dot + force / self.m_eff);
+        dy[TIME] = factor;
+        dy[PHI] = factor * phi_dot;
+    }
+}
+
+impl System<SMOOTH> for Dynamics {
+    #[inline]
+    fn rhs(&self, y: &[f64; SMOOTH], dy: &mut [f64; SMOOTH]) {
+        self.smooth_rhs(y, dy)
+    }
+}
+
 impl System<N> for Dynamics {
+    #[inline]
     fn rhs(&self, y: &[f64; N], dy: &mut [f64; N]) {
+        if self.tangential.is_none() {
+            return self.smooth_rhs(y, dy);
+        }
         let loc = self.local(y);
         let mut dt = [0.0; N];
         dt[XI] = loc.xi_dot;

@@ -3,7 +3,7 @@
 //! Illinois method, then polished by re-stepping from the step start with
 //! the exact 5th-order formula (Newton on the step fraction).
 
-use super::dynamics::{Dynamics, Formulation, Kernel, Mode, N, XI, XI_DOT, ZETA};
+use super::dynamics::{Dynamics, Formulation, Kernel, Mode, XI, XI_DOT, ZETA, at};
 use super::law::FrictionCap;
 use super::rk::{self, Step};
 
@@ -18,7 +18,7 @@ pub const SWITCH: usize = 2;
 
 /// The event functions at `y` in the current mode; disabled ones are +∞.
 /// Each fires when it crosses from > 0 to ≤ 0.
-pub fn values(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
+pub fn values<const N: usize>(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
     let mut g = [f64::INFINITY; EVENTS];
     match (dy.kernel, dy.formulation) {
         (Kernel::Hertz { a, .. }, Formulation::Sundman) => {
@@ -33,12 +33,12 @@ pub fn values(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
         let loc = dy.local(y);
         let paper_load = dy.m_eff * loc.r * loc.phi_dot * loc.phi_dot + loc.normal_force;
         g[SWITCH] = match (dy.mode, t.cap) {
-            (Mode::Stick, _) => t.mu * loc.normal_force - t.kt * y[ZETA].abs(),
+            (Mode::Stick, _) => t.mu * loc.normal_force - t.kt * at(y, ZETA).abs(),
             (Mode::Slip(s), _) => {
                 s * t.kt * loc.tangential_velocity - t.mu * dy.normal_force_rate(y, &loc)
             }
-            (Mode::Spring, FrictionCap::Paper) => t.mu * paper_load - t.kt * y[ZETA].abs(),
-            (Mode::Cap(s), FrictionCap::Paper) => t.kt * s * y[ZETA] - t.mu * paper_load,
+            (Mode::Spring, FrictionCap::Paper) => t.mu * paper_load - t.kt * at(y, ZETA).abs(),
+            (Mode::Cap(s), FrictionCap::Paper) => t.kt * s * at(y, ZETA) - t.mu * paper_load,
             _ => f64::INFINITY,
         };
     }
@@ -46,7 +46,7 @@ pub fn values(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
 }
 
 /// Result of locating an event inside an accepted step.
-pub struct Located {
+pub struct Located<const N: usize> {
     /// Which event fired.
     pub which: usize,
     /// The state at the event (from an exact re-step).
@@ -57,13 +57,16 @@ pub struct Located {
 
 /// Find the earliest event that changes sign on `step` (from `g0` at its
 /// start to `g1` at its end), or `None`. `k1` is f(step.y0).
-pub fn locate(
+pub fn locate<const N: usize>(
     dy: &Dynamics,
     step: &Step<N>,
     k1: &[f64; N],
     g0: &[f64; EVENTS],
     g1: &[f64; EVENTS],
-) -> Option<Located> {
+) -> Option<Located<N>>
+where
+    Dynamics: rk::System<N>,
+{
     let mut best: Option<(usize, f64)> = None;
     for i in 0..EVENTS {
         if g0[i] > 0.0 && g1[i] <= 0.0 {

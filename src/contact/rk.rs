@@ -59,41 +59,39 @@ pub struct Step<const N: usize> {
     pub err: [f64; N],
 }
 
-fn combine<const N: usize>(y0: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
-    let mut out = *y0;
-    for (c, k) in terms {
-        let ch = c * h;
-        for i in 0..N {
-            out[i] += ch * k[i];
-        }
-    }
-    out
-}
-
 /// Take one Dormand–Prince step of size `h` from `y0`, where `k1 = f(y0)`.
 /// Costs six evaluations of the right-hand side.
+#[inline]
 pub fn step<const N: usize, S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N], h: f64) -> Step<N> {
     let mut k = [[0.0; N]; 7];
     k[0] = *k1;
-    let y = combine(y0, h, &[(A21, &k[0])]);
+    let mut y = [0.0; N];
+    for i in 0..N {
+        y[i] = y0[i] + h * (A21 * k[0][i]);
+    }
     sys.rhs(&y, &mut k[1]);
-    let y = combine(y0, h, &[(A31, &k[0]), (A32, &k[1])]);
+    for i in 0..N {
+        y[i] = y0[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
+    }
     sys.rhs(&y, &mut k[2]);
-    let y = combine(y0, h, &[(A41, &k[0]), (A42, &k[1]), (A43, &k[2])]);
+    for i in 0..N {
+        y[i] = y0[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
+    }
     sys.rhs(&y, &mut k[3]);
-    let y = combine(y0, h, &[(A51, &k[0]), (A52, &k[1]), (A53, &k[2]), (A54, &k[3])]);
+    for i in 0..N {
+        y[i] = y0[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
+    }
     sys.rhs(&y, &mut k[4]);
-    let y = combine(
-        y0,
-        h,
-        &[(A61, &k[0]), (A62, &k[1]), (A63, &k[2]), (A64, &k[3]), (A65, &k[4])],
-    );
+    for i in 0..N {
+        y[i] = y0[i]
+            + h * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i]);
+    }
     sys.rhs(&y, &mut k[5]);
-    let y1 = combine(
-        y0,
-        h,
-        &[(B1, &k[0]), (B3, &k[2]), (B4, &k[3]), (B5, &k[4]), (B6, &k[5])],
-    );
+    let mut y1 = [0.0; N];
+    for i in 0..N {
+        y1[i] = y0[i]
+            + h * (B1 * k[0][i] + B3 * k[2][i] + B4 * k[3][i] + B5 * k[4][i] + B6 * k[5][i]);
+    }
     sys.rhs(&y1, &mut k[6]);
     let mut err = [0.0; N];
     for i in 0..N {
