@@ -16,7 +16,11 @@ const TOLERANCES: [f64; 7] = [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12];
 fn models() -> [(&'static str, Pair, NormalLaw); 2] {
     let rubber = Material::preset("soft-silicon-rubber").unwrap();
     [
-        ("dashpot", Pair::equal(0.1, 1140.0).unwrap(), NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap()),
+        (
+            "dashpot",
+            Pair::equal(0.1, 1140.0).unwrap(),
+            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
+        ),
         (
             "hertz",
             Pair::equal(0.1, rubber.density).unwrap(),
@@ -26,11 +30,25 @@ fn models() -> [(&'static str, Pair, NormalLaw); 2] {
 }
 
 fn run(pair: &Pair, law: &NormalLaw, e: f64, tol: f64) -> Outcome {
-    solve(pair, law, None, 10.0, e, &SolverOptions::new(tol, 1_000_000).unwrap()).unwrap()
+    solve(
+        pair,
+        law,
+        None,
+        10.0,
+        e,
+        &SolverOptions::new(tol, 1_000_000).unwrap(),
+    )
+    .unwrap()
 }
 
 fn error(a: &Outcome, b: &Outcome) -> f64 {
-    let rel = |x: f64, y: f64| if y == 0.0 { x.abs() } else { ((x - y) / y).abs() };
+    let rel = |x: f64, y: f64| {
+        if y == 0.0 {
+            x.abs()
+        } else {
+            ((x - y) / y).abs()
+        }
+    };
     [
         rel(a.contact_time, b.contact_time),
         rel(a.rotation, b.rotation),
@@ -50,7 +68,12 @@ fn thread_cpu_seconds() -> f64 {
     let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
     let after = stat.rsplit(')').next().unwrap_or("");
     let fields: Vec<&str> = after.split_whitespace().collect();
-    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(0.0);
+    let ticks = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
     (ticks(11) + ticks(12)) / 100.0
 }
 
@@ -111,13 +134,19 @@ fn bench(c: &mut Criterion) {
     }
     for (name, pair, law) in models() {
         let mut group = c.benchmark_group(format!("collision/{name}"));
-        group.sample_size(30).measurement_time(std::time::Duration::from_millis(1500));
+        group
+            .sample_size(30)
+            .measurement_time(std::time::Duration::from_millis(1500));
         for e in [0.5, 0.99] {
             for tol in TOLERANCES {
                 let options = SolverOptions::new(tol, 1_000_000).unwrap();
-                group.bench_with_input(BenchmarkId::new(format!("e={e}"), format!("{tol:e}")), &tol, |b, _| {
-                    b.iter(|| solve(&pair, &law, None, 10.0, black_box(e), &options).unwrap())
-                });
+                group.bench_with_input(
+                    BenchmarkId::new(format!("e={e}"), format!("{tol:e}")),
+                    &tol,
+                    |b, _| {
+                        b.iter(|| solve(&pair, &law, None, 10.0, black_box(e), &options).unwrap())
+                    },
+                );
             }
         }
         let grid: Vec<f64> = (0..200).map(|i| 0.999 * i as f64 / 199.0).collect();

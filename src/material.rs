@@ -21,24 +21,58 @@ pub struct Material {
 
 /// The seed's Table I, in the order of the paper.
 pub const PRESETS: [Material; 6] = [
-    Material { name: "iron", young: 200e9, density: 7870.0, poisson: 0.291 },
-    Material { name: "copper", young: 110e9, density: 8930.0, poisson: 0.343 },
-    Material { name: "magnesium", young: 44e9, density: 1740.0, poisson: 0.35 },
-    Material { name: "nylon", young: 1e9, density: 1020.0, poisson: 0.4 },
-    Material { name: "hard-silicon-rubber", young: 0.1e9, density: 2000.0, poisson: 0.5 },
-    Material { name: "soft-silicon-rubber", young: 0.01e9, density: 2000.0, poisson: 0.5 },
+    Material {
+        name: "iron",
+        young: 200e9,
+        density: 7870.0,
+        poisson: 0.291,
+    },
+    Material {
+        name: "copper",
+        young: 110e9,
+        density: 8930.0,
+        poisson: 0.343,
+    },
+    Material {
+        name: "magnesium",
+        young: 44e9,
+        density: 1740.0,
+        poisson: 0.35,
+    },
+    Material {
+        name: "nylon",
+        young: 1e9,
+        density: 1020.0,
+        poisson: 0.4,
+    },
+    Material {
+        name: "hard-silicon-rubber",
+        young: 0.1e9,
+        density: 2000.0,
+        poisson: 0.5,
+    },
+    Material {
+        name: "soft-silicon-rubber",
+        young: 0.01e9,
+        density: 2000.0,
+        poisson: 0.5,
+    },
 ];
 
 impl Material {
     /// Look up a preset of Table I by its name (`iron`, `copper`, `magnesium`,
     /// `nylon`, `hard-silicon-rubber`, `soft-silicon-rubber`).
     pub fn preset(name: &str) -> Result<Material> {
-        PRESETS.iter().copied().find(|m| m.name == name).ok_or_else(|| {
-            let names: Vec<&str> = PRESETS.iter().map(|m| m.name).collect();
-            Error::input(format!(
-                "unknown material '{name}' (allowed: {})",
-                names.join(", ")
-            ))
-        })
+        PRESETS
+            .iter()
+            .copied()
+            .find(|m| m.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = PRESETS.iter().map(|m| m.name).collect();
+                Error::input(format!(
+                    "unknown material '{name}' (allowed: {})",
+                    names.join(", ")
+                ))
+            })
     }
 }

@@ -7,7 +7,10 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas")).args(args).output().expect("run edgas")
+    Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args(args)
+        .output()
+        .expect("run edgas")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -16,7 +19,16 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-const DASHPOT: [&str; 8] = ["--model", "linear-dashpot", "--stiffness", "1.5e5", "--radius", "0.1", "--density", "1140"];
+const DASHPOT: [&str; 8] = [
+    "--model",
+    "linear-dashpot",
+    "--stiffness",
+    "1.5e5",
+    "--radius",
+    "0.1",
+    "--density",
+    "1140",
+];
 
 /// Run `collide` and `sweep` with `extra` replacing/adding flags; both must
 /// fail with status 2, a single stderr line containing `needle`, and the
@@ -40,31 +52,67 @@ fn rejects(base: &[&str], extra: &[&str], needle: &str) {
     } else if let Some(i) = extra.iter().position(|a| *a == "--eccentricity") {
         let mut v = extra.to_vec();
         v[i] = "--eccentricities";
-        v[i + 1] = if v[i + 1].starts_with('-') { "-0.1:0.5:3" } else { "0:1:3" };
+        v[i + 1] = if v[i + 1].starts_with('-') {
+            "-0.1:0.5:3"
+        } else {
+            "0:1:3"
+        };
         v
     } else {
         extra.to_vec()
     };
     sweep.extend_from_slice(&extra_sweep);
-    let (csv_s, svg_s) = (csv.to_str().unwrap().to_string(), svg.to_str().unwrap().to_string());
+    let (csv_s, svg_s) = (
+        csv.to_str().unwrap().to_string(),
+        svg.to_str().unwrap().to_string(),
+    );
     sweep.extend_from_slice(&["-o", &csv_s, "--plot", &svg_s]);
     for args in [collide, sweep] {
         let out = edgas(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(needle), "{args:?}: '{stderr}' lacks '{needle}'");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: not one line: {stderr}");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: '{stderr}' lacks '{needle}'"
+        );
+        assert_eq!(
+            stderr.trim_end().lines().count(),
+            1,
+            "{args:?}: not one line: {stderr}"
+        );
         assert!(stderr.starts_with("edgas: "), "{stderr}");
         assert!(out.stdout.is_empty());
     }
     assert!(!csv.exists() && !svg.exists(), "an output file was created");
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "stray files in {dir:?}");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "stray files in {dir:?}"
+    );
 }
 
 #[test]
 fn bad_numbers_are_rejected_with_the_flag_and_range() {
-    let hertz = ["--model", "viscoelastic", "--material", "iron", "--radius", "0.1"];
-    rejects(&["--model", "linear-dashpot", "--radius", "0.1", "--density", "1140"], &["--stiffness", "-1"], "--stiffness = -1");
+    let hertz = [
+        "--model",
+        "viscoelastic",
+        "--material",
+        "iron",
+        "--radius",
+        "0.1",
+    ];
+    rejects(
+        &[
+            "--model",
+            "linear-dashpot",
+            "--radius",
+            "0.1",
+            "--density",
+            "1140",
+        ],
+        &["--stiffness", "-1"],
+        "--stiffness = -1",
+    );
     rejects(&DASHPOT, &["--damping", "-5"], "--damping = -5");
     rejects(&DASHPOT, &["--damping", "nan"], "--damping = NaN");
     rejects(&hertz, &["--poisson", "0.6"], "--poisson = 0.6");
@@ -72,7 +120,18 @@ fn bad_numbers_are_rejected_with_the_flag_and_range() {
     rejects(&hertz, &["--young", "0"], "--young = 0");
     rejects(&hertz, &["--dissipation", "-1e-4"], "--dissipation");
     rejects(&hertz, &["--density2", "inf"], "--density2 = inf");
-    rejects(&["--model", "linear-dashpot", "--stiffness", "1.5e5", "--density", "1140"], &["--radius", "0"], "--radius = 0");
+    rejects(
+        &[
+            "--model",
+            "linear-dashpot",
+            "--stiffness",
+            "1.5e5",
+            "--density",
+            "1140",
+        ],
+        &["--radius", "0"],
+        "--radius = 0",
+    );
     rejects(&DASHPOT, &["--radius2", "-0.1"], "--radius2 = -0.1");
     rejects(&DASHPOT, &["--speed", "0"], "--speed");
     rejects(&DASHPOT, &["--speed", "-3"], "--speed");
@@ -81,19 +140,95 @@ fn bad_numbers_are_rejected_with_the_flag_and_range() {
     rejects(&DASHPOT, &["--eccentricity", "-0.1"], "--eccentricit");
     rejects(&DASHPOT, &["--tolerance", "0"], "--tolerance = 0");
     rejects(&DASHPOT, &["--tolerance", "0.5"], "--tolerance = 0.5");
-    rejects(&DASHPOT, &["--friction-stiffness", "-1", "--friction-coefficient", "0.3"], "--friction-stiffness = -1");
-    rejects(&DASHPOT, &["--friction-stiffness", "1e5", "--friction-coefficient", "-0.3"], "--friction-coefficient = -0.3");
+    rejects(
+        &DASHPOT,
+        &[
+            "--friction-stiffness",
+            "-1",
+            "--friction-coefficient",
+            "0.3",
+        ],
+        "--friction-stiffness = -1",
+    );
+    rejects(
+        &DASHPOT,
+        &[
+            "--friction-stiffness",
+            "1e5",
+            "--friction-coefficient",
+            "-0.3",
+        ],
+        "--friction-coefficient = -0.3",
+    );
 }
 
 #[test]
 fn unknown_material_and_missing_parameters_are_rejected() {
-    rejects(&["--model", "viscoelastic", "--radius", "0.1"], &["--material", "unobtainium"], "unknown material 'unobtainium'");
-    rejects(&["--model", "linear-dashpot", "--radius", "0.1", "--density", "1140"], &[], "missing --stiffness");
-    rejects(&["--model", "linear-dashpot", "--stiffness", "1e5", "--density", "1140"], &[], "missing --radius");
-    rejects(&["--model", "linear-dashpot", "--stiffness", "1e5", "--radius", "0.1"], &[], "missing --density");
-    rejects(&["--stiffness", "1e5", "--radius", "0.1", "--density", "1"], &[], "missing --model");
-    rejects(&["--model", "viscoelastic", "--radius", "0.1", "--density", "1000", "--poisson", "0.3"], &[], "missing --young");
-    rejects(&DASHPOT, &["--friction-stiffness", "1e5"], "missing --friction-coefficient");
+    rejects(
+        &["--model", "viscoelastic", "--radius", "0.1"],
+        &["--material", "unobtainium"],
+        "unknown material 'unobtainium'",
+    );
+    rejects(
+        &[
+            "--model",
+            "linear-dashpot",
+            "--radius",
+            "0.1",
+            "--density",
+            "1140",
+        ],
+        &[],
+        "missing --stiffness",
+    );
+    rejects(
+        &[
+            "--model",
+            "linear-dashpot",
+            "--stiffness",
+            "1e5",
+            "--density",
+            "1140",
+        ],
+        &[],
+        "missing --radius",
+    );
+    rejects(
+        &[
+            "--model",
+            "linear-dashpot",
+            "--stiffness",
+            "1e5",
+            "--radius",
+            "0.1",
+        ],
+        &[],
+        "missing --density",
+    );
+    rejects(
+        &["--stiffness", "1e5", "--radius", "0.1", "--density", "1"],
+        &[],
+        "missing --model",
+    );
+    rejects(
+        &[
+            "--model",
+            "viscoelastic",
+            "--radius",
+            "0.1",
+            "--density",
+            "1000",
+            "--poisson",
+            "0.3",
+        ],
+        &[],
+        "missing --young",
+    );
+    rejects(
+        &DASHPOT,
+        &["--friction-stiffness", "1e5"],
+        "missing --friction-coefficient",
+    );
     rejects(&DASHPOT, &["--young", "1e9"], "--young does not apply");
 }
 
@@ -112,7 +247,14 @@ fn missing_speed_bad_grids_and_missing_folders_are_rejected() {
         assert_eq!(out.status.code(), Some(2), "{speeds}");
         assert!(String::from_utf8_lossy(&out.stderr).contains("--speeds"));
     }
-    let out = edgas(&[&["sweep"], &DASHPOT[..], &["-o", "/nonexistent-edgas-folder/x.csv"]].concat());
+    let out = edgas(
+        &[
+            &["sweep"],
+            &DASHPOT[..],
+            &["-o", "/nonexistent-edgas-folder/x.csv"],
+        ]
+        .concat(),
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("does not exist"));
 }
@@ -120,22 +262,72 @@ fn missing_speed_bad_grids_and_missing_folders_are_rejected() {
 #[test]
 fn a_collision_that_does_not_end_stops_with_bounded_work() {
     // Five steps cannot finish any contact: the solver must stop and say why.
-    let out = edgas(&[&["collide"], &DASHPOT[..], &["--speed", "10", "--max-steps", "5"]].concat());
+    let out = edgas(
+        &[
+            &["collide"],
+            &DASHPOT[..],
+            &["--speed", "10", "--max-steps", "5"],
+        ]
+        .concat(),
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("did not end within --max-steps 5"), "{stderr}");
+    assert!(
+        stderr.contains("did not end within --max-steps 5"),
+        "{stderr}"
+    );
     // A law so soft that the spheres would pass through each other.
-    let out = edgas(&["collide", "--model", "linear-dashpot", "--stiffness", "1", "--radius", "0.1", "--density", "1140", "--speed", "10"]);
+    let out = edgas(&[
+        "collide",
+        "--model",
+        "linear-dashpot",
+        "--stiffness",
+        "1",
+        "--radius",
+        "0.1",
+        "--density",
+        "1140",
+        "--speed",
+        "10",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("far too soft"));
 }
 
 #[test]
 fn collide_json_has_the_documented_keys() {
-    let out = edgas(&[&["collide"], &DASHPOT[..], &["--damping", "1000", "--speed", "10", "--eccentricity", "0.9", "--json"]].concat());
+    let out = edgas(
+        &[
+            &["collide"],
+            &DASHPOT[..],
+            &[
+                "--damping",
+                "1000",
+                "--speed",
+                "10",
+                "--eccentricity",
+                "0.9",
+                "--json",
+            ],
+        ]
+        .concat(),
+    );
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["contact_time", "rotation", "eps_n", "eps_n_hs", "separation", "energy_ratio", "release_rotation", "release_time", "steps", "rhs_evaluations", "out_normal", "out_tangential"] {
+    for key in [
+        "contact_time",
+        "rotation",
+        "eps_n",
+        "eps_n_hs",
+        "separation",
+        "energy_ratio",
+        "release_rotation",
+        "release_time",
+        "steps",
+        "rhs_evaluations",
+        "out_normal",
+        "out_tangential",
+    ] {
         assert!(v[key].is_number(), "missing {key}");
     }
     // Damped: the contact ends compressed, and the free flight adds time and turn.
@@ -151,8 +343,27 @@ fn sweep_zero_crossing_equals_the_quadrature_root_for_fig4() {
     // from the orbit quadrature, found by bisection here.
     let dir = scratch("fig4");
     let csv = dir.join("fig4.csv");
-    let out = edgas(&[&["sweep"], &DASHPOT[..], &["--eccentricities", "0:0.999:50", "--speeds", "10", "-o", csv.to_str().unwrap(), "--json"]].concat());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = edgas(
+        &[
+            &["sweep"],
+            &DASHPOT[..],
+            &[
+                "--eccentricities",
+                "0:0.999:50",
+                "--speeds",
+                "10",
+                "-o",
+                csv.to_str().unwrap(),
+                "--json",
+            ],
+        ]
+        .concat(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["rows"], 50);
     let reported = v["zero_crossings"][0]["eccentricity"].as_f64().unwrap();
@@ -165,7 +376,10 @@ fn sweep_zero_crossing_equals_the_quadrature_root_for_fig4() {
         if f(mid) > 0.0 { hi = mid } else { lo = mid }
     }
     let root = 0.5 * (lo + hi);
-    assert!((reported - root).abs() < 1e-8, "sweep {reported} vs quadrature {root}");
+    assert!(
+        (reported - root).abs() < 1e-8,
+        "sweep {reported} vs quadrature {root}"
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 51);
     assert!(text.starts_with("eccentricity,speed,contact_time,rotation,eps_n,eps_n_hs"));

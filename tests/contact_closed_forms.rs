@@ -32,8 +32,18 @@ fn dashpot_central_matches_schwager_poschel_2007_in_all_regimes() {
         let law = NormalLaw::linear_dashpot(k, gamma).unwrap();
         let out = solve(&pair, &law, None, 10.0, 0.0, &SolverOptions::default()).unwrap();
         let exact = dashpot_central(pair.m_eff, k, gamma);
-        assert!(rel(out.contact_time, exact.contact_time) < 1e-9, "γ={gamma}: τ {} vs {}", out.contact_time, exact.contact_time);
-        assert!(rel(out.eps_n, exact.restitution) < 1e-9, "γ={gamma}: ε {} vs {}", out.eps_n, exact.restitution);
+        assert!(
+            rel(out.contact_time, exact.contact_time) < 1e-9,
+            "γ={gamma}: τ {} vs {}",
+            out.contact_time,
+            exact.contact_time
+        );
+        assert!(
+            rel(out.eps_n, exact.restitution) < 1e-9,
+            "γ={gamma}: ε {} vs {}",
+            out.eps_n,
+            exact.restitution
+        );
         // Central: ε_n^HS = ε_n, no rotation.
         assert!(rel(out.eps_n_hs, exact.restitution) < 1e-9);
         assert_eq!(out.rotation, 0.0);
@@ -67,7 +77,11 @@ fn elastic_hertz_contact_time_has_the_gamma_function_constant() {
         for v in [0.1, 10.0, 30.0] {
             let out = solve(&pair, &law, None, v, 0.0, &SolverOptions::default()).unwrap();
             let exact = hertz_elastic_time(pair.m_eff, rho, v);
-            assert!(rel(out.contact_time, exact) < 1e-9, "{name} v={v}: {} vs {exact}", out.contact_time);
+            assert!(
+                rel(out.contact_time, exact) < 1e-9,
+                "{name} v={v}: {} vs {exact}",
+                out.contact_time
+            );
             assert!((out.eps_n - 1.0).abs() < 1e-9);
         }
     }
@@ -95,7 +109,11 @@ fn viscoelastic_restitution_follows_the_series_through_vstar4() {
         let (series, vstar) = viscoelastic_restitution_series(pair.m_eff, rho, a, v);
         assert!((vstar - target).abs() < 1e-12);
         let bound = 2.0 * vstar.powi(5);
-        assert!((out.eps_n - series).abs() <= bound, "v*={vstar}: ε={} series={series} bound={bound}", out.eps_n);
+        assert!(
+            (out.eps_n - series).abs() <= bound,
+            "v*={vstar}: ε={} series={series} bound={bound}",
+            out.eps_n
+        );
         // A damped Hertz collision ends compressed (r′ < l), Eq. 8.
         assert!(out.separation < 1.0);
     }

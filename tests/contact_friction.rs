@@ -24,11 +24,26 @@ fn total_angular_momentum_is_conserved_with_the_contact_point_arm() {
     // both caps, both laws, damped, unequal spheres.
     let rubber = Material::preset("soft-silicon-rubber").unwrap();
     let laws = [
-        (Pair::equal(0.1, 1140.0).unwrap(), NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap()),
-        (Pair::equal(0.1, 1140.0).unwrap(), NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap()),
-        (Pair::new(0.1, 0.03, 1140.0, 3000.0).unwrap(), NormalLaw::linear_dashpot(5e4, 100.0).unwrap()),
-        (Pair::equal(0.1, rubber.density).unwrap(), NormalLaw::viscoelastic(rubber.young, rubber.poisson, 1e-4).unwrap()),
-        (Pair::equal(0.1, rubber.density).unwrap(), NormalLaw::viscoelastic(rubber.young, rubber.poisson, 0.0).unwrap()),
+        (
+            Pair::equal(0.1, 1140.0).unwrap(),
+            NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap(),
+        ),
+        (
+            Pair::equal(0.1, 1140.0).unwrap(),
+            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
+        ),
+        (
+            Pair::new(0.1, 0.03, 1140.0, 3000.0).unwrap(),
+            NormalLaw::linear_dashpot(5e4, 100.0).unwrap(),
+        ),
+        (
+            Pair::equal(0.1, rubber.density).unwrap(),
+            NormalLaw::viscoelastic(rubber.young, rubber.poisson, 1e-4).unwrap(),
+        ),
+        (
+            Pair::equal(0.1, rubber.density).unwrap(),
+            NormalLaw::viscoelastic(rubber.young, rubber.poisson, 0.0).unwrap(),
+        ),
     ];
     let mut switched = 0;
     for (pair, law) in laws {
@@ -36,9 +51,20 @@ fn total_angular_momentum_is_conserved_with_the_contact_point_arm() {
             for mu in [0.05, 0.3, 1e8] {
                 let friction = Friction::new(1e5, mu, cap).unwrap();
                 for e in [0.2, 0.6, 0.9, 0.99] {
-                    let out = solve(&pair, &law, Some(&friction), 10.0, e, &SolverOptions::default()).unwrap();
+                    let out = solve(
+                        &pair,
+                        &law,
+                        Some(&friction),
+                        10.0,
+                        e,
+                        &SolverOptions::default(),
+                    )
+                    .unwrap();
                     let ratio = angular_momentum_ratio(&pair, &out, 10.0, e);
-                    assert!((ratio - 1.0).abs() < 1e-10, "{law:?} {cap:?} μ={mu} e={e}: L ratio {ratio}");
+                    assert!(
+                        (ratio - 1.0).abs() < 1e-10,
+                        "{law:?} {cap:?} μ={mu} e={e}: L ratio {ratio}"
+                    );
                     // Spins are generated in the sense of the orbit (ê_L).
                     assert!(out.spin1 > 0.0 && out.spin2 > 0.0);
                     switched += (out.friction_switches > 0) as u32;
@@ -46,7 +72,10 @@ fn total_angular_momentum_is_conserved_with_the_contact_point_arm() {
             }
         }
     }
-    assert!(switched > 20, "too few cases with a stick/slip switch: {switched}");
+    assert!(
+        switched > 20,
+        "too few cases with a stick/slip switch: {switched}"
+    );
 }
 
 #[test]
@@ -60,7 +89,15 @@ fn sticking_friction_slows_the_rotation_as_eq_30_predicts() {
     let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
     let friction = Friction::new(1.5e7, 1e8, FrictionCap::Coulomb).unwrap();
     let smooth = solve(&pair, &law, None, 0.1, 0.5, &SolverOptions::default()).unwrap();
-    let rough = solve(&pair, &law, Some(&friction), 0.1, 0.5, &SolverOptions::default()).unwrap();
+    let rough = solve(
+        &pair,
+        &law,
+        Some(&friction),
+        0.1,
+        0.5,
+        &SolverOptions::default(),
+    )
+    .unwrap();
     let ratio = rough.rotation / smooth.rotation;
     assert!((ratio - 10.0 / 14.0).abs() < 0.02, "φ′ ratio {ratio}");
     // Sticking throughout except the very end, where the Coulomb cap μ F_n
@@ -79,8 +116,17 @@ fn energy_left_in_the_spring_is_reported_and_lost() {
     let v = 10.0;
     for (cap, expect_spring) in [(FrictionCap::Paper, true), (FrictionCap::Coulomb, false)] {
         let friction = Friction::new(1e5, if expect_spring { 1e8 } else { 0.3 }, cap).unwrap();
-        let out = solve(&pair, &law, Some(&friction), v, 0.7, &SolverOptions::default()).unwrap();
-        let rot = 0.5 * (pair.inertia1 * out.spin1.powi(2) + pair.inertia2 * out.spin2.powi(2)) / (0.5 * pair.m_eff * v * v);
+        let out = solve(
+            &pair,
+            &law,
+            Some(&friction),
+            v,
+            0.7,
+            &SolverOptions::default(),
+        )
+        .unwrap();
+        let rot = 0.5 * (pair.inertia1 * out.spin1.powi(2) + pair.inertia2 * out.spin2.powi(2))
+            / (0.5 * pair.m_eff * v * v);
         if expect_spring {
             assert!(out.spring_energy_fraction > 1e-4);
             // No sliding, elastic law: nothing else dissipates.

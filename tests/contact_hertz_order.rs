@@ -49,7 +49,10 @@ fn fixed_step(dy: &Dynamics, end: f64, steps: usize) -> f64 {
 
 /// Observed orders log2(E(h)/E(h/2)) with E(h) = |y_h − y_{h/2}|.
 fn orders(dy: &Dynamics, end: f64) -> Vec<f64> {
-    let values: Vec<f64> = [8, 16, 32, 64, 128].iter().map(|&n| fixed_step(dy, end, n)).collect();
+    let values: Vec<f64> = [8, 16, 32, 64, 128]
+        .iter()
+        .map(|&n| fixed_step(dy, end, n))
+        .collect();
     let diffs: Vec<f64> = values.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
     diffs.windows(2).map(|d| (d[0] / d[1]).log2()).collect()
 }
@@ -67,7 +70,10 @@ fn sundman_variables_keep_order_five_and_time_does_not() {
         let last_s = *sundman.last().unwrap();
         let last_t = *time.last().unwrap();
         assert!(last_s > 4.5, "A={a}: Sundman orders {sundman:?}");
-        assert!(last_t < 3.0, "A={a}: time-variable orders {time:?} (expected the order loss)");
+        assert!(
+            last_t < 3.0,
+            "A={a}: time-variable orders {time:?} (expected the order loss)"
+        );
     }
 }
 
@@ -77,11 +83,28 @@ fn adaptive_hertz_error_follows_the_tolerance_with_fifth_order_work() {
     let (pair, rho) = rubber();
     let mat = Material::preset("soft-silicon-rubber").unwrap();
     let law = NormalLaw::viscoelastic(mat.young, mat.poisson, 0.0).unwrap();
-    let (tau, phi) = elastic_orbit(ElasticLaw::Hertz { rho_el: rho }, pair.m_eff, pair.l, 10.0, 0.5, 96);
+    let (tau, phi) = elastic_orbit(
+        ElasticLaw::Hertz { rho_el: rho },
+        pair.m_eff,
+        pair.l,
+        10.0,
+        0.5,
+        96,
+    );
     let mut work = Vec::new();
     for tol in [1e-6, 1e-8, 1e-10, 1e-12] {
-        let out = solve(&pair, &law, None, 10.0, 0.5, &SolverOptions::new(tol, 1_000_000).unwrap()).unwrap();
-        let err = ((out.contact_time - tau) / tau).abs().max(((out.rotation - phi) / phi).abs());
+        let out = solve(
+            &pair,
+            &law,
+            None,
+            10.0,
+            0.5,
+            &SolverOptions::new(tol, 1_000_000).unwrap(),
+        )
+        .unwrap();
+        let err = ((out.contact_time - tau) / tau)
+            .abs()
+            .max(((out.rotation - phi) / phi).abs());
         assert!(err < tol, "tol {tol}: error {err}");
         eprintln!("tol {tol:e}: error {err:.2e}, {} steps", out.steps);
         work.push(out.steps as f64);

@@ -6,7 +6,9 @@
 //! step. It shares only the force laws with the solver, not its
 //! variables, integrator, error control, event location or initial-mode rule.
 
-use edgas::contact::{Friction, FrictionCap, NormalLaw, Pair, SolverOptions, hertz_constant, solve};
+use edgas::contact::{
+    Friction, FrictionCap, NormalLaw, Pair, SolverOptions, hertz_constant, solve,
+};
 use edgas::material::Material;
 use std::f64::consts::PI;
 
@@ -64,11 +66,24 @@ impl Reference {
         };
         let vtan = s[2] * t[0] + s[3] * t[1];
         let vt = vtan - (self.r1 - xi / 2.0) * s[4] - (self.r2 - xi / 2.0) * s[5];
-        (Local { xi, xi_dot, fn_, vt, vtan, r }, n, t)
+        (
+            Local {
+                xi,
+                xi_dot,
+                fn_,
+                vt,
+                vtan,
+                r,
+            },
+            n,
+            t,
+        )
     }
 
     fn ft(&self, s: &State, loc: &Local, mode: Mode) -> f64 {
-        let Some((kt, mu, _)) = self.friction else { return 0.0 };
+        let Some((kt, mu, _)) = self.friction else {
+            return 0.0;
+        };
         match mode {
             Mode::Stick | Mode::Spring => -kt * s[6],
             Mode::Slip(d) => -d * mu * loc.fn_,
@@ -87,7 +102,11 @@ impl Reference {
         d[3] = (loc.fn_ * n[1] + ft * t[1]) / self.m;
         d[4] = -(self.r1 - loc.xi / 2.0) * ft / self.i1;
         d[5] = -(self.r2 - loc.xi / 2.0) * ft / self.i2;
-        d[6] = if matches!(mode, Mode::Slip(_)) { 0.0 } else { loc.vt };
+        d[6] = if matches!(mode, Mode::Slip(_)) {
+            0.0
+        } else {
+            loc.vt
+        };
         d
     }
 
@@ -120,7 +139,8 @@ impl Reference {
             Law::Dashpot { k, g } => k * loc.xi_dot + g * xi_ddot,
             Law::Hertz { rho, a } => {
                 let q = loc.xi.sqrt();
-                rho * (1.5 * q * loc.xi_dot + a * (loc.xi_dot * loc.xi_dot / (2.0 * q) + q * xi_ddot))
+                rho * (1.5 * q * loc.xi_dot
+                    + a * (loc.xi_dot * loc.xi_dot / (2.0 * q) + q * xi_ddot))
             }
         }
     }
@@ -128,7 +148,11 @@ impl Reference {
     /// [end, switch] event functions, each firing on > 0 → ≤ 0.
     fn events(&self, s: &State, mode: Mode) -> [f64; 2] {
         let (loc, _, _) = self.local(s);
-        let end = if loc.xi_dot < 0.0 { loc.fn_ } else { f64::INFINITY };
+        let end = if loc.xi_dot < 0.0 {
+            loc.fn_
+        } else {
+            f64::INFINITY
+        };
         let switch = match (mode, self.friction) {
             (Mode::Smooth, _) | (_, None) => f64::INFINITY,
             (Mode::Stick, Some((kt, mu, _))) => mu * loc.fn_ - kt * s[6].abs(),
@@ -170,7 +194,11 @@ impl Reference {
         let mut switches = 0;
         let mut g0 = self.events(&s, mode);
         loop {
-            let h = if hertz { (0.002 * t).clamp(h0, h_max) } else { h_max };
+            let h = if hertz {
+                (0.002 * t).clamp(h0, h_max)
+            } else {
+                h_max
+            };
             let s1 = self.rk4(&s, h, mode);
             let g1 = self.events(&s1, mode);
             let fired: Vec<usize> = (0..2).filter(|&i| g0[i] > 0.0 && g1[i] <= 0.0).collect();
@@ -187,7 +215,11 @@ impl Reference {
                 let (mut lo, mut hi) = (0.0, 1.0);
                 for _ in 0..60 {
                     let mid = 0.5 * (lo + hi);
-                    if self.events(&self.rk4(&s, mid * h, mode), mode)[i] > 0.0 { lo = mid } else { hi = mid }
+                    if self.events(&self.rk4(&s, mid * h, mode), mode)[i] > 0.0 {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
                 }
                 if hi < best.0 {
                     best = (hi, i);
@@ -199,7 +231,9 @@ impl Reference {
                 return (t, s, switches);
             }
             switches += 1;
-            let Some((kt, mu, _)) = self.friction else { unreachable!() };
+            let Some((kt, mu, _)) = self.friction else {
+                unreachable!()
+            };
             let (loc, _, _) = self.local(&s);
             mode = match mode {
                 Mode::Stick => Mode::Slip(s[6].signum()),
@@ -228,10 +262,18 @@ struct Case {
 fn reference_of(case: &Case) -> Reference {
     let p = case.pair;
     let law = match case.law {
-        NormalLaw::LinearDashpot { stiffness, damping } => Law::Dashpot { k: stiffness, g: damping },
-        NormalLaw::Viscoelastic { young, poisson, dissipation } => {
-            Law::Hertz { rho: hertz_constant(young, poisson, p.r_eff), a: 1.5 * dissipation }
-        }
+        NormalLaw::LinearDashpot { stiffness, damping } => Law::Dashpot {
+            k: stiffness,
+            g: damping,
+        },
+        NormalLaw::Viscoelastic {
+            young,
+            poisson,
+            dissipation,
+        } => Law::Hertz {
+            rho: hertz_constant(young, poisson, p.r_eff),
+            a: 1.5 * dissipation,
+        },
     };
     Reference {
         m: p.m_eff,
@@ -241,7 +283,9 @@ fn reference_of(case: &Case) -> Reference {
         i1: p.inertia1,
         i2: p.inertia2,
         law,
-        friction: case.friction.map(|f| (f.stiffness, f.coefficient, f.cap == FrictionCap::Paper)),
+        friction: case
+            .friction
+            .map(|f| (f.stiffness, f.coefficient, f.cap == FrictionCap::Paper)),
     }
 }
 
@@ -261,7 +305,15 @@ fn tau_estimate(case: &Case) -> f64 {
 
 /// Compare solver and reference; returns the number of friction switches.
 fn compare(case: &Case) -> u64 {
-    let out = solve(&case.pair, &case.law, case.friction.as_ref(), case.v, case.e, &SolverOptions::default()).unwrap();
+    let out = solve(
+        &case.pair,
+        &case.law,
+        case.friction.as_ref(),
+        case.v,
+        case.e,
+        &SolverOptions::default(),
+    )
+    .unwrap();
     let rf = reference_of(case);
     let (tau, s, switches) = rf.run(case.v, case.e, tau_estimate(case));
     let (v, e, l) = (case.v, case.e, case.pair.l);
@@ -274,14 +326,22 @@ fn compare(case: &Case) -> u64 {
     let xi = -(2.0 * l * s[0] + s[0] * s[0] + s[1] * s[1]) / (l + r);
     let (gg, rg) = (s[2] * s[2] + s[3] * s[3], x * s[2] + s[1] * s[3]);
     let gap = xi * (l + r);
-    let flight = if gap > 0.0 { gap / (rg + (rg * rg + gg * gap).sqrt()) } else { 0.0 };
+    let flight = if gap > 0.0 {
+        gap / (rg + (rg * rg + gg * gap).sqrt())
+    } else {
+        0.0
+    };
     let release = (s[1] + s[3] * flight).atan2(x + s[2] * flight);
     let label = &case.label;
     let close = |name: &str, a: f64, b: f64, scale: f64| {
         // The solver's claim at its default tolerance: 1e-10 relative on every
         // outcome (the reference itself agrees with its own 4× refinement to
         // ~1e-12, so the bound tests the solver).
-        assert!((a - b).abs() <= 1e-10 * scale, "{label}: {name} solver {a} vs reference {b} (diff {:.2e})", (a - b).abs() / scale);
+        assert!(
+            (a - b).abs() <= 1e-10 * scale,
+            "{label}: {name} solver {a} vs reference {b} (diff {:.2e})",
+            (a - b).abs() / scale
+        );
     };
     close("τ", out.contact_time, tau, tau);
     close("φ′", out.rotation, phi, phi.abs().max(1e-300));
@@ -292,7 +352,12 @@ fn compare(case: &Case) -> u64 {
     close("g′·n0", out.out_normal, s[2] / v, 1.0);
     close("g′·t0", out.out_tangential, s[3] / v, 1.0);
     close("τ*", out.release_time, tau + flight, tau + flight);
-    close("φ*", out.release_rotation, release, release.abs().max(1e-300));
+    close(
+        "φ*",
+        out.release_rotation,
+        release,
+        release.abs().max(1e-300),
+    );
     if case.friction.is_some() {
         close("ω1", out.spin1, s[4], v / case.pair.radius1);
         close("ω2", out.spin2, s[5], v / case.pair.radius2);
@@ -302,7 +367,10 @@ fn compare(case: &Case) -> u64 {
 }
 
 fn fig4(damping: f64) -> (Pair, NormalLaw) {
-    (Pair::equal(0.1, 1140.0).unwrap(), NormalLaw::linear_dashpot(1.5e5, damping).unwrap())
+    (
+        Pair::equal(0.1, 1140.0).unwrap(),
+        NormalLaw::linear_dashpot(1.5e5, damping).unwrap(),
+    )
 }
 
 #[test]
@@ -318,7 +386,14 @@ fn damped_dashpot_matches_cartesian_reference() {
     ] {
         for e in es {
             let (pair, law) = fig4(gamma);
-            compare(&Case { label: format!("dashpot γ={gamma:.0} e={e}"), pair, law, friction: None, v: 10.0, e });
+            compare(&Case {
+                label: format!("dashpot γ={gamma:.0} e={e}"),
+                pair,
+                law,
+                friction: None,
+                v: 10.0,
+                e,
+            });
         }
     }
 }
@@ -327,14 +402,25 @@ fn damped_dashpot_matches_cartesian_reference() {
 fn damped_hertz_matches_cartesian_reference_for_rubber_and_iron() {
     // Soft silicon rubber with A = 1e-4 s (Fig. 8); iron with A = 2e-7 s.
     for (name, a, es) in [
-        ("soft-silicon-rubber", 1e-4, vec![0.0, 0.3, 0.9, 0.999, 0.99999]),
+        (
+            "soft-silicon-rubber",
+            1e-4,
+            vec![0.0, 0.3, 0.9, 0.999, 0.99999],
+        ),
         ("iron", 2e-7, vec![0.5, 0.99]),
     ] {
         let mat = Material::preset(name).unwrap();
         for e in es {
             let pair = Pair::equal(0.1, mat.density).unwrap();
             let law = NormalLaw::viscoelastic(mat.young, mat.poisson, a).unwrap();
-            compare(&Case { label: format!("{name} e={e}"), pair, law, friction: None, v: 10.0, e });
+            compare(&Case {
+                label: format!("{name} e={e}"),
+                pair,
+                law,
+                friction: None,
+                v: 10.0,
+                e,
+            });
         }
     }
 }
@@ -343,10 +429,24 @@ fn damped_hertz_matches_cartesian_reference_for_rubber_and_iron() {
 fn unequal_damped_spheres_match_cartesian_reference() {
     let pair = Pair::new(0.3, 0.01, 2000.0, 8000.0).unwrap();
     let law = NormalLaw::linear_dashpot(2e4, 5.0).unwrap();
-    compare(&Case { label: "unequal dashpot".into(), pair, law, friction: None, v: 5.0, e: 0.7 });
+    compare(&Case {
+        label: "unequal dashpot".into(),
+        pair,
+        law,
+        friction: None,
+        v: 5.0,
+        e: 0.7,
+    });
     let mat = Material::preset("nylon").unwrap();
     let law = NormalLaw::viscoelastic(mat.young, mat.poisson, 1e-5).unwrap();
-    compare(&Case { label: "unequal hertz".into(), pair, law, friction: None, v: 5.0, e: 0.7 });
+    compare(&Case {
+        label: "unequal hertz".into(),
+        pair,
+        law,
+        friction: None,
+        v: 5.0,
+        e: 0.7,
+    });
 }
 
 #[test]
@@ -362,15 +462,40 @@ fn friction_with_stick_and_slip_matches_cartesian_reference() {
     let cases = [
         ("dashpot coulomb μ=0.3 e=0.5", pair, law, coulomb(0.3), 0.5),
         ("dashpot coulomb μ=0.3 e=0.9", pair, law, coulomb(0.3), 0.9),
-        ("damped dashpot coulomb μ=0.1 e=0.7", pair, damped, coulomb(0.1), 0.7),
+        (
+            "damped dashpot coulomb μ=0.1 e=0.7",
+            pair,
+            damped,
+            coulomb(0.1),
+            0.7,
+        ),
         ("hertz coulomb μ=0.5 e=0.7", rpair, hertz, coulomb(0.5), 0.7),
-        ("elastic hertz coulomb μ=0.5 e=0.5 (starts sliding)", rpair, hertz_elastic, coulomb(0.5), 0.5),
-        ("dashpot paper μ=1e8 e=0.8 (Fig. 10)", pair, law, paper(1e8), 0.8),
+        (
+            "elastic hertz coulomb μ=0.5 e=0.5 (starts sliding)",
+            rpair,
+            hertz_elastic,
+            coulomb(0.5),
+            0.5,
+        ),
+        (
+            "dashpot paper μ=1e8 e=0.8 (Fig. 10)",
+            pair,
+            law,
+            paper(1e8),
+            0.8,
+        ),
         ("dashpot paper μ=0.3 e=0.6", pair, law, paper(0.3), 0.6),
     ];
     let mut slid = 0;
     for (label, pair, law, friction, e) in cases {
-        let switches = compare(&Case { label: label.into(), pair, law, friction, v: 10.0, e });
+        let switches = compare(&Case {
+            label: label.into(),
+            pair,
+            law,
+            friction,
+            v: 10.0,
+            e,
+        });
         if switches > 0 {
             slid += 1;
         }

@@ -76,7 +76,14 @@ pub fn collide(args: CollideArgs) -> Result<()> {
         .ok_or_else(|| Error::input("missing --speed (allowed: finite, > 0 m/s)"))?;
     check_speed(speed)?;
     check_eccentricity(args.eccentricity)?;
-    let out = solve(&model.pair, &model.law, model.friction.as_ref(), speed, args.eccentricity, &options)?;
+    let out = solve(
+        &model.pair,
+        &model.law,
+        model.friction.as_ref(),
+        speed,
+        args.eccentricity,
+        &options,
+    )?;
     if args.json {
         let record = CollisionRecord {
             model: model_name(&model),
@@ -85,10 +92,15 @@ pub fn collide(args: CollideArgs) -> Result<()> {
             eccentricity: args.eccentricity,
             outcome: out,
         };
-        let text = serde_json::to_string(&record).map_err(|e| Error::internal(format!("JSON: {e}")))?;
+        let text =
+            serde_json::to_string(&record).map_err(|e| Error::internal(format!("JSON: {e}")))?;
         println!("{text}");
     } else {
-        println!("collision ({}, v = {speed} m/s, e = {})", model_name(&model), args.eccentricity);
+        println!(
+            "collision ({}, v = {speed} m/s, e = {})",
+            model_name(&model),
+            args.eccentricity
+        );
         println!("  contact time τ        {:.10e} s", out.contact_time);
         println!("  rotation φ′           {:.10e} rad", out.rotation);
         println!("  ε_n (Eq. 2)           {:.10}", out.eps_n);
@@ -98,11 +110,20 @@ pub fn collide(args: CollideArgs) -> Result<()> {
         println!("  release rotation φ*   {:.10e} rad", out.release_rotation);
         println!("  release time τ*       {:.10e} s", out.release_time);
         if let Some(f) = model.friction {
-            println!("  spins ω·ê_L           {:.6e}, {:.6e} rad/s ({:?} cap)", out.spin1, out.spin2, f.cap);
-            println!("  lost in the spring    {:.6e} of the energy", out.spring_energy_fraction);
+            println!(
+                "  spins ω·ê_L           {:.6e}, {:.6e} rad/s ({:?} cap)",
+                out.spin1, out.spin2, f.cap
+            );
+            println!(
+                "  lost in the spring    {:.6e} of the energy",
+                out.spring_energy_fraction
+            );
             println!("  friction switches     {}", out.friction_switches);
         }
-        println!("  work                  {} steps, {} rhs evaluations", out.steps, out.rhs_evaluations);
+        println!(
+            "  work                  {} steps, {} rhs evaluations",
+            out.steps, out.rhs_evaluations
+        );
     }
     Ok(())
 }
@@ -111,7 +132,9 @@ fn check_speed(speed: f64) -> Result<()> {
     if speed.is_finite() && speed > 0.0 {
         Ok(())
     } else {
-        Err(Error::input(format!("--speed {speed} is out of range (allowed: finite, > 0 m/s)")))
+        Err(Error::input(format!(
+            "--speed {speed} is out of range (allowed: finite, > 0 m/s)"
+        )))
     }
 }
 
@@ -119,7 +142,9 @@ fn check_eccentricity(e: f64) -> Result<()> {
     if e.is_finite() && (0.0..1.0).contains(&e) {
         Ok(())
     } else {
-        Err(Error::input(format!("--eccentricity {e} is out of range (allowed: 0 <= e < 1)")))
+        Err(Error::input(format!(
+            "--eccentricity {e} is out of range (allowed: 0 <= e < 1)"
+        )))
     }
 }
 
@@ -127,7 +152,7 @@ fn check_eccentricity(e: f64) -> Result<()> {
 fn parse_grid(spec: &str) -> Result<Vec<f64>> {
     let bad = || {
         Error::input(format!(
-            "--eccentricities '{spec}' is malformed (allowed: start:end:count with 0 <= start < end < 1, count >= 2)"
+            "--eccentricities '{spec}' is malformed (allowed: start:end:count with 0 <= start < end < 1, 2 <= count <= 1000000)"
         ))
     };
     let parts: Vec<&str> = spec.split(':').collect();
@@ -137,10 +162,18 @@ fn parse_grid(spec: &str) -> Result<Vec<f64>> {
     let start: f64 = parts[0].trim().parse().map_err(|_| bad())?;
     let end: f64 = parts[1].trim().parse().map_err(|_| bad())?;
     let count: usize = parts[2].trim().parse().map_err(|_| bad())?;
-    if !(start.is_finite() && end.is_finite() && 0.0 <= start && start < end && end < 1.0 && count >= 2 && count <= 1_000_000) {
+    if !(start.is_finite()
+        && end.is_finite()
+        && 0.0 <= start
+        && start < end
+        && end < 1.0
+        && (2..=1_000_000).contains(&count))
+    {
         return Err(bad());
     }
-    Ok((0..count).map(|i| start + (end - start) * i as f64 / (count - 1) as f64).collect())
+    Ok((0..count)
+        .map(|i| start + (end - start) * i as f64 / (count - 1) as f64)
+        .collect())
 }
 
 fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
@@ -150,7 +183,9 @@ fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
             Error::input(format!("--speeds '{spec}': '{part}' is not a number (allowed: comma-separated speeds > 0 m/s)"))
         })?;
         if !(v.is_finite() && v > 0.0) {
-            return Err(Error::input(format!("--speeds: {v} is out of range (allowed: finite, > 0 m/s)")));
+            return Err(Error::input(format!(
+                "--speeds: {v} is out of range (allowed: finite, > 0 m/s)"
+            )));
         }
         speeds.push(v);
     }
@@ -171,14 +206,20 @@ fn check_output_path(flag: &str, path: &Path) -> Result<()> {
         )));
     }
     if path.is_dir() {
-        return Err(Error::input(format!("{flag} {}: is a folder, not a file", path.display())));
+        return Err(Error::input(format!(
+            "{flag} {}: is a folder, not a file",
+            path.display()
+        )));
     }
     Ok(())
 }
 
 /// Write `bytes` to `path` atomically (temp file in the same folder, rename).
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = std::fs::File::create(&tmp)
         .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
@@ -201,9 +242,23 @@ struct Crossing {
     eq20_estimate: Option<f64>,
 }
 
-fn refine_crossing(model: &Model, options: &SolverOptions, speed: f64, lo: f64, hi: f64) -> Result<f64> {
+fn refine_crossing(
+    model: &Model,
+    options: &SolverOptions,
+    speed: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<f64> {
     let f = |e: f64| -> Result<f64> {
-        Ok(solve(&model.pair, &model.law, model.friction.as_ref(), speed, e, options)?.eps_n_hs)
+        Ok(solve(
+            &model.pair,
+            &model.law,
+            model.friction.as_ref(),
+            speed,
+            e,
+            options,
+        )?
+        .eps_n_hs)
     };
     let (mut a, mut fa, mut b, mut fb) = (lo, f(lo)?, hi, f(hi)?);
     let mut side = 0;
@@ -262,21 +317,44 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         check_output_path("--plot", p)?;
     }
-    let jobs: Vec<(f64, f64)> = speeds.iter().flat_map(|&v| grid.iter().map(move |&e| (v, e))).collect();
+    let jobs: Vec<(f64, f64)> = speeds
+        .iter()
+        .flat_map(|&v| grid.iter().map(move |&e| (v, e)))
+        .collect();
     let started = std::time::Instant::now();
     let outcomes: Vec<Outcome> = jobs
         .par_iter()
-        .map(|&(v, e)| solve(&model.pair, &model.law, model.friction.as_ref(), v, e, &options))
+        .map(|&(v, e)| {
+            solve(
+                &model.pair,
+                &model.law,
+                model.friction.as_ref(),
+                v,
+                e,
+                &options,
+            )
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut crossings = Vec::new();
     for (s, &speed) in speeds.iter().enumerate() {
         let rows = &outcomes[s * grid.len()..(s + 1) * grid.len()];
-        let bracket = (1..grid.len()).find(|&i| rows[i - 1].eps_n_hs > 0.0 && rows[i].eps_n_hs <= 0.0);
+        let bracket =
+            (1..grid.len()).find(|&i| rows[i - 1].eps_n_hs > 0.0 && rows[i].eps_n_hs <= 0.0);
         let eccentricity = match bracket {
-            Some(i) => Some(refine_crossing(&model, &options, speed, grid[i - 1], grid[i])?),
+            Some(i) => Some(refine_crossing(
+                &model,
+                &options,
+                speed,
+                grid[i - 1],
+                grid[i],
+            )?),
             None => None,
         };
-        crossings.push(Crossing { speed, eccentricity, eq20_estimate: eq20_estimate(&model, speed) });
+        crossings.push(Crossing {
+            speed,
+            eccentricity,
+            eq20_estimate: eq20_estimate(&model, speed),
+        });
     }
     let solve_seconds = started.elapsed().as_secs_f64();
 
@@ -284,7 +362,13 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         write_atomically(path, csv(&jobs, &outcomes).as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        let svg = super::contact_plot::plot(&speeds, &grid, &outcomes, &crossings_for_plot(&crossings), model_name(&model))?;
+        let svg = super::contact_plot::plot(
+            &speeds,
+            &grid,
+            &outcomes,
+            &crossings_for_plot(&crossings),
+            model_name(&model),
+        )?;
         write_atomically(path, svg.as_bytes())?;
     }
     let summary = serde_json::json!({
@@ -300,7 +384,11 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     if args.json {
         println!("{summary}");
     } else {
-        println!("sweep: {} collisions on {} threads in {solve_seconds:.3} s", outcomes.len(), rayon::current_num_threads());
+        println!(
+            "sweep: {} collisions on {} threads in {solve_seconds:.3} s",
+            outcomes.len(),
+            rayon::current_num_threads()
+        );
         for c in &crossings {
             let fmt = |x: Option<f64>| x.map_or("none".to_string(), |e| format!("{e:.10}"));
             println!(
@@ -315,7 +403,9 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
 }
 
 fn crossings_for_plot(c: &[Crossing]) -> Vec<(f64, Option<f64>, Option<f64>)> {
-    c.iter().map(|c| (c.speed, c.eccentricity, c.eq20_estimate)).collect()
+    c.iter()
+        .map(|c| (c.speed, c.eccentricity, c.eq20_estimate))
+        .collect()
 }
 
 /// CSV with one row per collision; columns named like the JSON keys.

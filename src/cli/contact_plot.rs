@@ -27,7 +27,8 @@ pub fn plot(
         let root = SVGBackend::with_string(&mut svg, (800, 560)).into_drawing_area();
         draw(&root, speeds, grid, outcomes, crossings, model)
             .map_err(|e| Error::internal(format!("plot: {e}")))?;
-        root.present().map_err(|e| Error::internal(format!("plot: {e}")))?;
+        root.present()
+            .map_err(|e| Error::internal(format!("plot: {e}")))?;
     }
     Ok(svg)
 }
@@ -43,9 +44,16 @@ fn draw(
     model: &str,
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
     root.fill(&WHITE)?;
-    let lo = outcomes.iter().map(|o| o.eps_n_hs.min(o.eps_n)).fold(0.0_f64, f64::min).max(-1.1);
+    let lo = outcomes
+        .iter()
+        .map(|o| o.eps_n_hs.min(o.eps_n))
+        .fold(0.0_f64, f64::min)
+        .max(-1.1);
     let mut chart = ChartBuilder::on(root)
-        .caption(format!("coefficients of normal restitution ({model})"), ("sans-serif", 20))
+        .caption(
+            format!("coefficients of normal restitution ({model})"),
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -65,7 +73,9 @@ fn draw(
                 color.stroke_width(2),
             ))?
             .label(format!("v = {speed} m/s"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
         chart.draw_series(LineSeries::new(
             grid.iter().zip(rows).map(|(&e, o)| (e, o.eps_n)),
             color.stroke_width(1),

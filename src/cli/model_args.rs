@@ -96,7 +96,9 @@ pub struct Model {
 }
 
 fn missing(flag: &str, range: &str, model: &str) -> Error {
-    Error::input(format!("missing {flag} (required for --model {model}; allowed: {range})"))
+    Error::input(format!(
+        "missing {flag} (required for --model {model}; allowed: {range})"
+    ))
 }
 
 fn not_for(flag: &str, model: &str) -> Error {
@@ -118,7 +120,9 @@ impl ModelArgs {
             Error::input("missing --model (allowed: linear-dashpot, viscoelastic)")
         })?;
         let material = match &self.material {
-            Some(name) => Some(Material::preset(name).map_err(|e| Error::input(format!("--material: {e}")))?),
+            Some(name) => {
+                Some(Material::preset(name).map_err(|e| Error::input(format!("--material: {e}")))?)
+            }
             None => None,
         };
         let flag = |e: Error| Error::input(format!("--{e}"));
@@ -134,12 +138,17 @@ impl ModelArgs {
                         return Err(not_for(flag, name));
                     }
                 }
-                let k = self.stiffness.ok_or_else(|| missing("--stiffness", "finite, > 0 N/m", name))?;
+                let k = self
+                    .stiffness
+                    .ok_or_else(|| missing("--stiffness", "finite, > 0 N/m", name))?;
                 NormalLaw::linear_dashpot(k, self.damping.unwrap_or(0.0)).map_err(flag)?
             }
             ModelName::Viscoelastic => {
                 let name = "viscoelastic";
-                for (set, flag) in [(self.stiffness.is_some(), "--stiffness"), (self.damping.is_some(), "--damping")] {
+                for (set, flag) in [
+                    (self.stiffness.is_some(), "--stiffness"),
+                    (self.damping.is_some(), "--damping"),
+                ] {
                     if set {
                         return Err(not_for(flag, name));
                     }
@@ -151,19 +160,30 @@ impl ModelArgs {
                 let poisson = self
                     .poisson
                     .or(material.map(|m| m.poisson))
-                    .ok_or_else(|| missing("--poisson (or --material)", "-1 < poisson <= 0.5", name))?;
-                NormalLaw::viscoelastic(young, poisson, self.dissipation.unwrap_or(0.0)).map_err(flag)?
+                    .ok_or_else(|| {
+                        missing("--poisson (or --material)", "-1 < poisson <= 0.5", name)
+                    })?;
+                NormalLaw::viscoelastic(young, poisson, self.dissipation.unwrap_or(0.0))
+                    .map_err(flag)?
             }
         };
         let model_name = match model {
             ModelName::LinearDashpot => "linear-dashpot",
             ModelName::Viscoelastic => "viscoelastic",
         };
-        let radius = self.radius.ok_or_else(|| missing("--radius", "finite, > 0 m", model_name))?;
+        let radius = self
+            .radius
+            .ok_or_else(|| missing("--radius", "finite, > 0 m", model_name))?;
         let density = self
             .density
             .or(material.map(|m| m.density))
-            .ok_or_else(|| missing("--density (or --material)", "finite, > 0 kg/m^3", model_name))?;
+            .ok_or_else(|| {
+                missing(
+                    "--density (or --material)",
+                    "finite, > 0 kg/m^3",
+                    model_name,
+                )
+            })?;
         let pair = Pair::new(
             radius,
             self.radius2.unwrap_or(radius),
@@ -191,6 +211,11 @@ impl ModelArgs {
                 ));
             }
         };
-        Ok(Model { pair, law, friction, model })
+        Ok(Model {
+            pair,
+            law,
+            friction,
+            model,
+        })
     }
 }

@@ -1,5 +1,5 @@
 //! Event functions and their location on a step: a sign change of g from
-//! > 0 to ≤ 0 is bracketed on the step, refined on the dense output by the
+//! positive to ≤ 0 is bracketed on the step, refined on the dense output by the
 //! Illinois method, then polished by re-stepping from the step start with
 //! the exact 5th-order formula (Newton on the step fraction).
 
@@ -87,8 +87,8 @@ where
         let g = values(dy, &state)[which];
         let d = 1e-7;
         let (lo, hi) = ((theta - d).max(0.0), (theta + d).min(1.0));
-        let slope = (values(dy, &step.dense(hi))[which] - values(dy, &step.dense(lo))[which])
-            / (hi - lo);
+        let slope =
+            (values(dy, &step.dense(hi))[which] - values(dy, &step.dense(lo))[which]) / (hi - lo);
         if !(slope.is_finite() && slope != 0.0) {
             break;
         }
@@ -104,7 +104,11 @@ where
         evaluations += 6;
         state = exact.y1;
     }
-    Some(Located { which, state, rhs_evaluations: evaluations })
+    Some(Located {
+        which,
+        state,
+        rhs_evaluations: evaluations,
+    })
 }
 
 /// Root of `f` on [0, 1] with f(0) = `f0` > 0 ≥ `f1` = f(1): Illinois

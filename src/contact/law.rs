@@ -11,7 +11,11 @@ pub enum NormalLaw {
     /// Eq. 24–25: F_n = ρ_el ξ^{3/2} − (3/2) A ρ_el √ξ ṙ with
     /// ρ_el = 2 Y √R_eff /(3(1 − ν²)); `young` Y (Pa), `poisson` ν,
     /// `dissipation` A (s).
-    Viscoelastic { young: f64, poisson: f64, dissipation: f64 },
+    Viscoelastic {
+        young: f64,
+        poisson: f64,
+        dissipation: f64,
+    },
 }
 
 impl NormalLaw {
@@ -31,7 +35,11 @@ impl NormalLaw {
             )));
         }
         non_negative("dissipation", dissipation, "s")?;
-        Ok(NormalLaw::Viscoelastic { young, poisson, dissipation })
+        Ok(NormalLaw::Viscoelastic {
+            young,
+            poisson,
+            dissipation,
+        })
     }
 
     /// Re-check a law built by hand (the enum fields are public).
@@ -40,9 +48,11 @@ impl NormalLaw {
             NormalLaw::LinearDashpot { stiffness, damping } => {
                 NormalLaw::linear_dashpot(stiffness, damping).map(|_| ())
             }
-            NormalLaw::Viscoelastic { young, poisson, dissipation } => {
-                NormalLaw::viscoelastic(young, poisson, dissipation).map(|_| ())
-            }
+            NormalLaw::Viscoelastic {
+                young,
+                poisson,
+                dissipation,
+            } => NormalLaw::viscoelastic(young, poisson, dissipation).map(|_| ()),
         }
     }
 
@@ -86,7 +96,11 @@ impl Friction {
     pub fn new(stiffness: f64, coefficient: f64, cap: FrictionCap) -> Result<Friction> {
         positive("friction-stiffness", stiffness, "N/m")?;
         non_negative("friction-coefficient", coefficient, "")?;
-        Ok(Friction { stiffness, coefficient, cap })
+        Ok(Friction {
+            stiffness,
+            coefficient,
+            cap,
+        })
     }
 }
 
@@ -101,14 +115,20 @@ pub struct SolverOptions {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { tolerance: 1e-10, max_steps: 200_000 }
+        SolverOptions {
+            tolerance: 1e-10,
+            max_steps: 200_000,
+        }
     }
 }
 
 impl SolverOptions {
     /// Options with the given tolerance, checked to lie in [1e-14, 1e-3].
     pub fn new(tolerance: f64, max_steps: u64) -> Result<SolverOptions> {
-        let options = SolverOptions { tolerance, max_steps };
+        let options = SolverOptions {
+            tolerance,
+            max_steps,
+        };
         options.validate()?;
         Ok(options)
     }
@@ -122,7 +142,9 @@ impl SolverOptions {
             )));
         }
         if self.max_steps == 0 {
-            return Err(Error::input("max-steps = 0 is out of range (allowed: >= 1)"));
+            return Err(Error::input(
+                "max-steps = 0 is out of range (allowed: >= 1)",
+            ));
         }
         Ok(())
     }

@@ -62,7 +62,12 @@ pub struct Step<const N: usize> {
 /// Take one Dormand–Prince step of size `h` from `y0`, where `k1 = f(y0)`.
 /// Costs six evaluations of the right-hand side.
 #[inline]
-pub fn step<const N: usize, S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N], h: f64) -> Step<N> {
+pub fn step<const N: usize, S: System<N>>(
+    sys: &S,
+    y0: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+) -> Step<N> {
     let mut k = [[0.0; N]; 7];
     k[0] = *k1;
     let mut y = [0.0; N];
@@ -89,17 +94,27 @@ pub fn step<const N: usize, S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N],
     sys.rhs(&y, &mut k[5]);
     let mut y1 = [0.0; N];
     for i in 0..N {
-        y1[i] = y0[i]
-            + h * (B1 * k[0][i] + B3 * k[2][i] + B4 * k[3][i] + B5 * k[4][i] + B6 * k[5][i]);
+        y1[i] =
+            y0[i] + h * (B1 * k[0][i] + B3 * k[2][i] + B4 * k[3][i] + B5 * k[4][i] + B6 * k[5][i]);
     }
     sys.rhs(&y1, &mut k[6]);
     let mut err = [0.0; N];
     for i in 0..N {
         err[i] = h
-            * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i]
+            * (E1 * k[0][i]
+                + E3 * k[2][i]
+                + E4 * k[3][i]
+                + E5 * k[4][i]
+                + E6 * k[5][i]
                 + E7 * k[6][i]);
     }
-    Step { h, y0: *y0, y1, k, err }
+    Step {
+        h,
+        y0: *y0,
+        y1,
+        k,
+        err,
+    }
 }
 
 /// The stage nodes c2..c5 (used by tests of the tableau).
@@ -116,7 +131,11 @@ impl<const N: usize> Step<N> {
             let bspl = self.h * k[0][i] - ydiff;
             let r4 = ydiff - self.h * k[6][i] - bspl;
             let r5 = self.h
-                * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i]
+                * (D1 * k[0][i]
+                    + D3 * k[2][i]
+                    + D4 * k[3][i]
+                    + D5 * k[4][i]
+                    + D6 * k[5][i]
                     + D7 * k[6][i]);
             out[i] = self.y0[i] + theta * (ydiff + t1 * (bspl + theta * (r4 + t1 * r5)));
         }

@@ -6,9 +6,9 @@ use super::dynamics::{
     TangentialKernel, XI, XI_DOT, ZETA,
 };
 use super::events::{self, END, END_DAMPED, SWITCH};
-use super::law::{hertz_constant, Friction, FrictionCap, NormalLaw, SolverOptions};
-use super::outcome::{free_flight, EndState, Outcome};
-use super::pair::{positive, Pair};
+use super::law::{Friction, FrictionCap, NormalLaw, SolverOptions, hertz_constant};
+use super::outcome::{EndState, Outcome, free_flight};
+use super::pair::{Pair, positive};
 use super::rk::{self, System};
 use crate::theory::collision::hertz_time_constant;
 use crate::{Error, Result};
@@ -54,16 +54,26 @@ pub fn solve(
 
     let (kernel, formulation, central_time) = match *law {
         NormalLaw::LinearDashpot { stiffness, damping } => (
-            Kernel::Dashpot { k: stiffness, gamma: damping },
+            Kernel::Dashpot {
+                k: stiffness,
+                gamma: damping,
+            },
             Formulation::Time,
             // Elastic τ (Eq. 22), or the damping time 2 m_eff/γ if shorter
             // (over-damped contacts end within a few of those).
             (PI * (m / stiffness).sqrt()).min(2.0 * m / damping),
         ),
-        NormalLaw::Viscoelastic { young, poisson, dissipation } => {
+        NormalLaw::Viscoelastic {
+            young,
+            poisson,
+            dissipation,
+        } => {
             let rho = hertz_constant(young, poisson, pair.r_eff);
             (
-                Kernel::Hertz { rho, a: 1.5 * dissipation },
+                Kernel::Hertz {
+                    rho,
+                    a: 1.5 * dissipation,
+                },
                 Formulation::Sundman,
                 hertz_time_constant() * (m / rho).powf(0.4) * w.powf(-0.2),
             )
@@ -183,7 +193,11 @@ where
         let norm = error_norm(&step.err, &step.y0, &step.y1, &scale, run.tolerance);
         if !norm.is_finite() || norm > 1.0 {
             rejected += 1;
-            let factor = if norm.is_finite() { (0.9 * step_factor(norm)).clamp(0.1, 0.9) } else { 0.1 };
+            let factor = if norm.is_finite() {
+                (0.9 * step_factor(norm)).clamp(0.1, 0.9)
+            } else {
+                0.1
+            };
             h *= factor;
             if h < h_min {
                 return Err(Error::internal(format!(
@@ -298,7 +312,11 @@ fn initial_mode(t: Option<&TangentialKernel>, kernel: Kernel, w: f64, vt0: f64) 
         // F_n ≈ ρ a w^{3/2} t^{1/2} outgrows k_t v_t t; elastic F_n ∝ t^{3/2} does not.
         Kernel::Hertz { a, .. } => a > 0.0,
     };
-    if sticks { Mode::Stick } else { Mode::Slip(vt0.signum()) }
+    if sticks {
+        Mode::Stick
+    } else {
+        Mode::Slip(vt0.signum())
+    }
 }
 
 /// Switch the friction branch at a located switch event.

@@ -71,7 +71,10 @@ pub fn dashpot_central(m_eff: f64, stiffness: f64, damping: f64) -> CentralDashp
         let big = (-diff).sqrt();
         ((beta + big) / (beta - big)).ln() / big
     };
-    CentralDashpot { contact_time, restitution: (-beta * contact_time).exp() }
+    CentralDashpot {
+        contact_time,
+        restitution: (-beta * contact_time).exp(),
+    }
 }
 
 /// Elastic central dashpot contact time τ = π √(m_eff/k) (Eq. 22).
@@ -87,7 +90,12 @@ pub fn hertz_elastic_time(m_eff: f64, rho_el: f64, speed: f64) -> f64 {
 /// Viscoelastic restitution series (Schwager & Pöschel 2008) through v*⁴:
 /// ε = 1 − C1 v*² + C2 v*⁴, v* = β^{1/2} v^{1/10}, β = (3/2) A (ρ_el/m_eff)^{2/5}.
 /// Returns (ε, v*).
-pub fn viscoelastic_restitution_series(m_eff: f64, rho_el: f64, dissipation: f64, speed: f64) -> (f64, f64) {
+pub fn viscoelastic_restitution_series(
+    m_eff: f64,
+    rho_el: f64,
+    dissipation: f64,
+    speed: f64,
+) -> (f64, f64) {
     const C1: f64 = 1.153_448_9;
     const C2: f64 = 0.798_266_6;
     let beta = 1.5 * dissipation * (rho_el / m_eff).powf(0.4);
@@ -154,7 +162,14 @@ pub enum ElasticLaw {
 /// turning point is removed by r = r_min + (l − r_min) sin²θ after factoring
 /// ṙ² = (r − r_min) Q(r) exactly; the integrand is then smooth in θ and
 /// `nodes`-point Gauss–Legendre converges exponentially. Returns (τ, φ′).
-pub fn elastic_orbit(law: ElasticLaw, m_eff: f64, l: f64, speed: f64, e: f64, nodes: usize) -> (f64, f64) {
+pub fn elastic_orbit(
+    law: ElasticLaw,
+    m_eff: f64,
+    l: f64,
+    speed: f64,
+    e: f64,
+    nodes: usize,
+) -> (f64, f64) {
     let v = speed;
     let b2 = (v * e * l).powi(2);
     let potential = |xi: f64| match law {
