@@ -31,6 +31,7 @@ fn dynamics(formulation: Formulation, a: f64) -> Dynamics {
         l_per_mass: 0.0,
         tangential: None,
         mode: Mode::Smooth,
+        xi_switch: 0.0,
     }
 }
 

@@ -9,7 +9,10 @@
 //!   σ ∝ u and t ∝ u²; the half-integer powers of t in the Hertz solution
 //!   (ξ^{1/2} damping, ξ^{3/2} force) become integer powers of u and the
 //!   right-hand side is a polynomial in σ: the integrator keeps its order
-//!   (tested in `tests/contact_hertz_order.rs`).
+//!   (tested in `tests/contact_hertz_order.rs`). The solver uses these
+//!   variables only while ξ is small (near first contact, and near a release
+//!   at ξ → 0) and changes to the time formulation in between, where ξ is
+//!   smooth in t and fewer steps are needed (`Dynamics::xi_switch`).
 //!
 //! State layout: ξ or σ, ξ̇ (m/s), t (s), φ (rad), then, with friction only
 //! (`N = 8`), φ̇ (rad/s), ω1, ω2 (rad/s, along ê_L), ζ (m, Eq. 32). Smooth
@@ -85,6 +88,9 @@ pub struct Dynamics {
     pub l_per_mass: f64,
     pub tangential: Option<TangentialKernel>,
     pub mode: Mode,
+    /// Hertz law only: the overlap (m) above which the time formulation is
+    /// used and below which the Sundman one (0: Sundman throughout).
+    pub xi_switch: f64,
 }
 
 /// Quantities derived from one state.

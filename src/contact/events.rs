@@ -8,13 +8,16 @@ use super::law::FrictionCap;
 use super::rk::{self, Step};
 
 /// Number of event functions.
-pub const EVENTS: usize = 3;
+pub const EVENTS: usize = 4;
 /// End of contact, Eq. 8: F_n (dashpot) or σ (Hertz) crossing zero downward.
 pub const END: usize = 0;
 /// End of contact, Hertz with damping: σ² + a ξ̇ = F_n/(ρ_el σ) crossing zero.
 pub const END_DAMPED: usize = 1;
 /// Stick/slip (Coulomb) or spring/cap (paper) switch of Eq. 31.
 pub const SWITCH: usize = 2;
+/// Hertz law: the overlap crosses `xi_switch`, time to change formulation
+/// (Sundman near ξ = 0, time in between).
+pub const REPARAMETRIZE: usize = 3;
 
 /// The event functions at `y` in the current mode; disabled ones are +∞.
 /// Each fires when it crosses from > 0 to ≤ 0.
@@ -26,6 +29,13 @@ pub fn values<const N: usize>(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
             if a > 0.0 {
                 g[END_DAMPED] = y[XI] * y[XI] + a * y[XI_DOT];
             }
+            if dy.xi_switch > 0.0 && y[XI_DOT] > 0.0 {
+                g[REPARAMETRIZE] = dy.xi_switch - y[XI] * y[XI];
+            }
+        }
+        (Kernel::Hertz { .. }, Formulation::Time) => {
+            g[END] = dy.normal_force(y);
+            g[REPARAMETRIZE] = y[XI] - dy.xi_switch;
         }
         _ => g[END] = dy.normal_force(y),
     }

@@ -5,7 +5,7 @@ use super::dynamics::{
     Dynamics, Formulation, Kernel, Mode, N, PHI, PHI_DOT, SMOOTH, SPIN1, SPIN2, TIME,
     TangentialKernel, XI, XI_DOT, ZETA,
 };
-use super::events::{self, END, END_DAMPED, SWITCH};
+use super::events::{self, END, END_DAMPED, REPARAMETRIZE, SWITCH};
 use super::law::{Friction, FrictionCap, NormalLaw, SolverOptions, hertz_constant};
 use super::outcome::{EndState, Outcome, free_flight};
 use super::pair::{Pair, positive};
@@ -18,6 +18,12 @@ use std::f64::consts::PI;
 /// (relative to the component scales), so that the accumulated error of the
 /// outcomes stays below `tolerance` (checked in tests/contact_accuracy.rs).
 const LOCAL_SAFETY: f64 = 0.25;
+
+/// Hertz law: the Sundman variables are used while ξ < HYBRID_SWITCH ×
+/// (overlap scale), near first contact and near a release at ξ → 0, where
+/// √ξ is not smooth in t; in between, ξ is smooth in t and the time
+/// formulation takes fewer steps.
+const HYBRID_SWITCH: f64 = 0.05;
 
 /// Solve one collision of the pair `pair` under the normal law `law` and the
 /// optional friction law, at impact speed `speed` v (m/s, > 0) and
@@ -102,6 +108,10 @@ pub fn solve(
         l_per_mass: v * e * l,
         tangential,
         mode,
+        xi_switch: match kernel {
+            Kernel::Hertz { .. } => HYBRID_SWITCH * xi_scale,
+            Kernel::Dashpot { .. } => 0.0,
+        },
     };
 
     let mut y = [0.0; N];
@@ -122,6 +132,7 @@ pub fn solve(
     scale[SPIN2] = v / pair.radius2;
     scale[ZETA] = v * time_scale;
     let run = Run {
+        xi_scale,
         tolerance: options.tolerance * LOCAL_SAFETY,
         max_steps: options.max_steps,
         u_scale,
@@ -146,6 +157,7 @@ pub fn solve(
 
 /// Fixed data of one integration.
 struct Run {
+    xi_scale: f64,
     tolerance: f64,
     max_steps: u64,
     u_scale: f64,
@@ -159,7 +171,7 @@ struct Run {
 fn integrate<const M: usize>(
     dy: &mut Dynamics,
     mut y: [f64; M],
-    scale: [f64; M],
+    mut scale: [f64; M],
     run: &Run,
 ) -> Result<([f64; M], [u64; 4])>
 where
@@ -173,7 +185,7 @@ where
     let mut switches: u64 = 0;
     let mut g0 = events::values(dy, &y);
     let mut h = 0.02 * run.u_scale;
-    let h_min = 1e-13 * run.u_scale;
+    let mut h_min = 1e-13 * run.u_scale;
     let l = run.l;
 
     loop {
@@ -229,6 +241,36 @@ where
                     "contact solver: F_n = 0 while approaching at t = {:.6e} s",
                     y[TIME]
                 )));
+            }
+            if hit.which == REPARAMETRIZE {
+                // σ = √ξ ↔ ξ, and dt = σ du for the step size.
+                let sigma = match dy.formulation {
+                    Formulation::Sundman => {
+                        let sigma = y[XI];
+                        y[XI] = sigma * sigma;
+                        dy.formulation = Formulation::Time;
+                        scale[XI] = run.xi_scale;
+                        h *= sigma;
+                        h_min = 1e-13 * run.time_scale;
+                        sigma
+                    }
+                    Formulation::Time => {
+                        let sigma = y[XI].max(0.0).sqrt();
+                        y[XI] = sigma;
+                        dy.formulation = Formulation::Sundman;
+                        scale[XI] = run.xi_scale.sqrt();
+                        h /= sigma;
+                        h_min = 1e-13 * run.u_scale;
+                        sigma
+                    }
+                };
+                if !(sigma > 0.0 && h.is_finite()) {
+                    return Err(Error::internal("contact solver: bad change of formulation"));
+                }
+                dy.rhs(&y, &mut k1);
+                rhs_evaluations += 1;
+                g0 = events::values(dy, &y);
+                continue;
             }
             debug_assert_eq!(hit.which, SWITCH);
             switches += 1;
