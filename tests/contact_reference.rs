@@ -305,13 +305,19 @@ fn tau_estimate(case: &Case) -> f64 {
 
 /// Compare solver and reference; returns the number of friction switches.
 fn compare(case: &Case) -> u64 {
+    compare_at(case, 1e-10)
+}
+
+/// Compare at solver tolerance `tol`; every outcome must be within `tol`.
+fn compare_at(case: &Case, tol: f64) -> u64 {
+    let options = SolverOptions::new(tol, 1_000_000).unwrap();
     let out = solve(
         &case.pair,
         &case.law,
         case.friction.as_ref(),
         case.v,
         case.e,
-        &SolverOptions::default(),
+        &options,
     )
     .unwrap();
     let rf = reference_of(case);
@@ -334,12 +340,12 @@ fn compare(case: &Case) -> u64 {
     let release = (s[1] + s[3] * flight).atan2(x + s[2] * flight);
     let label = &case.label;
     let close = |name: &str, a: f64, b: f64, scale: f64| {
-        // The solver's claim at its default tolerance: 1e-10 relative on every
-        // outcome (the reference itself agrees with its own 4× refinement to
-        // ~1e-12, so the bound tests the solver).
+        // The solver's claim: `tol` relative on every outcome (1e-10 by
+        // default). Differences seen while writing this test were ≤ 1.3e-11
+        // at 1e-10, so the bound tests the solver, not the reference.
         assert!(
-            (a - b).abs() <= 1e-10 * scale,
-            "{label}: {name} solver {a} vs reference {b} (diff {:.2e})",
+            (a - b).abs() <= tol * scale,
+            "{label} tol {tol:e}: {name} solver {a} vs reference {b} (diff {:.2e})",
             (a - b).abs() / scale
         );
     };
@@ -502,4 +508,77 @@ fn friction_with_stick_and_slip_matches_cartesian_reference() {
     }
     // Most cases have both sticking and sliding phases.
     assert!(slid >= 4, "only {slid} cases switched");
+}
+
+#[test]
+fn loose_tolerances_keep_their_promise() {
+    // The error of every outcome stays below the tolerance asked for, also
+    // where few, long steps straddle several events (damped Hertz: change of
+    // variables and end of contact in one step).
+    let rubber = Material::preset("soft-silicon-rubber").unwrap();
+    let rpair = Pair::equal(0.1, rubber.density).unwrap();
+    let hertz = NormalLaw::viscoelastic(rubber.young, rubber.poisson, 1e-4).unwrap();
+    let (pair, dashpot) = fig4(1000.0);
+    for tol in [1e-4, 1e-6, 1e-8] {
+        for e in [0.0, 0.5, 0.9, 0.99, 0.999] {
+            compare_at(
+                &Case {
+                    label: format!("hertz e={e}"),
+                    pair: rpair,
+                    law: hertz,
+                    friction: None,
+                    v: 10.0,
+                    e,
+                },
+                tol,
+            );
+            compare_at(
+                &Case {
+                    label: format!("dashpot e={e}"),
+                    pair,
+                    law: dashpot,
+                    friction: None,
+                    v: 10.0,
+                    e,
+                },
+                tol,
+            );
+        }
+    }
+    // Friction: stick/slip and spring/cap switches located at loose tolerances.
+    let elastic = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    for tol in [1e-6, 1e-8] {
+        for (label, p, law, cap, mu, e) in [
+            (
+                "dashpot coulomb",
+                pair,
+                elastic,
+                FrictionCap::Coulomb,
+                0.3,
+                0.5,
+            ),
+            (
+                "hertz coulomb",
+                rpair,
+                hertz,
+                FrictionCap::Coulomb,
+                0.5,
+                0.7,
+            ),
+            ("dashpot paper", pair, elastic, FrictionCap::Paper, 0.3, 0.6),
+        ] {
+            let friction = Some(Friction::new(1e5, mu, cap).unwrap());
+            compare_at(
+                &Case {
+                    label: label.into(),
+                    pair: p,
+                    law,
+                    friction,
+                    v: 10.0,
+                    e,
+                },
+                tol,
+            );
+        }
+    }
 }

@@ -11,7 +11,7 @@ use super::rk::{self, Step};
 pub const EVENTS: usize = 4;
 /// End of contact, Eq. 8: F_n (dashpot) or σ (Hertz) crossing zero downward.
 pub const END: usize = 0;
-/// End of contact, Hertz with damping: σ² + a ξ̇ = F_n/(ρ_el σ) crossing zero.
+/// End of contact, Hertz with damping: F_n/(ρ_el σ) = σ² + a ξ̇ reaching zero.
 pub const END_DAMPED: usize = 1;
 /// Stick/slip (Coulomb) or spring/cap (paper) switch of Eq. 31.
 pub const SWITCH: usize = 2;
@@ -27,14 +27,22 @@ pub fn values<const N: usize>(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
         (Kernel::Hertz { a, .. }, Formulation::Sundman) => {
             g[END] = y[XI];
             if a > 0.0 {
-                g[END_DAMPED] = y[XI] * y[XI] + a * y[XI_DOT];
+                // σ² + a ξ̇ = 0 written as σ = √(−a ξ̇): unlike σ² + a ξ̇ it
+                // does not turn back up when a long step carries σ below 0,
+                // so its sign change cannot hide inside one step.
+                g[END_DAMPED] = y[XI] - (-a * y[XI_DOT]).max(0.0).sqrt();
             }
             if dy.xi_switch > 0.0 && y[XI_DOT] > 0.0 {
                 g[REPARAMETRIZE] = dy.xi_switch - y[XI] * y[XI];
             }
         }
-        (Kernel::Hertz { .. }, Formulation::Time) => {
-            g[END] = dy.normal_force(y);
+        (Kernel::Hertz { a, .. }, Formulation::Time) => {
+            // F_n = ρ √ξ (ξ + a ξ̇): the factors, not their product, which is
+            // clamped to 0 for ξ < 0 and would have a flat "root".
+            g[END] = y[XI];
+            if a > 0.0 {
+                g[END_DAMPED] = y[XI] + a * y[XI_DOT];
+            }
             g[REPARAMETRIZE] = y[XI] - dy.xi_switch;
         }
         _ => g[END] = dy.normal_force(y),
@@ -121,15 +129,24 @@ where
     })
 }
 
-/// Root of `f` on [0, 1] with f(0) = `f0` > 0 ≥ `f1` = f(1): Illinois
-/// (modified regula falsi), to a few ulps of θ.
+/// First root of `f` on [0, 1] with f(0) = `f0` > 0 ≥ `f1` = f(1): Illinois
+/// (modified regula falsi) safeguarded by bisection whenever the secant
+/// point leaves the bracket or the bracket shrinks too slowly, to a few ulps.
+/// The bracket keeps f(a) > 0 ≥ f(b), so a flat zero region (f ≡ 0 past the
+/// root) converges to its left end.
 fn illinois(f: impl Fn(f64) -> f64, f0: f64, f1: f64) -> f64 {
     let (mut a, mut fa, mut b, mut fb) = (0.0_f64, f0, 1.0_f64, f1);
     let mut side = 0;
-    for _ in 0..100 {
-        let c = (a * fb - b * fa) / (fb - fa);
-        if !c.is_finite() || (b - a).abs() < 4.0 * f64::EPSILON {
+    let mut width = b - a;
+    for _ in 0..200 {
+        if b - a <= 4.0 * f64::EPSILON {
             break;
+        }
+        let mut c = (a * fb - b * fa) / (fb - fa);
+        let lo = a + 0.01 * (b - a);
+        let hi = b - 0.01 * (b - a);
+        if !(c.is_finite() && c > lo && c < hi) {
+            c = 0.5 * (a + b);
         }
         let fc = f(c);
         if fc > 0.0 {
@@ -147,9 +164,19 @@ fn illinois(f: impl Fn(f64) -> f64, f0: f64, f1: f64) -> f64 {
             }
             side = -1;
         }
-        if fc == 0.0 {
-            return c;
+        // Bisect if two iterations did not halve the bracket.
+        if b - a > 0.5 * width {
+            let m = 0.5 * (a + b);
+            let fm = f(m);
+            if fm > 0.0 {
+                a = m;
+                fa = fm;
+            } else {
+                b = m;
+                fb = fm;
+            }
         }
+        width = b - a;
     }
     b
 }
