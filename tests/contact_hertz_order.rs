@@ -21,6 +21,7 @@ fn dynamics(formulation: Formulation, a: f64) -> Dynamics {
     let (pair, rho) = rubber();
     Dynamics {
         m_eff: pair.m_eff,
+        inv_m_eff: 1.0 / pair.m_eff,
         l: pair.l,
         radius1: pair.radius1,
         radius2: pair.radius2,

@@ -77,6 +77,8 @@ pub struct TangentialKernel {
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics {
     pub m_eff: f64,
+    /// 1/m_eff (1/kg), to multiply instead of divide in the right-hand side.
+    pub inv_m_eff: f64,
     pub l: f64,
     pub radius1: f64,
     pub radius2: f64,
@@ -163,7 +165,7 @@ impl Dynamics {
                 -s * t.mu * (self.m_eff * r * phi_dot * phi_dot + normal_force)
             }
         };
-        let xi_ddot = -(r * phi_dot * phi_dot + normal_force / self.m_eff);
+        let xi_ddot = -(r * phi_dot * phi_dot + normal_force * self.inv_m_eff);
         Local {
             xi,
             xi_dot,
@@ -221,7 +223,7 @@ impl Dynamics {
         let phi_dot = self.l_per_mass * inv_r2;
         *dy = [0.0; M];
         dy[XI] = first;
-        dy[XI_DOT] = -factor * (r * phi_dot * phi_dot + force / self.m_eff);
+        dy[XI_DOT] = -factor * (r * phi_dot * phi_dot + force * self.inv_m_eff);
         dy[TIME] = factor;
         dy[PHI] = factor * phi_dot;
     }

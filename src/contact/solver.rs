@@ -98,6 +98,7 @@ pub fn solve(
     let mode = initial_mode(tangential.as_ref(), kernel, w, e * v);
     let mut dy = Dynamics {
         m_eff: m,
+        inv_m_eff: 1.0 / m,
         l,
         radius1: pair.radius1,
         radius2: pair.radius2,
@@ -305,7 +306,7 @@ fn step_factor(norm: f64) -> f64 {
     let mut g = guess;
     for _ in 0..2 {
         let g5 = g * g * g * g * g;
-        g *= (6.0 - norm * g5) / 5.0;
+        g *= (6.0 - norm * g5) * 0.2;
     }
     g
 }
