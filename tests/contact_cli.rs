@@ -384,3 +384,56 @@ fn sweep_zero_crossing_equals_the_quadrature_root_for_fig4() {
     assert_eq!(text.lines().count(), 51);
     assert!(text.starts_with("eccentricity,speed,contact_time,rotation,eps_n,eps_n_hs"));
 }
+
+#[test]
+fn sweep_output_is_deterministic_and_written_whole() {
+    // Same input, same output bytes, whatever the thread scheduling; the
+    // CSV and SVG exist only after the run and no temporary file remains.
+    let dir = scratch("determinism");
+    let mut texts = Vec::new();
+    for (run, threads) in [(0, "1"), (1, "2")] {
+        let csv = dir.join(format!("run{run}.csv"));
+        let svg = dir.join(format!("run{run}.svg"));
+        let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args(
+                [
+                    &["sweep"],
+                    &DASHPOT[..],
+                    &[
+                        "--damping",
+                        "1000",
+                        "--friction-stiffness",
+                        "1e5",
+                        "--friction-coefficient",
+                        "0.3",
+                        "--eccentricities",
+                        "0:0.99:40",
+                        "--speeds",
+                        "3,10",
+                        "-o",
+                        csv.to_str().unwrap(),
+                        "--plot",
+                        svg.to_str().unwrap(),
+                    ],
+                ]
+                .concat(),
+            )
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+        texts.push(std::fs::read_to_string(&csv).unwrap());
+    }
+    assert_eq!(texts[0], texts[1]);
+    assert_eq!(texts[0].lines().count(), 81);
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
