@@ -336,6 +336,20 @@ fn collide_json_has_the_documented_keys() {
     assert!(v["release_rotation"].as_f64().unwrap() > v["rotation"].as_f64().unwrap());
 }
 
+/// The root of φ′(e) = arccos e (ε_n^HS = 0 by Eq. 16) for the elastic
+/// dashpot of the seed's Fig. 4, with φ′ from the orbit quadrature, by bisection.
+fn fig4_quadrature_root() -> f64 {
+    let m_eff = 0.5 * 1140.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.1_f64.powi(3);
+    let law = ElasticLaw::Linear { stiffness: 1.5e5 };
+    let f = |e: f64| elastic_orbit(law, m_eff, 0.2, 10.0, e, 96).1 - e.acos();
+    let (mut lo, mut hi) = (0.5, 0.999);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    0.5 * (lo + hi)
+}
+
 #[test]
 fn sweep_zero_crossing_equals_the_quadrature_root_for_fig4() {
     // Seed Fig. 4, elastic: k = 1.5e5 N/m, R = 0.1 m, ρ = 1140 kg/m³, v = 10 m/s.
@@ -367,15 +381,7 @@ fn sweep_zero_crossing_equals_the_quadrature_root_for_fig4() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["rows"], 50);
     let reported = v["zero_crossings"][0]["eccentricity"].as_f64().unwrap();
-    let m_eff = 0.5 * 1140.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.1_f64.powi(3);
-    let law = ElasticLaw::Linear { stiffness: 1.5e5 };
-    let f = |e: f64| elastic_orbit(law, m_eff, 0.2, 10.0, e, 96).1 - e.acos();
-    let (mut lo, mut hi) = (0.5, 0.999);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) > 0.0 { hi = mid } else { lo = mid }
-    }
-    let root = 0.5 * (lo + hi);
+    let root = fig4_quadrature_root();
     assert!(
         (reported - root).abs() < 1e-8,
         "sweep {reported} vs quadrature {root}"
@@ -436,4 +442,43 @@ fn sweep_output_is_deterministic_and_written_whole() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
+
+#[test]
+fn paper_figures_script_regenerates_every_figure() {
+    // tools/paper_figures.py drives the CLI for Figs. 3–10; it must run to the
+    // end (every sweep of every figure solves) and write its table. The
+    // script needs python3; without it this test has nothing to check.
+    if Command::new("python3").arg("--version").output().is_err() {
+        eprintln!("python3 not found: skipped");
+        return;
+    }
+    let dir = scratch("figures");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/paper_figures.py");
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(&dir)
+        .env("EDGAS", env!("CARGO_BIN_EXE_edgas"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for fig in [
+        "fig3", "fig4a", "fig4b", "fig4c", "fig5a", "fig5b", "fig6a", "fig6b", "fig6c", "fig7",
+        "fig8a", "fig8b", "fig8c", "fig9a", "fig9b", "fig9c", "fig10a", "fig10b",
+    ] {
+        assert!(dir.join(format!("{fig}.svg")).exists(), "{fig}.svg missing");
+    }
+    let table = std::fs::read_to_string(dir.join("zero_crossings.csv")).unwrap();
+    // Fig. 4, γ = 0: the same crossing as the sweep test above (quadrature
+    // root 0.89780…, see sweep_zero_crossing_equals_the_quadrature_root_for_fig4).
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("4,γ = 0,"))
+        .expect("Fig. 4 elastic row");
+    let e: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+    assert!((e - 0.8978).abs() < 1e-4, "{row}");
 }

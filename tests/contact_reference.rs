@@ -491,6 +491,17 @@ fn friction_with_stick_and_slip_matches_cartesian_reference() {
             0.8,
         ),
         ("dashpot paper μ=0.3 e=0.6", pair, law, paper(0.3), 0.6),
+        // Central: no tangential motion, and the paper's cap μ F_n vanishes
+        // together with F_n at the end (two events at one root).
+        ("dashpot paper μ=1e8 e=0", pair, law, paper(1e8), 0.0),
+        ("dashpot coulomb μ=0.3 e=0", pair, law, coulomb(0.3), 0.0),
+        (
+            "hertz paper μ=1e8 e=0",
+            rpair,
+            hertz_elastic,
+            paper(1e8),
+            0.0,
+        ),
     ];
     let mut slid = 0;
     for (label, pair, law, friction, e) in cases {

@@ -89,7 +89,9 @@ where
     for i in 0..EVENTS {
         if g0[i] > 0.0 && g1[i] <= 0.0 {
             let theta = illinois(|th| values(dy, &step.dense(th))[i], g0[i], g1[i]);
-            if best.is_none_or(|(_, b)| theta < b) {
+            // Ties (e.g. a friction cap ∝ F_n vanishing with F_n) go to the
+            // end of contact, whose indices come first.
+            if best.is_none_or(|(_, b)| theta < b - 1e-12) {
                 best = Some((i, theta));
             }
         }

@@ -271,6 +271,9 @@ where
                 dy.rhs(&y, &mut k1);
                 rhs_evaluations += 1;
                 g0 = events::values(dy, &y);
+                if ended(&g0, &y) {
+                    return Ok((y, [steps, rejected, rhs_evaluations, switches]));
+                }
                 continue;
             }
             debug_assert_eq!(hit.which, SWITCH);
@@ -284,6 +287,9 @@ where
             dy.rhs(&y, &mut k1);
             rhs_evaluations += 1;
             g0 = events::values(dy, &y);
+            if ended(&g0, &y) {
+                return Ok((y, [steps, rejected, rhs_evaluations, switches]));
+            }
             continue;
         }
         y = step.y1;
@@ -291,6 +297,13 @@ where
         g0 = g1;
         h *= (0.9 * step_factor(norm.max(1e-10))).clamp(0.2, 5.0);
     }
+}
+
+/// True if the end-of-contact condition (Eq. 8) already holds at an event
+/// state where the integration restarts, so that it cannot be missed as a
+/// sign change that happened exactly there.
+fn ended<const M: usize>(g: &[f64; events::EVENTS], y: &[f64; M]) -> bool {
+    y[XI_DOT] < 0.0 && (g[END] <= 0.0 || g[END_DAMPED] <= 0.0)
 }
 
 /// norm^{−1/5}, the step-size ratio of a 5(4) pair, via exp/ln-free
