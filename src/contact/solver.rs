@@ -16,7 +16,9 @@ use std::f64::consts::PI;
 
 /// The local error of each step is held below `tolerance × LOCAL_SAFETY`
 /// (relative to the component scales), so that the accumulated error of the
-/// outcomes stays below `tolerance` (checked in tests/contact_accuracy.rs).
+/// outcomes stays below `tolerance` (checked against independent references
+/// in tests/contact_reference.rs and tests/contact_closed_forms.rs; with 1.0
+/// the strongly over-damped dashpot misses 1e-9 at tolerance 1e-10).
 const LOCAL_SAFETY: f64 = 0.25;
 
 /// Hertz law: the Sundman variables are used while ξ < HYBRID_SWITCH ×
