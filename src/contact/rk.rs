@@ -9,10 +9,8 @@ pub trait System<const N: usize> {
     fn rhs(&self, y: &[f64; N], dy: &mut [f64; N]);
 }
 
-const C2: f64 = 1.0 / 5.0;
-const C3: f64 = 3.0 / 10.0;
-const C4: f64 = 4.0 / 5.0;
-const C5: f64 = 8.0 / 9.0;
+// Nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1): not needed, the systems here
+// are autonomous (time is a state component).
 const A21: f64 = 1.0 / 5.0;
 const A31: f64 = 3.0 / 40.0;
 const A32: f64 = 9.0 / 40.0;
@@ -116,9 +114,6 @@ pub fn step<const N: usize, S: System<N>>(
         err,
     }
 }
-
-/// The stage nodes c2..c5 (used by tests of the tableau).
-pub const NODES: [f64; 4] = [C2, C3, C4, C5];
 
 impl<const N: usize> Step<N> {
     /// Dense output y(u0 + θ h) for θ in [0, 1] (4th order, continuous).
