@@ -336,16 +336,21 @@ fn error_norm<const M: usize>(
     scale: &[f64; M],
     tolerance: f64,
 ) -> f64 {
-    let mut norm: f64 = 0.0;
+    // max_i |err_i| / size_i by cross-multiplication: one division per step.
+    let (mut num, mut den) = (0.0_f64, 1.0_f64);
     for i in 0..M {
         let size = scale[i].max(y0[i].abs()).max(y1[i].abs());
+        let e = err[i].abs();
         if size > 0.0 {
-            norm = norm.max(err[i].abs() / (tolerance * size));
-        } else if err[i] != 0.0 {
+            if e * den > num * size {
+                num = e;
+                den = size;
+            }
+        } else if e != 0.0 {
             return f64::INFINITY;
         }
     }
-    norm
+    num / (tolerance * den)
 }
 
 /// The friction branch at first contact (ζ = 0). Coulomb cap: sticking if
