@@ -1,5 +1,7 @@
 //! Subcommands of the binary, one module each.
 
 pub mod contact;
+pub mod contact_plot;
 pub mod inspect;
+pub mod model_args;
 pub mod run;
