@@ -1,0 +1,28 @@
+//! Collision rules and the collision-rule table (DESIGN.md §3–§4).
+//!
+//! The table holds, for one pair of smooth spheres under one normal force
+//! law, the contact solver's outcomes on a grid of eccentricity and impact
+//! speed, in bounded smooth variables ([`rebuild`]) from which the outgoing
+//! state of the geometric rule is rebuilt with momentum, pair angular
+//! momentum and (elastic laws) energy conserved by construction.
+//!
+//! - [`grid`]: axes, the grazing-resolving eccentricity variable, stencils.
+//! - [`rebuild`]: the outgoing state from the tabulated quantities.
+//! - [`limit`]: law scales and the v → 0 limits used below VMIN.
+//! - [`table`]: the table type and its lookup.
+//! - [`build`]: parallel build with refinement to a target error.
+//! - [`check`]: comparison with fresh solver runs, timings.
+//! - [`file`]: the versioned JSON file.
+//! - [`material_spec`]: the `[material]`/`[species]` sections of scenario files.
+
+pub mod build;
+pub mod check;
+pub mod file;
+pub mod grid;
+pub mod limit;
+pub mod material_spec;
+pub mod rebuild;
+pub mod table;
+
+pub use build::{BuildOptions, build};
+pub use table::{Collision, Diagnostics, Lookup, RuleTable};

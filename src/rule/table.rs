@@ -1,0 +1,382 @@
+//! The collision-rule table: tabulated quantities on the (x(e), ln v) grid
+//! and the lookup that turns them into the outgoing state.
+
+use super::grid::{Axis, GrazingMap, cubic_stencil};
+use super::limit::LawScales;
+use super::rebuild::{Outgoing, rebuild};
+use crate::contact::{NormalLaw, Pair};
+use crate::{Error, Result};
+
+/// Stencil width of the tensor-product Lagrange interpolation (cubic).
+pub const ORDER: usize = 4;
+
+/// Tabulated quantities per node, in this order (see [`super::rebuild`]).
+pub const QUANTITIES: [&str; 5] = ["sin_phi_over_e", "one_minus_cos_phi_over_e2", "eps_star", "tau_over_scale", "eps_n"];
+
+/// A force law with its parameters, as recorded in a table's provenance.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "model", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum LawRecord {
+    /// Eq. 21: stiffness k (N/m), damping γ (kg/s).
+    LinearDashpot { stiffness: f64, damping: f64 },
+    /// Eq. 24–25: Young's modulus Y (Pa), Poisson ratio ν, dissipation A (s).
+    Viscoelastic { young: f64, poisson: f64, dissipation: f64 },
+}
+
+impl LawRecord {
+    /// The record of a law.
+    pub fn of(law: &NormalLaw) -> LawRecord {
+        match *law {
+            NormalLaw::LinearDashpot { stiffness, damping } => LawRecord::LinearDashpot { stiffness, damping },
+            NormalLaw::Viscoelastic { young, poisson, dissipation } => {
+                LawRecord::Viscoelastic { young, poisson, dissipation }
+            }
+        }
+    }
+
+    /// The validated law.
+    pub fn law(&self) -> Result<NormalLaw> {
+        match *self {
+            LawRecord::LinearDashpot { stiffness, damping } => NormalLaw::linear_dashpot(stiffness, damping),
+            LawRecord::Viscoelastic { young, poisson, dissipation } => {
+                NormalLaw::viscoelastic(young, poisson, dissipation)
+            }
+        }
+    }
+
+    /// The law's name as on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            LawRecord::LinearDashpot { .. } => "linear-dashpot",
+            LawRecord::Viscoelastic { .. } => "viscoelastic",
+        }
+    }
+}
+
+/// The two species of the pair (SI units).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeciesRecord {
+    pub radius1: f64,
+    pub radius2: f64,
+    pub density1: f64,
+    pub density2: f64,
+}
+
+impl SpeciesRecord {
+    /// The record of a pair.
+    pub fn of(pair: &Pair) -> SpeciesRecord {
+        SpeciesRecord { radius1: pair.radius1, radius2: pair.radius2, density1: pair.density1, density2: pair.density2 }
+    }
+
+    /// The validated pair.
+    pub fn pair(&self) -> Result<Pair> {
+        Pair::new(self.radius1, self.radius2, self.density1, self.density2)
+    }
+}
+
+/// Where a table came from and how good it is.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Provenance {
+    /// Program and version that built the table.
+    pub program: String,
+    pub program_version: String,
+    /// The force law and its effective parameters.
+    pub law: LawRecord,
+    /// Material preset the parameters came from, if any (explicit values override it).
+    pub preset: Option<String>,
+    /// The pair of spheres.
+    pub species: SpeciesRecord,
+    /// Relative tolerance and step limit of the solver runs.
+    pub solver_tolerance: f64,
+    pub solver_max_steps: u64,
+    /// The requested max error of g*/v (the refinement target).
+    pub target_max_error: f64,
+    /// Measured max |g*_table − g*_solver|/v over the build's check points.
+    pub max_error: f64,
+    /// Measured root-mean-square of the same over the check points.
+    pub rms_error: f64,
+    /// Measured max |τ*_table − τ*_solver|/τ_s(v) (relative to the law's time scale).
+    pub max_time_error: f64,
+    /// Number of off-grid check points (cell centres, edge midpoints, random points).
+    pub check_points: usize,
+    /// The v → 0 limit used below VMIN.
+    pub low_speed_limit: String,
+    /// Measured max |g*_limit − g*_solver|/v of that limit at v = VMIN.
+    pub low_speed_limit_error_at_vmin: f64,
+}
+
+/// Layout of the grid.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// x = ln(1 + c/b)/ln(1 + 1/b), c = √(1−e²).
+    pub grazing: GrazingMap,
+    /// Axis of x ∈ [0, 1].
+    pub eccentricity: Axis,
+    /// Axis of ln v (v in m/s).
+    pub ln_speed: Axis,
+    /// Stencil width per dimension (4: cubic Lagrange).
+    pub order: usize,
+}
+
+impl GridSpec {
+    /// Number of nodes.
+    pub fn entries(&self) -> usize {
+        self.eccentricity.count * self.ln_speed.count
+    }
+
+    /// Speed range [VMIN, VMAX] (m/s).
+    pub fn speed_range(&self) -> (f64, f64) {
+        (self.ln_speed.lo.exp(), self.ln_speed.hi.exp())
+    }
+}
+
+/// One tabulated collision: the geometric rule's outgoing state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Collision {
+    /// Release normal n* = (cos φ*, sin φ*) in the (n0, t0) frame.
+    pub release_normal: [f64; 2],
+    /// Release time τ* (s), from first contact to separation l.
+    pub release_time: f64,
+    /// Outgoing relative velocity g*/v along n0 and t0.
+    pub velocity: [f64; 2],
+}
+
+impl Collision {
+    /// φ* (rad), positive towards t0.
+    pub fn release_rotation(&self) -> f64 {
+        self.release_normal[1].atan2(self.release_normal[0])
+    }
+}
+
+/// Result of a lookup.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Lookup {
+    /// In the table's range: interpolated.
+    Table(Collision),
+    /// Below VMIN: the law's v → 0 limit (see [`super::limit`]); its error
+    /// at VMIN is in [`Provenance::low_speed_limit_error_at_vmin`].
+    LowSpeedLimit(Collision),
+    /// Above VMAX (or not a valid e, v): fall back to the solver and count it.
+    OutOfRange,
+}
+
+/// Lookup with the diagnostics of `collide`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Diagnostics {
+    /// ε_n^HS = g*·n0/(−g·n0) (Eq. 1, 11).
+    pub eps_n_hs: f64,
+    /// ε_n at the end of contact (Eq. 2).
+    pub eps_n: f64,
+    /// |g*|²/v².
+    pub energy_ratio: f64,
+    /// φ* (rad).
+    pub release_rotation: f64,
+    /// τ* (s).
+    pub release_time: f64,
+    /// g*·n0/v.
+    pub normal_velocity: f64,
+    /// g*·t0/v.
+    pub tangential_velocity: f64,
+    /// Whether the value came from the table or the v → 0 limit.
+    pub source: &'static str,
+}
+
+/// A collision-rule table for smooth spheres.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RuleTable {
+    pub provenance: Provenance,
+    pub grid: GridSpec,
+    /// Per node (x fastest): p, q, ε*, τ̂.
+    pub(crate) values: Vec<[f64; 4]>,
+    /// Per node: ε_n (diagnostic only).
+    pub(crate) eps_n: Vec<f64>,
+    // Derived, for the lookup.
+    pub(crate) scales: LawScales,
+    pub(crate) elastic: bool,
+    ln_b: f64,
+    x_factor: f64,
+    y_factor: f64,
+    speed_min: f64,
+    speed_max: f64,
+}
+
+impl RuleTable {
+    /// Assemble a table from its parts; checks their consistency.
+    pub fn from_parts(
+        provenance: Provenance,
+        grid: GridSpec,
+        values: Vec<[f64; 4]>,
+        eps_n: Vec<f64>,
+    ) -> Result<RuleTable> {
+        let pair = provenance.species.pair()?;
+        let law = provenance.law.law()?;
+        let bad = |what: &str| Err(Error::input(what.to_string()));
+        if grid.order != ORDER {
+            return bad(&format!("grid order {} is not supported (allowed: {ORDER})", grid.order));
+        }
+        for (name, axis) in [("eccentricity", grid.eccentricity), ("ln_speed", grid.ln_speed)] {
+            if axis.count < ORDER || axis.count > 1 << 20 || !(axis.lo.is_finite() && axis.hi.is_finite() && axis.lo < axis.hi) {
+                return bad(&format!("grid axis {name} is malformed (need >= {ORDER} nodes and lo < hi)"));
+            }
+        }
+        if grid.eccentricity.lo != 0.0 || grid.eccentricity.hi != 1.0 {
+            return bad("grid axis eccentricity must span x = 0 … 1");
+        }
+        if !(grid.grazing.b.is_finite() && grid.grazing.b > 0.0) {
+            return bad("grid grazing.b must be finite and > 0");
+        }
+        let n = grid.entries();
+        if values.len() != n || eps_n.len() != n {
+            return bad(&format!(
+                "table holds {} entries, the grid needs {n} ({} × {})",
+                values.len(),
+                grid.eccentricity.count,
+                grid.ln_speed.count
+            ));
+        }
+        if values.iter().flatten().chain(eps_n.iter()).any(|v| !v.is_finite()) {
+            return bad("table holds a non-finite value");
+        }
+        let (speed_min, speed_max) = grid.speed_range();
+        Ok(RuleTable {
+            scales: LawScales::new(&pair, &law),
+            elastic: law.is_elastic(),
+            ln_b: grid.grazing.b.ln(),
+            x_factor: (grid.eccentricity.count - 1) as f64 / (1.0 / grid.grazing.b).ln_1p(),
+            y_factor: (grid.ln_speed.count - 1) as f64 / (grid.ln_speed.hi - grid.ln_speed.lo),
+            speed_min,
+            speed_max,
+            provenance,
+            grid,
+            values,
+            eps_n,
+        })
+    }
+
+    /// Number of grid nodes.
+    pub fn entries(&self) -> usize {
+        self.grid.entries()
+    }
+
+    /// Speed range [VMIN, VMAX] (m/s) of the interpolated part.
+    pub fn speed_range(&self) -> (f64, f64) {
+        (self.speed_min, self.speed_max)
+    }
+
+    /// The pair and law the table was built for.
+    pub fn model(&self) -> Result<(Pair, NormalLaw)> {
+        Ok((self.provenance.species.pair()?, self.provenance.law.law()?))
+    }
+
+    /// Check that the table was built for `pair` and `law` (exact parameters).
+    pub fn matches(&self, pair: &Pair, law: &NormalLaw) -> Result<()> {
+        let ours = self.provenance.law;
+        let theirs = LawRecord::of(law);
+        if ours != theirs {
+            return Err(Error::input(format!("the table was built for {ours:?}, not for {theirs:?}")));
+        }
+        let species = SpeciesRecord::of(pair);
+        if self.provenance.species != species {
+            return Err(Error::input(format!(
+                "the table was built for species {:?}, not for {species:?}",
+                self.provenance.species
+            )));
+        }
+        Ok(())
+    }
+
+    /// The geometric rule at eccentricity e ∈ [0, 1) and impact speed v (m/s).
+    /// Above VMAX, or for e, v outside their domains: [`Lookup::OutOfRange`].
+    #[inline]
+    pub fn lookup(&self, eccentricity: f64, speed: f64) -> Lookup {
+        let e = eccentricity;
+        if !(speed <= self.speed_max && speed > 0.0 && (0.0..1.0).contains(&e)) {
+            return Lookup::OutOfRange;
+        }
+        // The same c as the solver (Eq. 13).
+        let c = (1.0 - e * e).sqrt();
+        if speed < self.speed_min {
+            return Lookup::LowSpeedLimit(self.limit(e, c, speed));
+        }
+        let ln_v = speed.ln();
+        let (ix, wx, iy, wy) = self.stencils(c, ln_v);
+        let nx = self.grid.eccentricity.count;
+        // Rows iy … iy+3 of the stencil are 4 contiguous nodes each.
+        let block = &self.values[iy * nx + ix..(iy + ORDER - 1) * nx + ix + ORDER];
+        let mut acc = [0.0; 4];
+        for (j, wyj) in wy.iter().enumerate() {
+            let row: &[[f64; 4]; ORDER] = block[j * nx..j * nx + ORDER].try_into().expect("stencil row");
+            for k in 0..4 {
+                let r = wx[0] * row[0][k] + wx[1] * row[1][k] + wx[2] * row[2][k] + wx[3] * row[3][k];
+                acc[k] += wyj * r;
+            }
+        }
+        let eps_star = if self.elastic { 1.0 } else { acc[2] };
+        let out = rebuild(e, c, acc[0], acc[1], eps_star);
+        Lookup::Table(Collision {
+            release_normal: out.normal,
+            release_time: acc[3] * self.scales.time_scale(ln_v),
+            velocity: out.velocity,
+        })
+    }
+
+    #[inline]
+    fn stencils(&self, c: f64, ln_v: f64) -> (usize, [f64; ORDER], usize, [f64; ORDER]) {
+        let px = ((c + self.grid.grazing.b).ln() - self.ln_b) * self.x_factor;
+        let py = (ln_v - self.grid.ln_speed.lo) * self.y_factor;
+        let (ix, wx) = cubic_stencil(px, self.grid.eccentricity.count);
+        let (iy, wy) = cubic_stencil(py, self.grid.ln_speed.count);
+        (ix, wx, iy, wy)
+    }
+
+    fn limit(&self, e: f64, c: f64, speed: f64) -> Collision {
+        let (eps_star, release_time, _) = self.scales.low_speed_limit(c, speed);
+        let out: Outgoing = rebuild(e, c, 0.0, 0.0, eps_star);
+        Collision { release_normal: out.normal, release_time, velocity: out.velocity }
+    }
+
+    /// The lookup with the diagnostics of `collide` (ε_n^HS, ε_n, energy
+    /// ratio, φ*). Errors name the range when (e, v) is out of it.
+    pub fn diagnostics(&self, eccentricity: f64, speed: f64) -> Result<Diagnostics> {
+        let e = eccentricity;
+        if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+            return Err(Error::input(format!("eccentricity = {e} is out of range (allowed: 0 <= e < 1)")));
+        }
+        let (vmin, vmax) = self.speed_range();
+        let c = (1.0 - e * e).sqrt();
+        let (collision, eps_n, source) = match self.lookup(e, speed) {
+            Lookup::Table(col) => {
+                let (ix, wx, iy, wy) = self.stencils(c, speed.ln());
+                let nx = self.grid.eccentricity.count;
+                let mut eps_n = 0.0;
+                for (j, wyj) in wy.iter().enumerate() {
+                    for (i, wxi) in wx.iter().enumerate() {
+                        eps_n += wyj * wxi * self.eps_n[(iy + j) * nx + ix + i];
+                    }
+                }
+                (col, if self.elastic { 1.0 } else { eps_n }, "table")
+            }
+            Lookup::LowSpeedLimit(col) => (col, self.scales.low_speed_limit(c, speed).2, "low-speed-limit"),
+            Lookup::OutOfRange => {
+                return Err(Error::input(format!(
+                    "speed = {speed} m/s is out of the table's range (allowed: 0 < speed <= {vmax} m/s; \
+                     interpolated for {vmin} <= speed, the v -> 0 limit below)"
+                )));
+            }
+        };
+        let [gn, gt] = collision.velocity;
+        Ok(Diagnostics {
+            eps_n_hs: gn / c,
+            eps_n,
+            energy_ratio: gn * gn + gt * gt,
+            release_rotation: collision.release_rotation(),
+            release_time: collision.release_time,
+            normal_velocity: gn,
+            tangential_velocity: gt,
+            source,
+        })
+    }
+}
