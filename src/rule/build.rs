@@ -7,10 +7,10 @@
 //! midpoint (where Lagrange interpolation errs most) plus random points from
 //! a fixed seed; the table records the max and rms error over them.
 
-use super::grid::{Axis, GrazingMap};
+use super::grid::{LogLinearAxis, eccentricity_of_half_angle};
 use super::limit::LawScales;
 use super::rebuild::{normal_restitution_at_release, rebuild, rotation_quantities};
-use super::table::{GridSpec, LawRecord, Lookup, ORDER, Provenance, RuleTable, SpeciesRecord};
+use super::table::{GridSpec, LawRecord, Lookup, ORDERS, Provenance, RuleTable, SpeciesRecord};
 use crate::contact::{NormalLaw, Pair, SolverOptions, solve};
 use crate::{Error, Result};
 use rand::{RngExt, SeedableRng};
@@ -27,7 +27,7 @@ pub struct BuildOptions {
     pub max_error: f64,
     /// Solver accuracy for every node and check point.
     pub solver: SolverOptions,
-    /// Fixed (eccentricity nodes, speed nodes) instead of refinement.
+    /// Fixed (eccentricity, speed) nodes per binade instead of refinement.
     pub resolution: Option<(usize, usize)>,
     /// Refinement stops with an error beyond this many entries.
     pub max_entries: usize,
@@ -35,6 +35,8 @@ pub struct BuildOptions {
     pub random_checks: usize,
     /// Material preset recorded in the provenance.
     pub preset: Option<String>,
+    /// Stencil width: 4 (cubic) or 6 (quintic).
+    pub order: usize,
 }
 
 impl BuildOptions {
@@ -49,6 +51,7 @@ impl BuildOptions {
             max_entries: 4_000_000,
             random_checks: 1000,
             preset: None,
+            order: 6,
         }
     }
 
@@ -66,10 +69,14 @@ impl BuildOptions {
                 self.max_error
             )));
         }
+        if !ORDERS.contains(&self.order) {
+            return Err(Error::input(format!("order = {} is out of range (allowed: 4, 6)", self.order)));
+        }
         if let Some((nx, nv)) = self.resolution {
-            if !(ORDER..=100_000).contains(&nx) || !(ORDER..=100_000).contains(&nv) || nx * nv > 10_000_000 {
+            let lo = self.order;
+            if !(lo..=4096).contains(&nx) || !(lo..=4096).contains(&nv) {
                 return Err(Error::input(format!(
-                    "resolution {nx}:{nv} is out of range (allowed: {ORDER} to 100000 nodes per axis, at most 1e7 entries)"
+                    "resolution {nx}:{nv} is out of range (allowed: {lo} to 4096 intervals per binade on each axis)"
                 )));
             }
         }
@@ -80,10 +87,10 @@ impl BuildOptions {
 /// One solver run at a grid or check point, reduced to what the table needs.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Sample {
-    /// Tabulated quantities p, q, ε*, τ̂ and ε_n.
+    /// Tabulated quantities p, q, ε*, τ*/time_unit.
     pub values: [f64; 4],
     pub eps_n: f64,
-    /// Solver g*/v and τ* (s); None at the grazing end c = 0 (no collision).
+    /// Solver g*/v and τ* (s); None at the grazing end t = 0 (no collision).
     pub velocity: Option<[f64; 2]>,
     pub release_time: f64,
 }
@@ -92,37 +99,36 @@ pub(crate) struct Sample {
 pub(crate) struct Model<'a> {
     pub pair: &'a Pair,
     pub law: &'a NormalLaw,
-    pub scales: LawScales,
     pub options: &'a SolverOptions,
-}
-
-/// Eccentricity for a grid value of c (accurate near both ends).
-pub(crate) fn eccentricity_of_c(c: f64) -> f64 {
-    ((1.0 - c) * (1.0 + c)).sqrt()
+    pub time_unit: f64,
 }
 
 /// The smallest e used for the e = 0 column, where p, q are limits:
 /// p(e) − p(0) = O(e²) = 1e-12.
-const SMALL_ECCENTRICITY: f64 = 1e-6;
+pub(crate) const SMALL_ECCENTRICITY: f64 = 1e-6;
+
+/// The eccentricity of grid value t, as given to the solver and the lookup.
+pub(crate) fn eccentricity_of(t: f64) -> f64 {
+    eccentricity_of_half_angle(t).max(SMALL_ECCENTRICITY)
+}
 
 impl Model<'_> {
-    /// Solve at grid value c ∈ [0, 1] and speed v and reduce.
-    pub fn sample(&self, c: f64, speed: f64) -> Result<Sample> {
-        if c == 0.0 {
+    /// Solve at grid value t ∈ [0, 1] and speed v and reduce.
+    pub fn sample(&self, t: f64, speed: f64) -> Result<Sample> {
+        if t == 0.0 {
             // Grazing end: no contact; the straight pass is the limit of
             // every quantity (φ* ≈ 2c → 0, ε*, ε_n → 1, τ* → 0).
             return Ok(Sample { values: [0.0, 0.0, 1.0, 0.0], eps_n: 1.0, velocity: None, release_time: 0.0 });
         }
-        let e = eccentricity_of_c(c).max(SMALL_ECCENTRICITY);
+        let e = eccentricity_of(t);
         let out = solve(self.pair, self.law, None, speed, e, self.options).map_err(|err| {
             Error::internal(format!("table build: solver failed at e = {e}, v = {speed} m/s: {err}"))
         })?;
-        let c_solver = (1.0 - e * e).sqrt();
+        let c = (1.0 - e * e).sqrt();
         let (p, q) = rotation_quantities(e, out.release_rotation);
-        let eps_star = normal_restitution_at_release(c_solver, out.release_rotation, out.out_normal, out.out_tangential);
-        let tau_hat = out.release_time / self.scales.time_scale(speed.ln());
+        let eps_star = normal_restitution_at_release(c, out.release_rotation, out.out_normal, out.out_tangential);
         Ok(Sample {
-            values: [p, q, eps_star, tau_hat],
+            values: [p, q, eps_star, out.release_time / self.time_unit],
             eps_n: out.eps_n,
             velocity: Some([out.out_normal, out.out_tangential]),
             release_time: out.release_time,
@@ -130,12 +136,17 @@ impl Model<'_> {
     }
 }
 
-/// Point of the unit square as exact fractions (key of the solver cache).
-type Key = (u64, u64);
-
-fn key(fx: f64, fy: f64) -> Key {
-    (fx.to_bits(), fy.to_bits())
+/// A point of the grid: node index plus offset (0 or 1/2) on each axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Point {
+    ix: usize,
+    ox: f64,
+    iy: usize,
+    oy: f64,
 }
+
+/// Cache key: the point's exact fractions of each axis (nested grids share them).
+type Key = (u64, u64);
 
 /// Errors measured at a set of check points.
 #[derive(Clone, Copy, Debug, Default)]
@@ -166,96 +177,125 @@ impl Errors {
 
 struct Builder<'a> {
     model: Model<'a>,
-    map: GrazingMap,
-    ln_lo: f64,
-    ln_hi: f64,
+    scales: LawScales,
+    x: LogLinearAxis,
+    y: LogLinearAxis,
+    order: usize,
     cache: HashMap<Key, Sample>,
     progress: Option<&'a indicatif::ProgressBar>,
 }
 
 impl Builder<'_> {
-    fn point(&self, fx: f64, fy: f64) -> (f64, f64) {
-        let c = self.map.c_of_x(fx);
-        let speed = if fy >= 1.0 { self.ln_hi.exp() } else { (self.ln_lo + (self.ln_hi - self.ln_lo) * fy).exp() };
-        (c, speed)
+    fn key(&self, p: Point) -> Key {
+        let fx = (2.0 * p.ix as f64 + 2.0 * p.ox) / (2 * (self.x.count() - 1)) as f64;
+        let fy = (2.0 * p.iy as f64 + 2.0 * p.oy) / (2 * (self.y.count() - 1)) as f64;
+        (fx.to_bits(), fy.to_bits())
+    }
+
+    /// (t, v) of a point.
+    fn at(&self, p: Point) -> (f64, f64) {
+        let t = if p.ix == 0 && p.ox == 0.0 { 0.0 } else { self.x.value(p.ix, p.ox) - self.x.base };
+        let t = if p.ix + 1 == self.x.count() { 1.0 } else { t };
+        let v = if p.iy + 1 == self.y.count() { self.y.top() } else { self.y.value(p.iy, p.oy) };
+        (t, v)
     }
 
     /// Solve every point not yet in the cache, in parallel, in a fixed order.
-    fn ensure(&mut self, points: &[(f64, f64)]) -> Result<()> {
-        let mut missing: Vec<(f64, f64)> = points.iter().copied().filter(|&(fx, fy)| !self.cache.contains_key(&key(fx, fy))).collect();
-        missing.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
-        missing.dedup();
+    fn ensure(&mut self, points: &[Point]) -> Result<()> {
+        let mut missing: Vec<(Key, (f64, f64))> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        for &p in points {
+            let k = self.key(p);
+            if !self.cache.contains_key(&k) && seen.insert(k) {
+                missing.push((k, self.at(p)));
+            }
+        }
         if let Some(bar) = self.progress {
             bar.inc_length(missing.len() as u64);
         }
         let results: Vec<Result<Sample>> = missing
             .par_iter()
-            .map(|&(fx, fy)| {
-                let (c, speed) = self.point(fx, fy);
-                let sample = self.model.sample(c, speed);
+            .map(|&(_, (t, v))| {
+                let sample = self.model.sample(t, v);
                 if let Some(bar) = self.progress {
                     bar.inc(1);
                 }
                 sample
             })
             .collect();
-        for (&(fx, fy), r) in missing.iter().zip(results) {
-            self.cache.insert(key(fx, fy), r?);
+        for ((k, _), r) in missing.into_iter().zip(results) {
+            self.cache.insert(k, r?);
         }
         Ok(())
     }
 
-    fn table(&self, nx: usize, nv: usize, provenance: Provenance) -> Result<RuleTable> {
-        let grid = GridSpec {
-            grazing: self.map,
-            eccentricity: Axis { lo: 0.0, hi: 1.0, count: nx },
-            ln_speed: Axis { lo: self.ln_lo, hi: self.ln_hi, count: nv },
-            order: ORDER,
-        };
+    fn grid(&self) -> GridSpec {
+        GridSpec { eccentricity: self.x, speed: self.y, order: self.order, time_unit: self.model.time_unit }
+    }
+
+    fn table(&self, provenance: Provenance) -> Result<RuleTable> {
+        let (nx, nv) = (self.x.count(), self.y.count());
         let mut values = Vec::with_capacity(nx * nv);
         let mut eps_n = Vec::with_capacity(nx * nv);
-        for j in 0..nv {
-            for i in 0..nx {
-                let s = self.cache[&key(fraction(i, nx), fraction(j, nv))];
+        for iy in 0..nv {
+            for ix in 0..nx {
+                let s = self.cache[&self.key(Point { ix, ox: 0.0, iy, oy: 0.0 })];
                 values.push(s.values);
                 eps_n.push(s.eps_n);
             }
         }
-        RuleTable::from_parts(provenance, grid, values, eps_n)
+        RuleTable::from_parts(provenance, self.grid(), values, eps_n)
     }
 
-    fn errors(&self, table: &RuleTable, points: &[(f64, f64)]) -> Errors {
+    fn errors(&self, table: &RuleTable, points: &[Point]) -> Errors {
         let mut errors = Errors::default();
-        for &(fx, fy) in points {
-            let s = self.cache[&key(fx, fy)];
+        for &p in points {
+            let s = self.cache[&self.key(p)];
             let Some(g) = s.velocity else { continue };
-            let (c, speed) = self.point(fx, fy);
-            let e = eccentricity_of_c(c).max(SMALL_ECCENTRICITY);
-            let Lookup::Table(col) = table.lookup(e, speed) else { continue };
+            let (t, v) = self.at(p);
+            let Lookup::Table(col) = table.lookup(eccentricity_of(t), v) else { continue };
             let dv = ((col.velocity[0] - g[0]).powi(2) + (col.velocity[1] - g[1]).powi(2)).sqrt();
-            let dt = (col.release_time - s.release_time).abs() / table.scales.time_scale(speed.ln());
+            let dt = (col.release_time - s.release_time).abs() / self.scales.time_scale(v.ln());
             errors.add(dv, dt);
         }
         errors
     }
+
+    fn nodes(&self) -> Vec<Point> {
+        let (nx, nv) = (self.x.count(), self.y.count());
+        (0..nv).flat_map(|iy| (0..nx).map(move |ix| Point { ix, ox: 0.0, iy, oy: 0.0 })).collect()
+    }
+
+    /// Edge midpoints along x, along y, and cell centres.
+    fn midpoints(&self) -> [Vec<Point>; 3] {
+        let (nx, nv) = (self.x.count(), self.y.count());
+        let along_x = (0..nv).flat_map(|iy| (0..nx - 1).map(move |ix| Point { ix, ox: 0.5, iy, oy: 0.0 })).collect();
+        let along_y = (0..nv - 1).flat_map(|iy| (0..nx).map(move |ix| Point { ix, ox: 0.0, iy, oy: 0.5 })).collect();
+        let centres =
+            (0..nv - 1).flat_map(|iy| (0..nx - 1).map(move |ix| Point { ix, ox: 0.5, iy, oy: 0.5 })).collect();
+        [along_x, along_y, centres]
+    }
+
+    /// Max |g*_limit − g*_solver|/v at the lowest speed node over the e nodes.
+    fn low_speed_limit_error(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for ix in 0..self.x.count() {
+            let p = Point { ix, ox: 0.0, iy: 0, oy: 0.0 };
+            let Some(g) = self.cache[&self.key(p)].velocity else { continue };
+            let (t, v) = self.at(p);
+            let e = eccentricity_of(t);
+            let c = (1.0 - e * e).sqrt();
+            let (eps_star, _, _) = self.scales.low_speed_limit(c, v);
+            let out = rebuild(e, c, 0.0, 0.0, eps_star);
+            worst = worst.max(((out.velocity[0] - g[0]).powi(2) + (out.velocity[1] - g[1]).powi(2)).sqrt());
+        }
+        worst
+    }
 }
 
-/// k/(n−1) as the exact key fraction.
-fn fraction(k: usize, n: usize) -> f64 {
-    k as f64 / (n - 1) as f64
-}
-
-fn nodes(nx: usize, nv: usize) -> Vec<(f64, f64)> {
-    (0..nv).flat_map(|j| (0..nx).map(move |i| (fraction(i, nx), fraction(j, nv)))).collect()
-}
-
-/// Edge midpoints along x, along y, and cell centres.
-fn midpoints(nx: usize, nv: usize) -> [Vec<(f64, f64)>; 3] {
-    let half = |k: usize, n: usize| (2 * k + 1) as f64 / (2 * (n - 1)) as f64;
-    let along_x = (0..nv).flat_map(|j| (0..nx - 1).map(move |i| (half(i, nx), fraction(j, nv)))).collect();
-    let along_y = (0..nv - 1).flat_map(|j| (0..nx).map(move |i| (fraction(i, nx), half(j, nv)))).collect();
-    let centres = (0..nv - 1).flat_map(|j| (0..nx - 1).map(move |i| (half(i, nx), half(j, nv)))).collect();
-    [along_x, along_y, centres]
+/// Number of binades K with 2^K ≥ ratio (at least 1).
+fn binades_for(ratio: f64) -> u32 {
+    (ratio.log2().ceil().max(1.0)) as u32
 }
 
 /// Build the table of `pair` under `law` (smooth spheres). Deterministic:
@@ -270,27 +310,44 @@ pub fn build(
     options.validate()?;
     law.validate()?;
     let scales = LawScales::new(pair, law);
-    let model = Model { pair, law, scales, options: &options.solver };
-    let map = GrazingMap { b: scales.grazing_scale(options.speed_min) };
+    // Speed axis: K binades ending at VMAX, starting at or below VMIN.
+    let ky = binades_for(options.speed_max / options.speed_min);
+    let speed_base = options.speed_max / 2f64.powi(ky as i32);
+    // Eccentricity axis: crossover b ≤ s(base)/2 with (1 + b) = b·2^K.
+    let wanted = 0.5 * scales.grazing_scale(speed_base);
+    let kx = binades_for(1.0 + 1.0 / wanted).min(60);
+    let b = 1.0 / (2f64.powi(kx as i32) - 1.0);
+    let time_unit = scales.time_scale(options.speed_max.ln());
+    let model = Model { pair, law, options: &options.solver, time_unit };
+    let start = if options.order == 4 { 4 } else { 8 };
+    let (mx, my) = options.resolution.unwrap_or((start, start));
     let mut builder = Builder {
         model,
-        map,
-        ln_lo: options.speed_min.ln(),
-        ln_hi: options.speed_max.ln(),
+        scales,
+        x: LogLinearAxis { base: b, binades: kx, per_binade: mx },
+        y: LogLinearAxis { base: speed_base, binades: ky, per_binade: my },
+        order: options.order,
         cache: HashMap::new(),
         progress,
     };
-    let (mut nx, mut nv) = options.resolution.unwrap_or((17, 9));
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0x7ab1e);
     loop {
-        builder.ensure(&nodes(nx, nv))?;
-        let [along_x, along_y, centres] = midpoints(nx, nv);
-        let random: Vec<(f64, f64)> =
-            (0..options.random_checks).map(|_| (rng.random::<f64>(), rng.random::<f64>())).collect();
+        let nodes = builder.nodes();
+        builder.ensure(&nodes)?;
+        let [along_x, along_y, centres] = builder.midpoints();
+        let (nx, nv) = (builder.x.count(), builder.y.count());
+        let random: Vec<Point> = (0..options.random_checks)
+            .map(|_| Point {
+                ix: rng.random_range(0..nx - 1),
+                ox: rng.random::<f64>(),
+                iy: rng.random_range(0..nv - 1),
+                oy: rng.random::<f64>(),
+            })
+            .collect();
         for set in [&along_x, &along_y, &centres, &random] {
             builder.ensure(set)?;
         }
-        let draft = builder.table(nx, nv, provenance(pair, law, options, Errors::default(), 0.0))?;
+        let draft = builder.table(provenance(pair, law, options, Errors::default(), 0.0))?;
         let ex = builder.errors(&draft, &along_x);
         let ey = builder.errors(&draft, &along_y);
         let mut all = builder.errors(&draft, &centres);
@@ -300,8 +357,8 @@ pub fn build(
         all.merge(builder.errors(&draft, &random));
         let target = options.max_error;
         if options.resolution.is_some() || all.worst() <= target {
-            let limit_error = low_speed_limit_error(&builder, &draft, nx);
-            return builder.table(nx, nv, provenance(pair, law, options, all, limit_error));
+            let limit_error = builder.low_speed_limit_error();
+            return builder.table(provenance(pair, law, options, all, limit_error));
         }
         let mut refine_x = ex.worst() > 0.5 * target;
         let mut refine_y = ey.worst() > 0.5 * target;
@@ -309,34 +366,22 @@ pub fn build(
             refine_x = exy > target && ex.worst() >= ey.worst();
             refine_y = !refine_x;
         }
-        let (nx2, nv2) = (if refine_x { 2 * nx - 1 } else { nx }, if refine_y { 2 * nv - 1 } else { nv });
-        if nx2 * nv2 > options.max_entries {
+        let mx = if refine_x { 2 * builder.x.per_binade } else { builder.x.per_binade };
+        let my = if refine_y { 2 * builder.y.per_binade } else { builder.y.per_binade };
+        let entries = (kx as usize * mx + 1) * (ky as usize * my + 1);
+        if entries > options.max_entries {
             return Err(Error::input(format!(
-                "the table cannot reach max-error {target:e} within {} entries (at {nx} x {nv} nodes the error is {:.3e}); \
+                "the table cannot reach max-error {target:e} within {} entries (at {} x {} nodes the error is {:.3e}); \
                  allow a larger error or a narrower speed range",
                 options.max_entries,
+                nx,
+                nv,
                 all.worst()
             )));
         }
-        nx = nx2;
-        nv = nv2;
+        builder.x.per_binade = mx;
+        builder.y.per_binade = my;
     }
-}
-
-/// Max |g*_limit − g*_solver|/v at v = VMIN over the eccentricity nodes.
-fn low_speed_limit_error(builder: &Builder, table: &RuleTable, nx: usize) -> f64 {
-    let mut worst: f64 = 0.0;
-    for i in 0..nx {
-        let s = builder.cache[&key(fraction(i, nx), 0.0)];
-        let Some(g) = s.velocity else { continue };
-        let (c, speed) = builder.point(fraction(i, nx), 0.0);
-        let e = eccentricity_of_c(c).max(SMALL_ECCENTRICITY);
-        let c = (1.0 - e * e).sqrt();
-        let (eps_star, _, _) = table.scales.low_speed_limit(c, speed);
-        let out = rebuild(e, c, 0.0, 0.0, eps_star);
-        worst = worst.max(((out.velocity[0] - g[0]).powi(2) + (out.velocity[1] - g[1]).powi(2)).sqrt());
-    }
-    worst
 }
 
 fn provenance(pair: &Pair, law: &NormalLaw, options: &BuildOptions, errors: Errors, limit_error: f64) -> Provenance {
@@ -347,6 +392,7 @@ fn provenance(pair: &Pair, law: &NormalLaw, options: &BuildOptions, errors: Erro
         law: record,
         preset: options.preset.clone(),
         species: SpeciesRecord::of(pair),
+        requested_speeds: [options.speed_min, options.speed_max],
         solver_tolerance: options.solver.tolerance,
         solver_max_steps: options.solver.max_steps,
         target_max_error: options.max_error,

@@ -1,7 +1,7 @@
 //! `table check`: the table against fresh solver runs at random off-grid
 //! points, and the cost of a lookup and of a solver call.
 
-use super::build::eccentricity_of_c;
+use super::build::eccentricity_of;
 use super::table::{Lookup, RuleTable};
 use crate::contact::{SolverOptions, solve};
 use crate::{Error, Result};
@@ -31,18 +31,22 @@ pub struct CheckReport {
     pub stored_max_error: f64,
 }
 
-/// Random (e, v) in the table's range: uniform in the grazing variable x
-/// and in ln v (fixed seed), e < 1.
+/// Random (e, v) in the table's range (fixed seed): ln(t + b) and ln v
+/// uniform, t = c/(1 + e); half of the points in the eccentricity instead
+/// take e uniform in [0, 1), so that both grazing and central impacts are
+/// sampled densely.
 pub fn random_points(table: &RuleTable, samples: usize, seed: u64) -> Vec<(f64, f64)> {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-    let grid = &table.grid;
+    let (x, y) = (table.grid.eccentricity, table.grid.speed);
+    let (lx, ly) = ((x.top() / x.base).ln(), (y.top() / y.base).ln());
     let mut points = Vec::with_capacity(samples);
     while points.len() < samples {
-        let c = grid.grazing.c_of_x(rng.random::<f64>());
-        let ln_v = grid.ln_speed.at_fraction(rng.random::<f64>());
-        let e = eccentricity_of_c(c);
-        if e < 1.0 && c > 0.0 {
-            points.push((e, ln_v.exp().min(table.speed_range().1)));
+        let t = x.base * ((lx * rng.random::<f64>()).exp() - 1.0);
+        let uniform_e: f64 = rng.random();
+        let e = if points.len() % 2 == 0 { eccentricity_of(t.min(1.0)) } else { uniform_e };
+        let v = (y.base * (ly * rng.random::<f64>()).exp()).min(y.top());
+        if e < 1.0 && t > 0.0 {
+            points.push((e, v));
         }
     }
     points

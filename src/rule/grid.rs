@@ -1,105 +1,105 @@
-//! The table's grid: two uniform axes in transformed variables, and the
-//! local Lagrange stencils that interpolate on them.
+//! The table's grid: two log-linear axes and the local cubic stencils that
+//! interpolate on them.
 //!
-//! - Eccentricity axis: x = ln(1 + c/b) / ln(1 + 1/b) ∈ [0, 1] with
-//!   c = √(1−e²) (the incoming normal speed over v, Eq. 13). Quantities that
-//!   are even in e are analytic in c near e = 0; near grazing (c → 0) they
-//!   depend on c through c/s(v), where s(v) is the grazing angle below which
-//!   the centrifugal term dominates the contact. x is linear in c for c ≪ b
-//!   and logarithmic above, so every scale of c between b = s(VMIN) and 1 is
-//!   resolved equally (a plain θ = asin e grid would need ~1/s(VMIN) nodes).
-//! - Speed axis: y = ln v, uniform between ln VMIN and ln VMAX.
+//! A log-linear axis covers u = value/base ∈ [1, 2^K] with K binades
+//! [2^k, 2^{k+1}], each holding M equally spaced intervals (the end nodes
+//! are shared by neighbouring binades). The node spacing is proportional to
+//! the value — a logarithmic grid — yet a position is found from the bits of
+//! the f64 (exponent = binade, mantissa = place in it), with no logarithm.
+//! Stencils stay inside one binade, where the map from u to the node index
+//! is affine, so the interpolant is as accurate as on a uniform grid.
+//!
+//! - Eccentricity: t = tan(ψ/2) = c/(1 + e) with ψ = arccos e the angle of
+//!   the incoming velocity to the tangent plane and c = √(1−e²) (Eq. 13);
+//!   u = (t + b)/b. Quantities even in e are analytic in ψ at e = 0 (ψ = π/2,
+//!   t = 1); near grazing (t ≈ c/2 → 0) they depend on c through c/s(v),
+//!   s(v) the grazing angle where the centrifugal term takes over the
+//!   contact. u is linear in t for t ≲ b = s(VMIN)/2 and logarithmic above,
+//!   so every scale between b and 1 is resolved alike (a plain θ = asin e
+//!   grid would need ~1/s(VMIN) nodes).
+//! - Speed: u = v/base, base ≤ VMIN chosen so that base·2^K = VMAX.
 
-/// One uniform axis in a transformed variable u ∈ [lo, hi] with `count` nodes.
+/// A log-linear axis: `binades` binades of `per_binade` intervals over
+/// u = value/base ∈ [1, 2^binades].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Axis {
-    pub lo: f64,
-    pub hi: f64,
-    pub count: usize,
+#[serde(deny_unknown_fields)]
+pub struct LogLinearAxis {
+    pub base: f64,
+    pub binades: u32,
+    pub per_binade: usize,
 }
 
-impl Axis {
-    /// Node `k` (k = 0 … count−1), computed as lo + (hi−lo)·k/(count−1).
-    pub fn node(&self, k: usize) -> f64 {
-        self.at_fraction(k as f64 / (self.count - 1) as f64)
+impl LogLinearAxis {
+    /// Number of nodes K·M + 1.
+    pub fn count(&self) -> usize {
+        self.binades as usize * self.per_binade + 1
     }
 
-    /// The point at fraction `f` ∈ [0, 1] of the axis.
-    pub fn at_fraction(&self, f: f64) -> f64 {
-        if f >= 1.0 { self.hi } else { self.lo + (self.hi - self.lo) * f }
+    /// Largest value covered, base·2^K.
+    pub fn top(&self) -> f64 {
+        self.base * 2f64.powi(self.binades as i32)
     }
 
-    /// Position in units of the node spacing: (u − lo)/(hi − lo)·(count−1).
-    #[inline]
-    pub fn position(&self, u: f64) -> f64 {
-        (u - self.lo) * ((self.count - 1) as f64 / (self.hi - self.lo))
-    }
-}
-
-/// The eccentricity transform x(c) = ln(1 + c/b)/ln(1 + 1/b), evaluated as
-/// (ln(c + b) − ln b)/ln(1 + 1/b) (one logarithm per lookup).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GrazingMap {
-    /// The linear–logarithmic crossover b (dimensionless, > 0).
-    pub b: f64,
-}
-
-impl GrazingMap {
-    /// x(c) for c = √(1−e²) ∈ [0, 1].
-    #[inline]
-    pub fn x_of_c(&self, c: f64) -> f64 {
-        ((c + self.b).ln() - self.b.ln()) / (1.0 / self.b).ln_1p()
-    }
-
-    /// c(x), the inverse of [`GrazingMap::x_of_c`].
-    pub fn c_of_x(&self, x: f64) -> f64 {
-        if x >= 1.0 {
-            return 1.0;
+    /// The value at node index `index` + `offset` (offset ∈ [0, 1) for
+    /// midpoints), i.e. base·2^k·(1 + (j + offset)/M), index = k M + j.
+    pub fn value(&self, index: usize, offset: f64) -> f64 {
+        let m = self.per_binade;
+        let (mut k, mut j) = (index / m, index % m);
+        if k == self.binades as usize {
+            k -= 1;
+            j = m;
         }
-        (self.b * (x * (1.0 / self.b).ln_1p()).exp_m1()).min(1.0)
+        self.base * 2f64.powi(k as i32) * (1.0 + (j as f64 + offset) / m as f64)
+    }
+
+    /// Global start index of the P-node stencil and the local coordinate
+    /// a ∈ [0, P−1] of u = value/base ∈ [1, 2^K] (not checked); the
+    /// stencil is centred on the cell of u and stays inside its binade.
+    #[inline(always)]
+    pub fn locate<const P: usize>(&self, u: f64) -> (usize, f64) {
+        let bits = u.to_bits();
+        let mut k = ((bits >> 52) as i64 - 1023) as usize;
+        let mut frac = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000) - 1.0;
+        if k >= self.binades as usize {
+            // u = 2^K exactly: the last node of the last binade.
+            k = self.binades as usize - 1;
+            frac = 1.0;
+        }
+        let m = self.per_binade;
+        let s = frac * m as f64;
+        let cell = (s as usize).min(m - 1);
+        let start = cell.saturating_sub(P / 2 - 1).min(m + 1 - P);
+        (k * m + start, s - start as f64)
     }
 }
 
-/// Start index and weights of the `P`-point Lagrange stencil for position
-/// `p` (in node spacings) on an axis of `count` nodes (count ≥ P). The
-/// stencil is centred on the cell holding `p` and shifted inwards at the
-/// ends (one-sided there). Exact at nodes (weights 0/1 when p is integral).
-#[inline]
-pub fn stencil<const P: usize>(p: f64, count: usize) -> (usize, [f64; P]) {
-    let cell = (p.floor() as isize).clamp(0, count as isize - 2);
-    let start = (cell - (P as isize / 2 - 1)).clamp(0, (count - P) as isize) as usize;
-    let u = p - start as f64;
-    (start, lagrange_weights::<P>(u))
-}
-
-/// The cubic case of [`stencil`] with the weights written out (the lookup's
-/// hot path): nodes start … start+3, u ∈ [0, 3].
+/// Lagrange weights through nodes 0 … P−1 at a (P = 4: cubic, 6: quintic).
 #[inline(always)]
-pub fn cubic_stencil(p: f64, count: usize) -> (usize, [f64; 4]) {
-    let cell = (p as isize).clamp(0, count as isize - 2);
-    let start = (cell - 1).clamp(0, count as isize - 4) as usize;
-    let a = p - start as f64;
-    let (b, c, d) = (a - 1.0, a - 2.0, a - 3.0);
-    let ab = a * b;
-    let cd = c * d;
-    (start, [-(b * cd) * (1.0 / 6.0), a * cd * 0.5, -(ab * d) * 0.5, ab * c * (1.0 / 6.0)])
+pub fn weights<const P: usize>(a: f64) -> [f64; P] {
+    if P == 4 {
+        let w = cubic_weights(a);
+        let mut out = [0.0; P];
+        out.copy_from_slice(&w[..P]);
+        return out;
+    }
+    lagrange_weights::<P>(a)
 }
 
 /// Weights of the Lagrange polynomial through nodes 0, 1, …, P−1 at `u`.
-#[inline]
+#[inline(always)]
 pub fn lagrange_weights<const P: usize>(u: f64) -> [f64; P] {
-    let mut w = [0.0; P];
-    // Denominators ∏_{j≠i}(i−j) = (−1)^{P−1−i} i! (P−1−i)!.
-    let mut fact = [1.0; P];
-    for i in 1..P {
-        fact[i] = fact[i - 1] * i as f64;
-    }
-    // Prefix and suffix products of (u − j).
+    // w_i = ∏_{j≠i}(u − j) / ∏_{j≠i}(i − j); the denominators are
+    // (−1)^{P−1−i} i! (P−1−i)!.
     let mut left = [1.0; P];
     for i in 1..P {
         left[i] = left[i - 1] * (u - (i - 1) as f64);
     }
+    let mut w = [0.0; P];
     let mut right = 1.0;
+    let mut fact = [1.0; P];
+    for i in 1..P {
+        fact[i] = fact[i - 1] * i as f64;
+    }
     for i in (0..P).rev() {
         let sign = if (P - 1 - i) % 2 == 0 { 1.0 } else { -1.0 };
         w[i] = sign * left[i] * right / (fact[i] * fact[P - 1 - i]);
@@ -108,44 +108,82 @@ pub fn lagrange_weights<const P: usize>(u: f64) -> [f64; P] {
     w
 }
 
+/// The cubic Lagrange weights through nodes 0, 1, 2, 3 at a ∈ [0, 3].
+/// Exact at the nodes (weights 0/1 when a is integral).
+#[inline(always)]
+pub fn cubic_weights(a: f64) -> [f64; 4] {
+    let (b, c, d) = (a - 1.0, a - 2.0, a - 3.0);
+    let ab = a * b;
+    let cd = c * d;
+    [-(b * cd) * (1.0 / 6.0), a * cd * 0.5, -(ab * d) * 0.5, ab * c * (1.0 / 6.0)]
+}
+
+/// t = c/(1 + e), the eccentricity variable, from e and c = √(1−e²).
+#[inline(always)]
+pub fn half_angle(e: f64, c: f64) -> f64 {
+    c / (1.0 + e)
+}
+
+/// e from t = tan(ψ/2): e = cos ψ = (1 − t²)/(1 + t²).
+pub fn eccentricity_of_half_angle(t: f64) -> f64 {
+    (1.0 - t) * (1.0 + t) / (1.0 + t * t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn weights_reproduce_cubics_exactly() {
-        // Reference: Lagrange interpolation of degree P−1 is exact for
-        // polynomials of that degree (uniqueness of the interpolant).
+        // Reference: Lagrange interpolation of degree 3 is exact for cubic
+        // polynomials (uniqueness of the interpolant).
         let f = |t: f64| 2.0 - 3.0 * t + 0.5 * t * t - 0.25 * t * t * t;
         for k in 0..=30 {
-            let u = -0.5 + 0.13 * k as f64;
-            let w = lagrange_weights::<4>(u);
+            let a = 0.1 * k as f64;
+            let w = cubic_weights(a);
             let value: f64 = (0..4).map(|i| w[i] * f(i as f64)).sum();
-            assert!((value - f(u)).abs() < 1e-12, "u={u}");
+            assert!((value - f(a)).abs() < 1e-12, "a={a}");
         }
     }
 
     #[test]
-    fn cubic_stencil_matches_the_general_weights() {
-        // Reference: the general Lagrange formula (lagrange_weights).
-        for k in 0..=100 {
-            let p = 0.097 * k as f64;
-            let (s1, w1) = stencil::<4>(p, 10);
-            let (s2, w2) = cubic_stencil(p, 10);
-            assert_eq!(s1, s2);
-            for i in 0..4 {
-                assert!((w1[i] - w2[i]).abs() < 1e-13, "p={p}");
-            }
+    fn quintic_weights_reproduce_quintics() {
+        // Reference: degree-5 interpolation is exact for quintic polynomials.
+        let f = |t: f64| 1.0 + t - 0.3 * t.powi(3) + 0.01 * t.powi(5);
+        for k in 0..=25 {
+            let a = 0.2 * k as f64;
+            let w = weights::<6>(a);
+            let value: f64 = (0..6).map(|i| w[i] * f(i as f64)).sum();
+            assert!((value - f(a)).abs() < 1e-11, "a={a}");
+        }
+        let w = weights::<4>(1.3);
+        assert_eq!(w, cubic_weights(1.3));
+    }
+
+    #[test]
+    fn locate_inverts_value() {
+        // Reference: value(i) is node i, so locate gives it back at an integral
+        // local coordinate inside one binade.
+        let axis = LogLinearAxis { base: 0.3, binades: 5, per_binade: 8 };
+        for i in 0..axis.count() {
+            let (start, a) = axis.locate::<4>(axis.value(i, 0.0) / axis.base);
+            assert!((start as f64 + a - i as f64).abs() < 1e-12, "node {i}");
+            assert!((0.0..=3.0).contains(&a));
+            let (start, a) = axis.locate::<6>(axis.value(i, 0.0) / axis.base);
+            assert!((start as f64 + a - i as f64).abs() < 1e-12, "node {i}");
+            assert!((0.0..=5.0).contains(&a));
         }
     }
 
     #[test]
-    fn grazing_map_round_trips() {
-        // Reference: x(c(x)) = x (inverse functions).
-        let map = GrazingMap { b: 1e-3 };
+    fn half_angle_round_trips() {
+        // Reference: tan(ψ/2) with cos ψ = e, sin ψ = c (half-angle identity).
         for k in 0..=20 {
-            let x = k as f64 / 20.0;
-            assert!((map.x_of_c(map.c_of_x(x)) - x).abs() < 1e-14);
+            let t = k as f64 / 20.0;
+            let e = eccentricity_of_half_angle(t);
+            let psi = e.acos();
+            assert!((half_angle(e, (1.0 - e * e).sqrt()) - (0.5 * psi).tan()).abs() < 1e-12);
+            assert!((half_angle(e, psi.sin()) - t).abs() < 1e-12);
         }
     }
 }

@@ -29,11 +29,26 @@ pub struct Outgoing {
 pub fn rebuild(e: f64, c: f64, p: f64, q: f64, eps_star: f64) -> Outgoing {
     let nx = 1.0 - e * e * q;
     let ny = e * p;
-    let inv = 1.0 / (nx * nx + ny * ny).sqrt();
+    let inv = inverse_norm(nx * nx + ny * ny);
     let (nx, ny) = (nx * inv, ny * inv);
     let normal_speed = eps_star * c;
     // g* = ε* c n* + e t*, t* = (−n_y, n_x).
     Outgoing { normal: [nx, ny], velocity: [normal_speed * nx - e * ny, normal_speed * ny + e * nx] }
+}
+
+/// 1/√(1 + δ) for a squared norm 1 + δ. The interpolated n* is a unit vector
+/// up to the table's error, so |δ| is tiny: then the series
+/// 1 − δ/2 + 3δ²/8 − 5δ³/16 is exact to rounding (remainder 35δ⁴/128 <
+/// 3e-22 for |δ| < 1e-5) and spares a square root and a division; otherwise
+/// the exact formula.
+#[inline(always)]
+fn inverse_norm(norm_sq: f64) -> f64 {
+    let d = norm_sq - 1.0;
+    if d.abs() < 1e-5 {
+        1.0 + d * (-0.5 + d * (0.375 - 0.3125 * d))
+    } else {
+        1.0 / norm_sq.sqrt()
+    }
 }
 
 /// The tabulated pair (p, q) of a release rotation φ* at eccentricity e > 0.

@@ -1,14 +1,15 @@
 //! The collision-rule table: tabulated quantities on the (x(e), ln v) grid
 //! and the lookup that turns them into the outgoing state.
 
-use super::grid::{Axis, GrazingMap, cubic_stencil};
+use super::grid::{LogLinearAxis, half_angle, weights};
 use super::limit::LawScales;
 use super::rebuild::{Outgoing, rebuild};
 use crate::contact::{NormalLaw, Pair};
 use crate::{Error, Result};
 
-/// Stencil width of the tensor-product Lagrange interpolation (cubic).
-pub const ORDER: usize = 4;
+/// Stencil widths of the tensor-product Lagrange interpolation: 4 (cubic)
+/// or 6 (quintic, the default: error ∝ h⁶).
+pub const ORDERS: [usize; 2] = [4, 6];
 
 /// Tabulated quantities per node, in this order (see [`super::rebuild`]).
 pub const QUANTITIES: [&str; 5] = ["sin_phi_over_e", "one_minus_cos_phi_over_e2", "eps_star", "tau_over_scale", "eps_n"];
@@ -88,6 +89,9 @@ pub struct Provenance {
     pub preset: Option<String>,
     /// The pair of spheres.
     pub species: SpeciesRecord,
+    /// The speed range asked for (m/s); the grid covers it (its lower end
+    /// may be lower, to fit whole binades).
+    pub requested_speeds: [f64; 2],
     /// Relative tolerance and step limit of the solver runs.
     pub solver_tolerance: f64,
     pub solver_max_steps: u64,
@@ -103,33 +107,34 @@ pub struct Provenance {
     pub check_points: usize,
     /// The v → 0 limit used below VMIN.
     pub low_speed_limit: String,
-    /// Measured max |g*_limit − g*_solver|/v of that limit at v = VMIN.
+    /// Measured max |g*_limit − g*_solver|/v of that limit at v = VMIN (grid's lower end).
     pub low_speed_limit_error_at_vmin: f64,
 }
 
-/// Layout of the grid.
+/// Layout of the grid (see [`super::grid`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
-    /// x = ln(1 + c/b)/ln(1 + 1/b), c = √(1−e²).
-    pub grazing: GrazingMap,
-    /// Axis of x ∈ [0, 1].
-    pub eccentricity: Axis,
-    /// Axis of ln v (v in m/s).
-    pub ln_speed: Axis,
+    /// Axis of t + b, t = c/(1 + e) ∈ [0, 1]; its base is the crossover b,
+    /// and base·2^K = 1 + b.
+    pub eccentricity: LogLinearAxis,
+    /// Axis of v (m/s); base·2^K = VMAX.
+    pub speed: LogLinearAxis,
     /// Stencil width per dimension (4: cubic Lagrange).
     pub order: usize,
+    /// τ*/time_unit is tabulated (s).
+    pub time_unit: f64,
 }
 
 impl GridSpec {
     /// Number of nodes.
     pub fn entries(&self) -> usize {
-        self.eccentricity.count * self.ln_speed.count
+        self.eccentricity.count() * self.speed.count()
     }
 
-    /// Speed range [VMIN, VMAX] (m/s).
+    /// Speed range [VMIN, VMAX] (m/s) of the interpolated part.
     pub fn speed_range(&self) -> (f64, f64) {
-        (self.ln_speed.lo.exp(), self.ln_speed.hi.exp())
+        (self.speed.base, self.speed.top())
     }
 }
 
@@ -189,16 +194,16 @@ pub struct Diagnostics {
 pub struct RuleTable {
     pub provenance: Provenance,
     pub grid: GridSpec,
-    /// Per node (x fastest): p, q, ε*, τ̂.
+    /// Per node (eccentricity fastest): p, q, ε*, τ*/time_unit.
     pub(crate) values: Vec<[f64; 4]>,
     /// Per node: ε_n (diagnostic only).
     pub(crate) eps_n: Vec<f64>,
     // Derived, for the lookup.
     pub(crate) scales: LawScales,
     pub(crate) elastic: bool,
-    ln_b: f64,
-    x_factor: f64,
-    y_factor: f64,
+    inv_b: f64,
+    inv_speed_base: f64,
+    nx: usize,
     speed_min: f64,
     speed_max: f64,
 }
@@ -214,27 +219,33 @@ impl RuleTable {
         let pair = provenance.species.pair()?;
         let law = provenance.law.law()?;
         let bad = |what: &str| Err(Error::input(what.to_string()));
-        if grid.order != ORDER {
-            return bad(&format!("grid order {} is not supported (allowed: {ORDER})", grid.order));
+        if !ORDERS.contains(&grid.order) {
+            return bad(&format!("grid order {} is not supported (allowed: 4, 6)", grid.order));
         }
-        for (name, axis) in [("eccentricity", grid.eccentricity), ("ln_speed", grid.ln_speed)] {
-            if axis.count < ORDER || axis.count > 1 << 20 || !(axis.lo.is_finite() && axis.hi.is_finite() && axis.lo < axis.hi) {
-                return bad(&format!("grid axis {name} is malformed (need >= {ORDER} nodes and lo < hi)"));
+        for (name, axis) in [("eccentricity", grid.eccentricity), ("speed", grid.speed)] {
+            if !(grid.order..=1 << 16).contains(&axis.per_binade)
+                || !(1..=64).contains(&axis.binades)
+                || !(axis.base.is_finite() && axis.base > 0.0 && axis.top().is_finite())
+            {
+                return bad(&format!(
+                    "grid axis {name} is malformed (need order to 65536 intervals per binade, 1 to 64 binades, a finite base > 0)"
+                ));
             }
         }
-        if grid.eccentricity.lo != 0.0 || grid.eccentricity.hi != 1.0 {
-            return bad("grid axis eccentricity must span x = 0 … 1");
+        let b = grid.eccentricity.base;
+        if (grid.eccentricity.top() - (1.0 + b)).abs() > 1e-12 {
+            return bad("grid axis eccentricity must end at t = 1 (base·2^binades = 1 + base)");
         }
-        if !(grid.grazing.b.is_finite() && grid.grazing.b > 0.0) {
-            return bad("grid grazing.b must be finite and > 0");
+        if !(grid.time_unit.is_finite() && grid.time_unit > 0.0) {
+            return bad("grid time_unit must be finite and > 0");
         }
         let n = grid.entries();
         if values.len() != n || eps_n.len() != n {
             return bad(&format!(
                 "table holds {} entries, the grid needs {n} ({} × {})",
                 values.len(),
-                grid.eccentricity.count,
-                grid.ln_speed.count
+                grid.eccentricity.count(),
+                grid.speed.count()
             ));
         }
         if values.iter().flatten().chain(eps_n.iter()).any(|v| !v.is_finite()) {
@@ -244,9 +255,9 @@ impl RuleTable {
         Ok(RuleTable {
             scales: LawScales::new(&pair, &law),
             elastic: law.is_elastic(),
-            ln_b: grid.grazing.b.ln(),
-            x_factor: (grid.eccentricity.count - 1) as f64 / (1.0 / grid.grazing.b).ln_1p(),
-            y_factor: (grid.ln_speed.count - 1) as f64 / (grid.ln_speed.hi - grid.ln_speed.lo),
+            inv_b: 1.0 / b,
+            inv_speed_base: 1.0 / grid.speed.base,
+            nx: grid.eccentricity.count(),
             speed_min,
             speed_max,
             provenance,
@@ -301,41 +312,66 @@ impl RuleTable {
         if speed < self.speed_min {
             return Lookup::LowSpeedLimit(self.limit(e, c, speed));
         }
-        let ln_v = speed.ln();
-        let (ix, wx, iy, wy) = self.stencils(c, ln_v);
-        let nx = self.grid.eccentricity.count;
-        // Rows iy … iy+3 of the stencil are 4 contiguous nodes each.
-        let block = &self.values[iy * nx + ix..(iy + ORDER - 1) * nx + ix + ORDER];
-        let mut acc = [0.0; 4];
-        for (j, wyj) in wy.iter().enumerate() {
-            let row: &[[f64; 4]; ORDER] = block[j * nx..j * nx + ORDER].try_into().expect("stencil row");
-            for k in 0..4 {
-                let r = wx[0] * row[0][k] + wx[1] * row[1][k] + wx[2] * row[2][k] + wx[3] * row[3][k];
-                acc[k] += wyj * r;
-            }
-        }
+        let acc = match self.grid.order {
+            4 => self.interpolate::<4>(e, c, speed),
+            _ => self.interpolate::<6>(e, c, speed),
+        };
         let eps_star = if self.elastic { 1.0 } else { acc[2] };
         let out = rebuild(e, c, acc[0], acc[1], eps_star);
         Lookup::Table(Collision {
             release_normal: out.normal,
-            release_time: acc[3] * self.scales.time_scale(ln_v),
+            release_time: acc[3] * self.grid.time_unit,
             velocity: out.velocity,
         })
     }
 
-    #[inline]
-    fn stencils(&self, c: f64, ln_v: f64) -> (usize, [f64; ORDER], usize, [f64; ORDER]) {
-        let px = ((c + self.grid.grazing.b).ln() - self.ln_b) * self.x_factor;
-        let py = (ln_v - self.grid.ln_speed.lo) * self.y_factor;
-        let (ix, wx) = cubic_stencil(px, self.grid.eccentricity.count);
-        let (iy, wy) = cubic_stencil(py, self.grid.ln_speed.count);
-        (ix, wx, iy, wy)
+    /// Tensor-product P-point Lagrange interpolation of p, q, ε*, τ̂.
+    #[inline(always)]
+    fn interpolate<const P: usize>(&self, e: f64, c: f64, speed: f64) -> [f64; 4] {
+        let (ix, wx, iy, wy) = self.stencils::<P>(e, c, speed);
+        let nx = self.nx;
+        // Rows iy … iy+P−1 of the stencil are P contiguous nodes each.
+        let block = &self.values[iy * nx + ix..(iy + P - 1) * nx + ix + P];
+        let mut acc = [0.0; 4];
+        for (j, wyj) in wy.iter().enumerate() {
+            let row: &[[f64; 4]; P] = block[j * nx..j * nx + P].try_into().expect("stencil row");
+            let mut r = [0.0; 4];
+            for (node, w) in row.iter().zip(wx.iter()) {
+                for k in 0..4 {
+                    r[k] += w * node[k];
+                }
+            }
+            for k in 0..4 {
+                acc[k] += wyj * r[k];
+            }
+        }
+        acc
+    }
+
+    #[inline(always)]
+    fn stencils<const P: usize>(&self, e: f64, c: f64, speed: f64) -> (usize, [f64; P], usize, [f64; P]) {
+        let ux = half_angle(e, c) * self.inv_b + 1.0;
+        let uy = (speed * self.inv_speed_base).max(1.0);
+        let (ix, ax) = self.grid.eccentricity.locate::<P>(ux);
+        let (iy, ay) = self.grid.speed.locate::<P>(uy);
+        (ix, weights::<P>(ax), iy, weights::<P>(ay))
     }
 
     fn limit(&self, e: f64, c: f64, speed: f64) -> Collision {
         let (eps_star, release_time, _) = self.scales.low_speed_limit(c, speed);
         let out: Outgoing = rebuild(e, c, 0.0, 0.0, eps_star);
         Collision { release_normal: out.normal, release_time, velocity: out.velocity }
+    }
+
+    fn interpolate_eps_n<const P: usize>(&self, e: f64, c: f64, speed: f64) -> f64 {
+        let (ix, wx, iy, wy) = self.stencils::<P>(e, c, speed);
+        let mut eps_n = 0.0;
+        for (j, wyj) in wy.iter().enumerate() {
+            for (i, wxi) in wx.iter().enumerate() {
+                eps_n += wyj * wxi * self.eps_n[(iy + j) * self.nx + ix + i];
+            }
+        }
+        eps_n
     }
 
     /// The lookup with the diagnostics of `collide` (ε_n^HS, ε_n, energy
@@ -349,14 +385,10 @@ impl RuleTable {
         let c = (1.0 - e * e).sqrt();
         let (collision, eps_n, source) = match self.lookup(e, speed) {
             Lookup::Table(col) => {
-                let (ix, wx, iy, wy) = self.stencils(c, speed.ln());
-                let nx = self.grid.eccentricity.count;
-                let mut eps_n = 0.0;
-                for (j, wyj) in wy.iter().enumerate() {
-                    for (i, wxi) in wx.iter().enumerate() {
-                        eps_n += wyj * wxi * self.eps_n[(iy + j) * nx + ix + i];
-                    }
-                }
+                let eps_n = match self.grid.order {
+                    4 => self.interpolate_eps_n::<4>(e, c, speed),
+                    _ => self.interpolate_eps_n::<6>(e, c, speed),
+                };
                 (col, if self.elastic { 1.0 } else { eps_n }, "table")
             }
             Lookup::LowSpeedLimit(col) => (col, self.scales.low_speed_limit(c, speed).2, "low-speed-limit"),
