@@ -23,7 +23,7 @@ pub struct BuildOptions {
     /// Speed range [VMIN, VMAX] (m/s), 0 < VMIN < VMAX.
     pub speed_min: f64,
     pub speed_max: f64,
-    /// Target max error of g*/v (and of τ*/τ_s), in [1e-12, 1e-2].
+    /// Target max error of g*/v, in [1e-12, 1e-2].
     pub max_error: f64,
     /// Solver accuracy for every node and check point.
     pub solver: SolverOptions,
@@ -170,8 +170,10 @@ impl Errors {
         self.max_time = self.max_time.max(o.max_time);
         self.count += o.count;
     }
+    /// The refinement criterion: the error of g*/v (the max_error).
+    /// The τ* error is measured and recorded but does not drive refinement.
     fn worst(&self) -> f64 {
-        self.max.max(self.max_time)
+        self.max
     }
 }
 
