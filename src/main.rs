@@ -19,6 +19,8 @@ enum Command {
     Collide(cli::contact::CollideArgs),
     /// Solve many collisions over eccentricity (and speed) in parallel.
     Sweep(cli::contact::SweepArgs),
+    /// Build, check and inspect collision-rule tables.
+    Table(cli::table::TableArgs),
     /// Run a scenario file with the event-driven engine.
     Run(cli::run::RunArgs),
 }
@@ -28,6 +30,7 @@ fn main() {
     let result = match cli.command {
         Command::Collide(args) => cli::contact::collide(args),
         Command::Sweep(args) => cli::contact::sweep(args),
+        Command::Table(args) => cli::table::table(args),
         Command::Run(args) => cli::run::run(args),
     };
     if let Err(error) = result {

@@ -4,3 +4,4 @@ pub mod contact;
 pub mod contact_plot;
 pub mod model_args;
 pub mod run;
+pub mod table;

@@ -103,13 +103,13 @@ pub(crate) struct Model<'a> {
     pub time_unit: f64,
 }
 
-/// The smallest e used for the e = 0 column, where p, q are limits:
-/// p(e) − p(0) = O(e²) = 1e-12.
+/// The e at which the e = 0 column takes p = sin φ*/e and q = (1 − cos φ*)/e²,
+/// which are limits there: p(e) − p(0) = O(e²) = 1e-12 relative.
 pub(crate) const SMALL_ECCENTRICITY: f64 = 1e-6;
 
-/// The eccentricity of grid value t, as given to the solver and the lookup.
-pub(crate) fn eccentricity_of(t: f64) -> f64 {
-    eccentricity_of_half_angle(t).max(SMALL_ECCENTRICITY)
+/// The eccentricity of grid value t ∈ [0, 1] (e = 1 at t = 0, e = 0 at t = 1).
+pub fn eccentricity_of(t: f64) -> f64 {
+    eccentricity_of_half_angle(t)
 }
 
 impl Model<'_> {
@@ -117,15 +117,22 @@ impl Model<'_> {
     pub fn sample(&self, t: f64, speed: f64) -> Result<Sample> {
         if t == 0.0 {
             // Grazing end: no contact; the straight pass is the limit of
-            // every quantity (φ* ≈ 2c → 0, ε*, ε_n → 1, τ* → 0).
+            // φ* ≈ 2c → 0, ε* → 1, τ* → 0 (ε_n is extrapolated in `table`).
             return Ok(Sample { values: [0.0, 0.0, 1.0, 0.0], eps_n: 1.0, velocity: None, release_time: 0.0 });
         }
         let e = eccentricity_of(t);
-        let out = solve(self.pair, self.law, None, speed, e, self.options).map_err(|err| {
-            Error::internal(format!("table build: solver failed at e = {e}, v = {speed} m/s: {err}"))
-        })?;
+        let run = |e: f64| {
+            solve(self.pair, self.law, None, speed, e, self.options).map_err(|err| {
+                Error::internal(format!("table build: solver failed at e = {e}, v = {speed} m/s: {err}"))
+            })
+        };
+        let out = run(e)?;
         let c = (1.0 - e * e).sqrt();
-        let (p, q) = rotation_quantities(e, out.release_rotation);
+        let (p, q) = if e > 0.0 {
+            rotation_quantities(e, out.release_rotation)
+        } else {
+            rotation_quantities(SMALL_ECCENTRICITY, run(SMALL_ECCENTRICITY)?.release_rotation)
+        };
         let eps_star = normal_restitution_at_release(c, out.release_rotation, out.out_normal, out.out_tangential);
         Ok(Sample {
             values: [p, q, eps_star, out.release_time / self.time_unit],
@@ -240,11 +247,18 @@ impl Builder<'_> {
         let mut values = Vec::with_capacity(nx * nv);
         let mut eps_n = Vec::with_capacity(nx * nv);
         for iy in 0..nv {
+            let row_start = eps_n.len();
             for ix in 0..nx {
                 let s = self.cache[&self.key(Point { ix, ox: 0.0, iy, oy: 0.0 })];
                 values.push(s.values);
                 eps_n.push(s.eps_n);
             }
+            // ε_n at grazing (t = 0) has no closed-form limit (the contact ends
+            // compressed): quadratic extrapolation from the next three nodes,
+            // which are equally spaced in t.
+            let f = &eps_n[row_start..];
+            let limit = 3.0 * f[1] - 3.0 * f[2] + f[3];
+            eps_n[row_start] = limit;
         }
         RuleTable::from_parts(provenance, self.grid(), values, eps_n)
     }

@@ -24,5 +24,5 @@ pub mod material_spec;
 pub mod rebuild;
 pub mod table;
 
-pub use build::{BuildOptions, build};
+pub use build::{BuildOptions, build, eccentricity_of};
 pub use table::{Collision, Diagnostics, Lookup, RuleTable};
