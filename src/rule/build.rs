@@ -1,11 +1,12 @@
 //! Building a table: solver runs on the grid in parallel, refined until the
 //! off-grid check meets the target error.
 //!
-//! Each level doubles the node spacing along the axes whose edge-midpoint
-//! error exceeds the target (nested grids: every earlier solver run is
-//! reused). The check points of a level are every cell centre and every edge
-//! midpoint (where Lagrange interpolation errs most) plus random points from
-//! a fixed seed; the table records the max and rms error over them.
+//! Each level halves the node spacing along the axes whose edge error
+//! exceeds the target (nested grids: every earlier solver run is reused).
+//! The check points of a level are, in every cell and on every cell edge,
+//! the point where the Lagrange error bound |∏(u − i)| of that cell's stencil
+//! peaks (the centre for centred stencils), plus random points from a fixed
+//! seed; the table records the max and rms error over them.
 
 use super::grid::{LogLinearAxis, eccentricity_of_half_angle};
 use super::limit::LawScales;
@@ -282,13 +283,38 @@ impl Builder<'_> {
         (0..nv).flat_map(|iy| (0..nx).map(move |ix| Point { ix, ox: 0.0, iy, oy: 0.0 })).collect()
     }
 
-    /// Edge midpoints along x, along y, and cell centres.
+    /// Per cell, the offset in the cell where the interpolation error bound
+    /// |∏_i (u − i)| of the cell's stencil peaks (0.5 for centred stencils,
+    /// towards the outer node for the one-sided ones at binade ends).
+    fn worst_offsets(&self, axis: &LogLinearAxis) -> Vec<f64> {
+        let p = self.order;
+        let m = axis.per_binade;
+        let peak: Vec<f64> = (0..p - 1)
+            .map(|pos| {
+                let bound = |u: f64| (0..p).map(|i| (u - i as f64).abs()).product::<f64>();
+                (1..1000).map(|k| k as f64 / 1000.0).max_by(|a, b| bound(pos as f64 + a).total_cmp(&bound(pos as f64 + b))).unwrap_or(0.5)
+            })
+            .collect();
+        (0..axis.count() - 1)
+            .map(|cell| {
+                let j = cell % m;
+                let start = j.saturating_sub(p / 2 - 1).min(m + 1 - p);
+                peak[j - start]
+            })
+            .collect()
+    }
+
+    /// Check points at the error peaks: along x (on speed nodes), along y
+    /// (on eccentricity nodes), and inside every cell.
     fn midpoints(&self) -> [Vec<Point>; 3] {
         let (nx, nv) = (self.x.count(), self.y.count());
-        let along_x = (0..nv).flat_map(|iy| (0..nx - 1).map(move |ix| Point { ix, ox: 0.5, iy, oy: 0.0 })).collect();
-        let along_y = (0..nv - 1).flat_map(|iy| (0..nx).map(move |ix| Point { ix, ox: 0.0, iy, oy: 0.5 })).collect();
-        let centres =
-            (0..nv - 1).flat_map(|iy| (0..nx - 1).map(move |ix| Point { ix, ox: 0.5, iy, oy: 0.5 })).collect();
+        let (wx, wy) = (self.worst_offsets(&self.x), self.worst_offsets(&self.y));
+        let along_x = (0..nv).flat_map(|iy| (0..nx - 1).map(move |ix| (ix, iy)));
+        let along_x = along_x.map(|(ix, iy)| Point { ix, ox: wx[ix], iy, oy: 0.0 }).collect();
+        let along_y = (0..nv - 1).flat_map(|iy| (0..nx).map(move |ix| (ix, iy)));
+        let along_y = along_y.map(|(ix, iy)| Point { ix, ox: 0.0, iy, oy: wy[iy] }).collect();
+        let centres = (0..nv - 1).flat_map(|iy| (0..nx - 1).map(move |ix| (ix, iy)));
+        let centres = centres.map(|(ix, iy)| Point { ix, ox: wx[ix], iy, oy: wy[iy] }).collect();
         [along_x, along_y, centres]
     }
 
