@@ -114,7 +114,7 @@ pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
         Err(parse) => return Err(explain(bytes, parse)),
     };
     if file.format != FORMAT {
-        return Err(Error::input(format!("format is '{}', not '{FORMAT}'", file.format)));
+        return Err(Error::input(format!("not an edgas rule table (format is '{}', expected '{FORMAT}')", file.format)));
     }
     if file.version != VERSION {
         return Err(Error::input(format!("version {} is not supported (this program reads version {VERSION})", file.version)));
