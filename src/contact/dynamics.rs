@@ -9,7 +9,10 @@
 //!   σ ∝ u and t ∝ u²; the half-integer powers of t in the Hertz solution
 //!   (ξ^{1/2} damping, ξ^{3/2} force) become integer powers of u and the
 //!   right-hand side is a polynomial in σ: the integrator keeps its order
-//!   (tested in `tests/contact_hertz_order.rs`).
+//!   (tested in `tests/contact_hertz_order.rs`). The solver uses these
+//!   variables only while ξ is small (near first contact, and near a release
+//!   at ξ → 0) and changes to the time formulation in between, where ξ is
+//!   smooth in t and fewer steps are needed (`Dynamics::xi_switch`).
 //!
 //! State layout: ξ or σ, ξ̇ (m/s), t (s), φ (rad), then, with friction only
 //! (`N = 8`), φ̇ (rad/s), ω1, ω2 (rad/s, along ê_L), ζ (m, Eq. 32). Smooth
@@ -74,6 +77,8 @@ pub struct TangentialKernel {
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics {
     pub m_eff: f64,
+    /// 1/m_eff (1/kg), to multiply instead of divide in the right-hand side.
+    pub inv_m_eff: f64,
     pub l: f64,
     pub radius1: f64,
     pub radius2: f64,
@@ -85,6 +90,9 @@ pub struct Dynamics {
     pub l_per_mass: f64,
     pub tangential: Option<TangentialKernel>,
     pub mode: Mode,
+    /// Hertz law only: the overlap (m) above which the time formulation is
+    /// used and below which the Sundman one (0: Sundman throughout).
+    pub xi_switch: f64,
 }
 
 /// Quantities derived from one state.
@@ -157,7 +165,7 @@ impl Dynamics {
                 -s * t.mu * (self.m_eff * r * phi_dot * phi_dot + normal_force)
             }
         };
-        let xi_ddot = -(r * phi_dot * phi_dot + normal_force / self.m_eff);
+        let xi_ddot = -(r * phi_dot * phi_dot + normal_force * self.inv_m_eff);
         Local {
             xi,
             xi_dot,
@@ -215,7 +223,7 @@ impl Dynamics {
         let phi_dot = self.l_per_mass * inv_r2;
         *dy = [0.0; M];
         dy[XI] = first;
-        dy[XI_DOT] = -factor * (r * phi_dot * phi_dot + force / self.m_eff);
+        dy[XI_DOT] = -factor * (r * phi_dot * phi_dot + force * self.inv_m_eff);
         dy[TIME] = factor;
         dy[PHI] = factor * phi_dot;
     }

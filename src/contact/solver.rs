@@ -5,10 +5,10 @@ use super::dynamics::{
     Dynamics, Formulation, Kernel, Mode, N, PHI, PHI_DOT, SMOOTH, SPIN1, SPIN2, TIME,
     TangentialKernel, XI, XI_DOT, ZETA,
 };
-use super::events::{self, END, END_DAMPED, SWITCH};
-use super::law::{hertz_constant, Friction, FrictionCap, NormalLaw, SolverOptions};
-use super::outcome::{free_flight, EndState, Outcome};
-use super::pair::{positive, Pair};
+use super::events::{self, END, END_DAMPED, REPARAMETRIZE, SWITCH};
+use super::law::{Friction, FrictionCap, NormalLaw, SolverOptions, hertz_constant};
+use super::outcome::{EndState, Outcome, free_flight};
+use super::pair::{Pair, positive};
 use super::rk::{self, System};
 use crate::theory::collision::hertz_time_constant;
 use crate::{Error, Result};
@@ -16,8 +16,16 @@ use std::f64::consts::PI;
 
 /// The local error of each step is held below `tolerance × LOCAL_SAFETY`
 /// (relative to the component scales), so that the accumulated error of the
-/// outcomes stays below `tolerance` (checked in tests/contact_accuracy.rs).
+/// outcomes stays below `tolerance` (checked against independent references
+/// in tests/contact_reference.rs and tests/contact_closed_forms.rs; with 1.0
+/// the strongly over-damped dashpot misses 1e-9 at tolerance 1e-10).
 const LOCAL_SAFETY: f64 = 0.25;
+
+/// Hertz law: the Sundman variables are used while ξ < HYBRID_SWITCH ×
+/// (overlap scale), near first contact and near a release at ξ → 0, where
+/// √ξ is not smooth in t; in between, ξ is smooth in t and the time
+/// formulation takes fewer steps.
+const HYBRID_SWITCH: f64 = 0.05;
 
 /// Solve one collision of the pair `pair` under the normal law `law` and the
 /// optional friction law, at impact speed `speed` v (m/s, > 0) and
@@ -54,16 +62,26 @@ pub fn solve(
 
     let (kernel, formulation, central_time) = match *law {
         NormalLaw::LinearDashpot { stiffness, damping } => (
-            Kernel::Dashpot { k: stiffness, gamma: damping },
+            Kernel::Dashpot {
+                k: stiffness,
+                gamma: damping,
+            },
             Formulation::Time,
             // Elastic τ (Eq. 22), or the damping time 2 m_eff/γ if shorter
             // (over-damped contacts end within a few of those).
             (PI * (m / stiffness).sqrt()).min(2.0 * m / damping),
         ),
-        NormalLaw::Viscoelastic { young, poisson, dissipation } => {
+        NormalLaw::Viscoelastic {
+            young,
+            poisson,
+            dissipation,
+        } => {
             let rho = hertz_constant(young, poisson, pair.r_eff);
             (
-                Kernel::Hertz { rho, a: 1.5 * dissipation },
+                Kernel::Hertz {
+                    rho,
+                    a: 1.5 * dissipation,
+                },
                 Formulation::Sundman,
                 hertz_time_constant() * (m / rho).powf(0.4) * w.powf(-0.2),
             )
@@ -82,6 +100,7 @@ pub fn solve(
     let mode = initial_mode(tangential.as_ref(), kernel, w, e * v);
     let mut dy = Dynamics {
         m_eff: m,
+        inv_m_eff: 1.0 / m,
         l,
         radius1: pair.radius1,
         radius2: pair.radius2,
@@ -92,6 +111,10 @@ pub fn solve(
         l_per_mass: v * e * l,
         tangential,
         mode,
+        xi_switch: match kernel {
+            Kernel::Hertz { .. } => HYBRID_SWITCH * xi_scale,
+            Kernel::Dashpot { .. } => 0.0,
+        },
     };
 
     let mut y = [0.0; N];
@@ -112,6 +135,7 @@ pub fn solve(
     scale[SPIN2] = v / pair.radius2;
     scale[ZETA] = v * time_scale;
     let run = Run {
+        xi_scale,
         tolerance: options.tolerance * LOCAL_SAFETY,
         max_steps: options.max_steps,
         u_scale,
@@ -136,6 +160,7 @@ pub fn solve(
 
 /// Fixed data of one integration.
 struct Run {
+    xi_scale: f64,
     tolerance: f64,
     max_steps: u64,
     u_scale: f64,
@@ -149,7 +174,7 @@ struct Run {
 fn integrate<const M: usize>(
     dy: &mut Dynamics,
     mut y: [f64; M],
-    scale: [f64; M],
+    mut scale: [f64; M],
     run: &Run,
 ) -> Result<([f64; M], [u64; 4])>
 where
@@ -163,7 +188,7 @@ where
     let mut switches: u64 = 0;
     let mut g0 = events::values(dy, &y);
     let mut h = 0.02 * run.u_scale;
-    let h_min = 1e-13 * run.u_scale;
+    let mut h_min = 1e-13 * run.u_scale;
     let l = run.l;
 
     loop {
@@ -183,7 +208,11 @@ where
         let norm = error_norm(&step.err, &step.y0, &step.y1, &scale, run.tolerance);
         if !norm.is_finite() || norm > 1.0 {
             rejected += 1;
-            let factor = if norm.is_finite() { (0.9 * step_factor(norm)).clamp(0.1, 0.9) } else { 0.1 };
+            let factor = if norm.is_finite() {
+                (0.9 * step_factor(norm)).clamp(0.1, 0.9)
+            } else {
+                0.1
+            };
             h *= factor;
             if h < h_min {
                 return Err(Error::internal(format!(
@@ -216,6 +245,39 @@ where
                     y[TIME]
                 )));
             }
+            if hit.which == REPARAMETRIZE {
+                // σ = √ξ ↔ ξ, and dt = σ du for the step size.
+                let sigma = match dy.formulation {
+                    Formulation::Sundman => {
+                        let sigma = y[XI];
+                        y[XI] = sigma * sigma;
+                        dy.formulation = Formulation::Time;
+                        scale[XI] = run.xi_scale;
+                        h *= sigma;
+                        h_min = 1e-13 * run.time_scale;
+                        sigma
+                    }
+                    Formulation::Time => {
+                        let sigma = y[XI].max(0.0).sqrt();
+                        y[XI] = sigma;
+                        dy.formulation = Formulation::Sundman;
+                        scale[XI] = run.xi_scale.sqrt();
+                        h /= sigma;
+                        h_min = 1e-13 * run.u_scale;
+                        sigma
+                    }
+                };
+                if !(sigma > 0.0 && h.is_finite()) {
+                    return Err(Error::internal("contact solver: bad change of formulation"));
+                }
+                dy.rhs(&y, &mut k1);
+                rhs_evaluations += 1;
+                g0 = events::values(dy, &y);
+                if ended(&g0, &y) {
+                    return Ok((y, [steps, rejected, rhs_evaluations, switches]));
+                }
+                continue;
+            }
             debug_assert_eq!(hit.which, SWITCH);
             switches += 1;
             if switches > 10_000 {
@@ -227,6 +289,9 @@ where
             dy.rhs(&y, &mut k1);
             rhs_evaluations += 1;
             g0 = events::values(dy, &y);
+            if ended(&g0, &y) {
+                return Ok((y, [steps, rejected, rhs_evaluations, switches]));
+            }
             continue;
         }
         y = step.y1;
@@ -234,6 +299,13 @@ where
         g0 = g1;
         h *= (0.9 * step_factor(norm.max(1e-10))).clamp(0.2, 5.0);
     }
+}
+
+/// True if the end-of-contact condition (Eq. 8) already holds at an event
+/// state where the integration restarts, so that it cannot be missed as a
+/// sign change that happened exactly there.
+fn ended<const M: usize>(g: &[f64; events::EVENTS], y: &[f64; M]) -> bool {
+    y[XI_DOT] < 0.0 && (g[END] <= 0.0 || g[END_DAMPED] <= 0.0)
 }
 
 /// norm^{−1/5}, the step-size ratio of a 5(4) pair, via exp/ln-free
@@ -249,7 +321,7 @@ fn step_factor(norm: f64) -> f64 {
     let mut g = guess;
     for _ in 0..2 {
         let g5 = g * g * g * g * g;
-        g *= (6.0 - norm * g5) / 5.0;
+        g *= (6.0 - norm * g5) * 0.2;
     }
     g
 }
@@ -264,16 +336,21 @@ fn error_norm<const M: usize>(
     scale: &[f64; M],
     tolerance: f64,
 ) -> f64 {
-    let mut norm: f64 = 0.0;
+    // max_i |err_i| / size_i by cross-multiplication: one division per step.
+    let (mut num, mut den) = (0.0_f64, 1.0_f64);
     for i in 0..M {
         let size = scale[i].max(y0[i].abs()).max(y1[i].abs());
+        let e = err[i].abs();
         if size > 0.0 {
-            norm = norm.max(err[i].abs() / (tolerance * size));
-        } else if err[i] != 0.0 {
+            if e * den > num * size {
+                num = e;
+                den = size;
+            }
+        } else if e != 0.0 {
             return f64::INFINITY;
         }
     }
-    norm
+    num / (tolerance * den)
 }
 
 /// The friction branch at first contact (ζ = 0). Coulomb cap: sticking if
@@ -298,7 +375,11 @@ fn initial_mode(t: Option<&TangentialKernel>, kernel: Kernel, w: f64, vt0: f64) 
         // F_n ≈ ρ a w^{3/2} t^{1/2} outgrows k_t v_t t; elastic F_n ∝ t^{3/2} does not.
         Kernel::Hertz { a, .. } => a > 0.0,
     };
-    if sticks { Mode::Stick } else { Mode::Slip(vt0.signum()) }
+    if sticks {
+        Mode::Stick
+    } else {
+        Mode::Slip(vt0.signum())
+    }
 }
 
 /// Switch the friction branch at a located switch event.
