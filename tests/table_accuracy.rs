@@ -33,18 +33,29 @@ fn rubber() -> &'static (Pair, NormalLaw, RuleTable) {
 fn error(pair: &Pair, law: &NormalLaw, table: &RuleTable, e: f64, v: f64) -> f64 {
     // Reference: the contact solver at the table's tolerance.
     let out = solve(pair, law, None, v, e, &SolverOptions::default()).unwrap();
-    let Lookup::Table(col) = table.lookup(e, v) else { panic!("e={e} v={v} outside") };
-    ((col.velocity[0] - out.out_normal).powi(2) + (col.velocity[1] - out.out_tangential).powi(2)).sqrt()
+    let Lookup::Table(col) = table.lookup(e, v) else {
+        panic!("e={e} v={v} outside")
+    };
+    ((col.velocity[0] - out.out_normal).powi(2) + (col.velocity[1] - out.out_tangential).powi(2))
+        .sqrt()
 }
 
 #[test]
 fn default_tables_meet_their_stored_error_off_grid() {
     for (pair, law, table) in [dashpot(), rubber()] {
         let stored = table.provenance.max_error;
-        assert!(stored <= 1e-8, "stored max error {stored:e} above the 1e-8 target");
+        assert!(
+            stored <= 1e-8,
+            "stored max error {stored:e} above the 1e-8 target"
+        );
         // Fresh random points (a seed the build did not use).
         let report = check(table, 3000, 12345).unwrap();
-        assert!(report.max_error <= stored, "off-grid {:e} > stored {stored:e} ({:?})", report.max_error, law);
+        assert!(
+            report.max_error <= stored,
+            "off-grid {:e} > stored {stored:e} ({:?})",
+            report.max_error,
+            law
+        );
         let _ = pair;
     }
 }
@@ -89,7 +100,9 @@ fn dashpot_low_speed_limit_is_the_central_closed_form() {
     let eps = (-beta * tau).exp();
     for &e in &[0.0, 0.3, 0.8] {
         let c = (1.0f64 - e * e).sqrt();
-        let Lookup::LowSpeedLimit(col) = table.lookup(e, 0.1 * vmin) else { panic!("limit expected") };
+        let Lookup::LowSpeedLimit(col) = table.lookup(e, 0.1 * vmin) else {
+            panic!("limit expected")
+        };
         assert!((col.velocity[0] - eps * c).abs() < 1e-12 && (col.velocity[1] - e).abs() < 1e-15);
         assert!((col.release_time / (tau + gamma / k) - 1.0).abs() < 1e-12);
         assert_eq!(col.release_rotation(), 0.0);
@@ -100,9 +113,16 @@ fn dashpot_low_speed_limit_is_the_central_closed_form() {
     for &e in &[0.0, 0.5, 0.9, 0.999] {
         let v = 0.01 * vmin;
         let out = solve(pair, law, None, v, e, &SolverOptions::default()).unwrap();
-        let Lookup::LowSpeedLimit(col) = table.lookup(e, v) else { panic!() };
-        let err = ((col.velocity[0] - out.out_normal).powi(2) + (col.velocity[1] - out.out_tangential).powi(2)).sqrt();
-        assert!(err < 0.05 * stored, "e={e}: limit error {err:e} vs stored {stored:e}");
+        let Lookup::LowSpeedLimit(col) = table.lookup(e, v) else {
+            panic!()
+        };
+        let err = ((col.velocity[0] - out.out_normal).powi(2)
+            + (col.velocity[1] - out.out_tangential).powi(2))
+        .sqrt();
+        assert!(
+            err < 0.05 * stored,
+            "e={e}: limit error {err:e} vs stored {stored:e}"
+        );
     }
 }
 
@@ -116,7 +136,9 @@ fn viscoelastic_low_speed_limit_is_the_elastic_specular_rule() {
     for &e in &[0.0, 0.6] {
         let c = (1.0f64 - e * e).sqrt();
         let v = 0.5 * vmin;
-        let Lookup::LowSpeedLimit(col) = table.lookup(e, v) else { panic!("limit expected") };
+        let Lookup::LowSpeedLimit(col) = table.lookup(e, v) else {
+            panic!("limit expected")
+        };
         let tau = 3.218_065_5 * (pair.m_eff / rho).powf(0.4) * (v * c).powf(-0.2);
         assert!((col.release_time / tau - 1.0).abs() < 1e-7);
         assert!((col.velocity[0] - c).abs() < 1e-15 && (col.velocity[1] - e).abs() < 1e-15);

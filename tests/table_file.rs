@@ -32,14 +32,22 @@ fn save_then_load_is_bit_exact() {
     // Reference: the table in memory; every stored f64 must come back identical.
     assert_eq!(back, table);
     for k in 0..200 {
-        let (e, v) = (k as f64 / 200.0, 0.5 + 3.5 * ((k * 37) % 200) as f64 / 200.0);
-        let (Lookup::Table(a), Lookup::Table(b)) = (table.lookup(e, v), back.lookup(e, v)) else { panic!() };
+        let (e, v) = (
+            k as f64 / 200.0,
+            0.5 + 3.5 * ((k * 37) % 200) as f64 / 200.0,
+        );
+        let (Lookup::Table(a), Lookup::Table(b)) = (table.lookup(e, v), back.lookup(e, v)) else {
+            panic!()
+        };
         assert_eq!(a.velocity[0].to_bits(), b.velocity[0].to_bits());
         assert_eq!(a.velocity[1].to_bits(), b.velocity[1].to_bits());
         assert_eq!(a.release_time.to_bits(), b.release_time.to_bits());
     }
     // Writing again gives the same bytes (deterministic text).
-    assert_eq!(to_json(&back).unwrap(), std::fs::read_to_string(&path).unwrap());
+    assert_eq!(
+        to_json(&back).unwrap(),
+        std::fs::read_to_string(&path).unwrap()
+    );
 }
 
 /// Each bad file: (name, contents, a phrase the message must hold).
@@ -50,11 +58,31 @@ fn bad_files() -> Vec<(&'static str, String, &'static str)> {
     first_data_row.replace_range(at..at + 3, "0.5");
     vec![
         ("corrupt.json", "{ this is not json".to_string(), "corrupt"),
-        ("truncated.json", text[..text.len() / 2].to_string(), "truncated"),
-        ("version.json", text.replace("\"version\": 1,", "\"version\": 2,"), "version 2 is not supported"),
-        ("format.json", text.replace("\"edgas-rule-table\"", "\"something-else\""), "not an edgas rule table"),
-        ("model.json", text.replace("\"linear-dashpot\"", "\"hookean\""), "hookean"),
-        ("law.json", text.replace("\"stiffness\": 150000.0", "\"stiffness\": -1.0"), "stiffness"),
+        (
+            "truncated.json",
+            text[..text.len() / 2].to_string(),
+            "truncated",
+        ),
+        (
+            "version.json",
+            text.replace("\"version\": 1,", "\"version\": 2,"),
+            "version 2 is not supported",
+        ),
+        (
+            "format.json",
+            text.replace("\"edgas-rule-table\"", "\"something-else\""),
+            "not an edgas rule table",
+        ),
+        (
+            "model.json",
+            text.replace("\"linear-dashpot\"", "\"hookean\""),
+            "hookean",
+        ),
+        (
+            "law.json",
+            text.replace("\"stiffness\": 150000.0", "\"stiffness\": -1.0"),
+            "stiffness",
+        ),
         ("edited.json", first_data_row, "checksum mismatch"),
         ("empty.json", String::new(), "truncated"),
     ]
@@ -65,13 +93,21 @@ fn bad_files_are_input_errors_naming_the_problem() {
     for (name, contents, phrase) in bad_files() {
         let err = from_slice(contents.as_bytes()).expect_err(name);
         assert!(matches!(err, edgas::Error::Input(_)), "{name}: {err}");
-        assert!(err.to_string().contains(phrase), "{name}: '{err}' lacks '{phrase}'");
+        assert!(
+            err.to_string().contains(phrase),
+            "{name}: '{err}' lacks '{phrase}'"
+        );
         let path = temp(name);
         std::fs::write(&path, &contents).unwrap();
         let err = load(&path).expect_err(name).to_string();
-        assert!(err.contains(name), "{name}: message does not name the file: {err}");
+        assert!(
+            err.contains(name),
+            "{name}: message does not name the file: {err}"
+        );
     }
-    let err = load(&temp("missing.json")).expect_err("missing").to_string();
+    let err = load(&temp("missing.json"))
+        .expect_err("missing")
+        .to_string();
     assert!(err.contains("missing.json"));
 }
 
@@ -80,10 +116,17 @@ fn bad_files_exit_with_status_2_through_the_binary() {
     for (name, contents, phrase) in bad_files() {
         let path = temp(&format!("cli-{name}"));
         std::fs::write(&path, &contents).unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_edgas")).args(["table", "show"]).arg(&path).output().unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
+            .args(["table", "show"])
+            .arg(&path)
+            .output()
+            .unwrap();
         assert_eq!(out.status.code(), Some(2), "{name}");
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(stderr.contains(phrase) && stderr.contains(name), "{name}: {stderr}");
+        assert!(
+            stderr.contains(phrase) && stderr.contains(name),
+            "{name}: {stderr}"
+        );
     }
 }
 
@@ -95,6 +138,17 @@ fn a_table_for_another_model_is_refused() {
     let err = table.matches(&pair, &other).expect_err("other damping");
     assert!(matches!(err, edgas::Error::Input(_)) && err.to_string().contains("built for"));
     let other_pair = Pair::equal(0.2, 1140.0).unwrap();
-    assert!(table.matches(&other_pair, &NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap()).is_err());
-    assert!(table.matches(&pair, &NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap()).is_ok());
+    assert!(
+        table
+            .matches(
+                &other_pair,
+                &NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap()
+            )
+            .is_err()
+    );
+    assert!(
+        table
+            .matches(&pair, &NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap())
+            .is_ok()
+    );
 }

@@ -9,15 +9,28 @@ use rand::{RngExt, SeedableRng};
 
 /// The seed's Fig. 4 dashpot (k = 1.5e5 N/m, γ = 1000 kg/s, R = 0.1 m, ρ = 1140 kg/m³).
 fn dashpot(damping: f64) -> (Pair, NormalLaw) {
-    (Pair::equal(0.1, 1140.0).unwrap(), NormalLaw::linear_dashpot(1.5e5, damping).unwrap())
+    (
+        Pair::equal(0.1, 1140.0).unwrap(),
+        NormalLaw::linear_dashpot(1.5e5, damping).unwrap(),
+    )
 }
 
 /// Soft silicon rubber of the seed's Table I, R = 0.1 m, A = `dissipation`.
 fn rubber(dissipation: f64) -> (Pair, NormalLaw) {
-    (Pair::equal(0.1, 2000.0).unwrap(), NormalLaw::viscoelastic(1e7, 0.5, dissipation).unwrap())
+    (
+        Pair::equal(0.1, 2000.0).unwrap(),
+        NormalLaw::viscoelastic(1e7, 0.5, dissipation).unwrap(),
+    )
 }
 
-fn coarse(pair: &Pair, law: &NormalLaw, vmin: f64, vmax: f64, order: usize, per_binade: usize) -> RuleTable {
+fn coarse(
+    pair: &Pair,
+    law: &NormalLaw,
+    vmin: f64,
+    vmax: f64,
+    order: usize,
+    per_binade: usize,
+) -> RuleTable {
     let mut options = BuildOptions::new(vmin, vmax);
     options.order = order;
     options.resolution = Some((per_binade, per_binade));
@@ -31,23 +44,38 @@ fn check_nodes(table: &RuleTable, pair: &Pair, law: &NormalLaw, tolerance: f64) 
     let (x, y) = (table.grid.eccentricity, table.grid.speed);
     let mut checked = 0;
     for iy in (0..y.count()).step_by(3) {
-        let v = if iy + 1 == y.count() { y.top() } else { y.value(iy, 0.0) };
+        let v = if iy + 1 == y.count() {
+            y.top()
+        } else {
+            y.value(iy, 0.0)
+        };
         // τ* is compared in units of the central release time at this speed
         // (near grazing τ* → 0 and the node's e carries a rounding of ~1e-16/c
         // in c, so a relative comparison would measure that rounding).
-        let central = solve(pair, law, None, v, 0.0, &options).unwrap().release_time;
+        let central = solve(pair, law, None, v, 0.0, &options)
+            .unwrap()
+            .release_time;
         for ix in 1..x.count() {
-            let t = if ix + 1 == x.count() { 1.0 } else { x.value(ix, 0.0) - x.base };
+            let t = if ix + 1 == x.count() {
+                1.0
+            } else {
+                x.value(ix, 0.0) - x.base
+            };
             let e = eccentricity_of(t);
             assert!(e < 1.0 && eccentricity_of_half_angle(t) == e);
             // Reference: the contact solver at the same (e, v).
             let out = solve(pair, law, None, v, e, &options).unwrap();
-            let Lookup::Table(col) = table.lookup(e, v) else { panic!("node e={e} v={v} outside") };
+            let Lookup::Table(col) = table.lookup(e, v) else {
+                panic!("node e={e} v={v} outside")
+            };
             let dn = (col.velocity[0] - out.out_normal).abs();
             let dt = (col.velocity[1] - out.out_tangential).abs();
             let dphi = (col.release_rotation() - out.release_rotation).abs();
             let dtau = (col.release_time - out.release_time).abs() / central;
-            assert!(dn <= tolerance && dt <= tolerance, "g* at node e={e} v={v}: {dn:e} {dt:e}");
+            assert!(
+                dn <= tolerance && dt <= tolerance,
+                "g* at node e={e} v={v}: {dn:e} {dt:e}"
+            );
             assert!(dphi <= 1e-12, "phi* at node e={e} v={v}: {dphi:e}");
             // 1e-11: near grazing the node's e, rounded to an f64, shifts c by
             // ~1.1e-16/c (c ≥ 1e-3 here), i.e. τ* ∝ c by ~1e-13/c² relative,
@@ -107,10 +135,19 @@ fn check_conservation(table: &RuleTable, elastic: bool, seed: u64) {
         let [gn, gt] = col.velocity;
         // Reference: conservation laws (DESIGN.md §3): incoming n0 × g/v = e,
         // |n*| = 1.
-        assert!((nx * nx + ny * ny - 1.0).abs() < 1e-14, "|n*| at e={e} v={v}");
-        assert!((nx * gt - ny * gn - e).abs() < 1e-14, "angular momentum at e={e} v={v}");
+        assert!(
+            (nx * nx + ny * ny - 1.0).abs() < 1e-14,
+            "|n*| at e={e} v={v}"
+        );
+        assert!(
+            (nx * gt - ny * gn - e).abs() < 1e-14,
+            "angular momentum at e={e} v={v}"
+        );
         if elastic {
-            assert!((gn * gn + gt * gt - 1.0).abs() < 1e-14, "energy at e={e} v={v}");
+            assert!(
+                (gn * gn + gt * gt - 1.0).abs() < 1e-14,
+                "energy at e={e} v={v}"
+            );
         }
         // Never approaching after release: g*·n* ≥ 0.
         assert!(gn * nx + gt * ny >= -1e-14);
@@ -129,7 +166,10 @@ fn conservation_holds_by_construction_on_coarse_tables() {
     ] {
         // Deliberately coarse: cubic, 4 intervals per binade (errors ~1e-3).
         let table = coarse(&pair, &law, 0.5, 8.0, 4, 4);
-        assert!(table.provenance.max_error > 1e-6, "the coarse table should be visibly inexact");
+        assert!(
+            table.provenance.max_error > 1e-6,
+            "the coarse table should be visibly inexact"
+        );
         check_conservation(&table, elastic, 7);
     }
 }

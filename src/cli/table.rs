@@ -16,6 +16,8 @@ pub struct TableArgs {
     pub command: TableCommand,
 }
 
+// Parsed once per process: the size difference of the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(clap::Subcommand)]
 pub enum TableCommand {
     /// Build a table for a force law and pair of smooth spheres.
@@ -127,9 +129,16 @@ pub fn table(args: TableArgs) -> Result<()> {
 }
 
 fn parse_pair<T: std::str::FromStr>(flag: &str, spec: &str, allowed: &str) -> Result<(T, T)> {
-    let bad = || Error::input(format!("--{flag} '{spec}' is malformed (allowed: {allowed})"));
+    let bad = || {
+        Error::input(format!(
+            "--{flag} '{spec}' is malformed (allowed: {allowed})"
+        ))
+    };
     let (a, b) = spec.split_once(':').ok_or_else(bad)?;
-    Ok((a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?))
+    Ok((
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    ))
 }
 
 fn any_model_flag(m: &ModelArgs) -> bool {
@@ -148,9 +157,16 @@ fn any_model_flag(m: &ModelArgs) -> bool {
 
 /// The output's folder must exist before any work starts.
 fn check_output(path: &Path, flag: &str) -> Result<()> {
-    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     if !parent.is_dir() {
-        return Err(Error::input(format!("{flag} {}: folder {} does not exist", path.display(), parent.display())));
+        return Err(Error::input(format!(
+            "{flag} {}: folder {} does not exist",
+            path.display(),
+            parent.display()
+        )));
     }
     Ok(())
 }
@@ -162,12 +178,15 @@ fn build(args: BuildArgs) -> Result<()> {
              which the (eccentricity, speed) grid does not have (spin dimensions); use `edgas collide` instead",
         ));
     }
-    let (speed_min, speed_max): (f64, f64) = parse_pair("speeds", &args.speeds, "VMIN:VMAX in m/s, 0 < VMIN < VMAX")?;
+    let (speed_min, speed_max): (f64, f64) =
+        parse_pair("speeds", &args.speeds, "VMIN:VMAX in m/s, 0 < VMIN < VMAX")?;
     let solver = args.solver.build()?;
     let (pair, law, preset) = match &args.scenario {
         Some(path) => {
             if any_model_flag(&args.model) {
-                return Err(Error::input("give either --scenario or the model flags (--model, --radius, ...), not both"));
+                return Err(Error::input(
+                    "give either --scenario or the model flags (--model, --radius, ...), not both",
+                ));
             }
             let resolved = from_scenario_file(path)?;
             (resolved.pair, resolved.law, resolved.preset)
@@ -183,17 +202,25 @@ fn build(args: BuildArgs) -> Result<()> {
     options.preset = preset;
     options.order = args.order;
     if let Some(spec) = &args.resolution {
-        options.resolution = Some(parse_pair("resolution", spec, "NE:NV, intervals per binade")?);
+        options.resolution = Some(parse_pair(
+            "resolution",
+            spec,
+            "NE:NV, intervals per binade",
+        )?);
     }
-    options.validate().map_err(|e| Error::input(format!("--{e}")))?;
+    options
+        .validate()
+        .map_err(|e| Error::input(format!("--{e}")))?;
     check_output(&args.output, "-o")?;
 
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} solver runs ({eta})")
-                .expect("progress template")
-                .progress_chars("=> "),
+            indicatif::ProgressStyle::with_template(
+                "{msg} [{bar:40}] {pos}/{len} solver runs ({eta})",
+            )
+            .expect("progress template")
+            .progress_chars("=> "),
         );
         bar.set_message("table build");
         bar
@@ -238,19 +265,42 @@ fn build(args: BuildArgs) -> Result<()> {
 
 fn check_table(args: CheckArgs) -> Result<()> {
     if !(1..=10_000_000).contains(&args.samples) {
-        return Err(Error::input(format!("--samples {} is out of range (allowed: 1 to 10000000)", args.samples)));
+        return Err(Error::input(format!(
+            "--samples {} is out of range (allowed: 1 to 10000000)",
+            args.samples
+        )));
     }
     let table = file::load(&args.file)?;
     let report = check::check(&table, args.samples, args.seed)?;
     if args.json {
-        println!("{}", serde_json::to_string(&report).map_err(|e| Error::internal(format!("JSON: {e}")))?);
+        println!(
+            "{}",
+            serde_json::to_string(&report).map_err(|e| Error::internal(format!("JSON: {e}")))?
+        );
     } else {
-        println!("check of {} against the solver ({} samples, seed {})", args.file.display(), report.samples, report.seed);
-        println!("  max error |dg*|/v     {:.3e} (stored: {:.3e})", report.max_error, report.stored_max_error);
+        println!(
+            "check of {} against the solver ({} samples, seed {})",
+            args.file.display(),
+            report.samples,
+            report.seed
+        );
+        println!(
+            "  max error |dg*|/v     {:.3e} (stored: {:.3e})",
+            report.max_error, report.stored_max_error
+        );
         println!("  rms error             {:.3e}", report.rms_error);
-        println!("  max tau* error        {:.3e} (of the law's time scale)", report.max_time_error);
-        println!("  lookup                {:.1} ns (median, one thread)", report.lookup_ns);
-        println!("  solver call           {:.2} us (median, one thread)", report.solve_us);
+        println!(
+            "  max tau* error        {:.3e} (of the law's time scale)",
+            report.max_time_error
+        );
+        println!(
+            "  lookup                {:.1} ns (median, one thread)",
+            report.lookup_ns
+        );
+        println!(
+            "  solver call           {:.2} us (median, one thread)",
+            report.solve_us
+        );
         println!("  entries               {}", report.entries);
     }
     Ok(())
@@ -272,16 +322,28 @@ fn show(args: ShowArgs) -> Result<()> {
         return Ok(());
     }
     println!("table {}", args.file.display());
-    println!("  built by              {} {}", p.program, p.program_version);
+    println!(
+        "  built by              {} {}",
+        p.program, p.program_version
+    );
     println!("  law                   {} {:?}", p.law.name(), p.law);
     if let Some(preset) = &p.preset {
         println!("  preset                {preset} (explicit values override it)");
     }
     println!("  species               {:?}", p.species);
-    println!("  speeds                {vmin} .. {vmax} m/s interpolated (asked for {} .. {})", p.requested_speeds[0], p.requested_speeds[1]);
+    println!(
+        "  speeds                {vmin} .. {vmax} m/s interpolated (asked for {} .. {})",
+        p.requested_speeds[0], p.requested_speeds[1]
+    );
     println!("  below                 {}", p.low_speed_limit);
-    println!("  limit error at VMIN   {:.3e}", p.low_speed_limit_error_at_vmin);
-    println!("  eccentricity          0 <= e < 1 (crossover b = {:.4e})", table.grid.eccentricity.base);
+    println!(
+        "  limit error at VMIN   {:.3e}",
+        p.low_speed_limit_error_at_vmin
+    );
+    println!(
+        "  eccentricity          0 <= e < 1 (crossover b = {:.4e})",
+        table.grid.eccentricity.base
+    );
     println!(
         "  grid                  {} x {} = {} entries, order {}",
         table.grid.eccentricity.count(),
@@ -290,17 +352,26 @@ fn show(args: ShowArgs) -> Result<()> {
         table.grid.order
     );
     println!("  solver tolerance      {:e}", p.solver_tolerance);
-    println!("  max error (measured)  {:.3e} (target {:e}), rms {:.3e}, {} points", p.max_error, p.target_max_error, p.rms_error, p.check_points);
+    println!(
+        "  max error (measured)  {:.3e} (target {:e}), rms {:.3e}, {} points",
+        p.max_error, p.target_max_error, p.rms_error, p.check_points
+    );
     println!("  max tau* error        {:.3e}", p.max_time_error);
     Ok(())
 }
 
 fn lookup(args: LookupArgs) -> Result<()> {
     if !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(Error::input(format!("--speed {} is out of range (allowed: finite, > 0 m/s)", args.speed)));
+        return Err(Error::input(format!(
+            "--speed {} is out of range (allowed: finite, > 0 m/s)",
+            args.speed
+        )));
     }
     if args.csv && !(2..=1_000_000).contains(&args.points) {
-        return Err(Error::input(format!("--points {} is out of range (allowed: 2 to 1000000)", args.points)));
+        return Err(Error::input(format!(
+            "--points {} is out of range (allowed: 2 to 1000000)",
+            args.points
+        )));
     }
     let table = file::load(&args.file)?;
     let (_, vmax) = table.speed_range();
@@ -332,35 +403,53 @@ fn lookup(args: LookupArgs) -> Result<()> {
         print!("{out}");
         return Ok(());
     }
-    let e = args
-        .eccentricity
-        .ok_or_else(|| Error::input("missing --eccentricity (allowed: 0 <= e < 1), or give --csv for a slice"))?;
+    let e = args.eccentricity.ok_or_else(|| {
+        Error::input("missing --eccentricity (allowed: 0 <= e < 1), or give --csv for a slice")
+    })?;
     if !(e.is_finite() && (0.0..1.0).contains(&e)) {
-        return Err(Error::input(format!("--eccentricity {e} is out of range (allowed: 0 <= e < 1)")));
+        return Err(Error::input(format!(
+            "--eccentricity {e} is out of range (allowed: 0 <= e < 1)"
+        )));
     }
     let d: Diagnostics = table.diagnostics(e, args.speed)?;
     if args.json {
-        println!("{}", serde_json::to_string(&d).map_err(|e| Error::internal(format!("JSON: {e}")))?);
+        println!(
+            "{}",
+            serde_json::to_string(&d).map_err(|e| Error::internal(format!("JSON: {e}")))?
+        );
     } else {
-        println!("lookup (e = {e}, v = {} m/s, from the {})", args.speed, d.source);
+        println!(
+            "lookup (e = {e}, v = {} m/s, from the {})",
+            args.speed, d.source
+        );
         println!("  ε_n^HS (Eq. 1)        {:.10}", d.eps_n_hs);
         println!("  ε_n (Eq. 2)           {:.10}", d.eps_n);
         println!("  energy after/before   {:.12}", d.energy_ratio);
         println!("  release rotation φ*   {:.10e} rad", d.release_rotation);
         println!("  release time τ*       {:.10e} s", d.release_time);
-        println!("  g*·n0/v, g*·t0/v      {:.12}, {:.12}", d.normal_velocity, d.tangential_velocity);
+        println!(
+            "  g*·n0/v, g*·t0/v      {:.12}, {:.12}",
+            d.normal_velocity, d.tangential_velocity
+        );
     }
     Ok(())
 }
 
-const COLORS: [RGBColor; 5] =
-    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14)];
+const COLORS: [RGBColor; 5] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+];
 
 fn plot(args: PlotArgs) -> Result<()> {
     check_output(&args.output, "-o")?;
     let table = file::load(&args.file)?;
     let (vmin, vmax) = table.speed_range();
-    let speeds: Vec<f64> = (0..4).map(|k| vmin * (vmax / vmin).powf(k as f64 / 3.0)).collect();
+    let speeds: Vec<f64> = (0..4)
+        .map(|k| vmin * (vmax / vmin).powf(k as f64 / 3.0))
+        .collect();
     let mut curves = Vec::new();
     for &v in &speeds {
         let mut curve = Vec::new();
@@ -373,32 +462,62 @@ fn plot(args: PlotArgs) -> Result<()> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (800, 560)).into_drawing_area();
-        draw(&root, &curves, table.provenance.law.name()).map_err(|e| Error::internal(format!("plot: {e}")))?;
-        root.present().map_err(|e| Error::internal(format!("plot: {e}")))?;
+        draw(&root, &curves, table.provenance.law.name())
+            .map_err(|e| Error::internal(format!("plot: {e}")))?;
+        root.present()
+            .map_err(|e| Error::internal(format!("plot: {e}")))?;
     }
     file::write_atomically(&args.output, svg.as_bytes())
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 
-fn draw(root: &Area<'_>, curves: &[(f64, Vec<(f64, f64)>)], law: &str) -> std::result::Result<(), Box<dyn std::error::Error>> {
+fn draw(
+    root: &Area<'_>,
+    curves: &[(f64, Vec<(f64, f64)>)],
+    law: &str,
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
     root.fill(&WHITE)?;
-    let lo = curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1)).fold(f64::INFINITY, f64::min).min(-1.0);
-    let hi = curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1)).fold(f64::NEG_INFINITY, f64::max).max(1.0);
+    let lo = curves
+        .iter()
+        .flat_map(|(_, c)| c.iter().map(|p| p.1))
+        .fold(f64::INFINITY, f64::min)
+        .min(-1.0);
+    let hi = curves
+        .iter()
+        .flat_map(|(_, c)| c.iter().map(|p| p.1))
+        .fold(f64::NEG_INFINITY, f64::max)
+        .max(1.0);
     let mut chart = ChartBuilder::on(root)
-        .caption(format!("ε_n^HS(e) from the rule table ({law})"), ("sans-serif", 20))
+        .caption(
+            format!("ε_n^HS(e) from the rule table ({law})"),
+            ("sans-serif", 20),
+        )
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..1.0, lo..hi)?;
-    chart.configure_mesh().x_desc("eccentricity e").y_desc("ε_n^HS").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("eccentricity e")
+        .y_desc("ε_n^HS")
+        .draw()?;
     for (k, (v, curve)) in curves.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
         chart
-            .draw_series(LineSeries::new(curve.iter().copied(), color.stroke_width(2)))?
+            .draw_series(LineSeries::new(
+                curve.iter().copied(),
+                color.stroke_width(2),
+            ))?
             .label(format!("v = {v:.3e} m/s"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
     Ok(())
 }

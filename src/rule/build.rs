@@ -71,7 +71,10 @@ impl BuildOptions {
             )));
         }
         if !ORDERS.contains(&self.order) {
-            return Err(Error::input(format!("order = {} is out of range (allowed: 4, 6)", self.order)));
+            return Err(Error::input(format!(
+                "order = {} is out of range (allowed: 4, 6)",
+                self.order
+            )));
         }
         if let Some((nx, nv)) = self.resolution {
             let lo = self.order;
@@ -119,12 +122,24 @@ impl Model<'_> {
         if t == 0.0 {
             // Grazing end: no contact; the straight pass is the limit of
             // φ* ≈ 2c → 0, ε* → 1, τ* → 0 (ε_n is extrapolated in `table`).
-            return Ok(Sample { values: [0.0, 0.0, 1.0, 0.0], eps_n: 1.0, velocity: None, release_time: 0.0 });
+            return Ok(Sample {
+                values: [0.0, 0.0, 1.0, 0.0],
+                eps_n: 1.0,
+                velocity: None,
+                release_time: 0.0,
+            });
         }
         let e = eccentricity_of(t);
         let run = |e: f64| {
-            solve(self.pair, self.law, None, speed, e, self.options).map_err(|err| {
-                Error::internal(format!("table build: solver failed at e = {e}, v = {speed} m/s: {err}"))
+            solve(self.pair, self.law, None, speed, e, self.options).map_err(|err| match err {
+                // The law cannot collide there (e.g. overlap reaching l): the
+                // speed range asked for is the problem.
+                Error::Input(m) => Error::input(format!(
+                    "table build: no collision at e = {e}, v = {speed} m/s: {m}; lower VMAX"
+                )),
+                Error::Internal(m) => Error::internal(format!(
+                    "table build: solver failed at e = {e}, v = {speed} m/s: {m}"
+                )),
             })
         };
         let out = run(e)?;
@@ -132,9 +147,17 @@ impl Model<'_> {
         let (p, q) = if e > 0.0 {
             rotation_quantities(e, out.release_rotation)
         } else {
-            rotation_quantities(SMALL_ECCENTRICITY, run(SMALL_ECCENTRICITY)?.release_rotation)
+            rotation_quantities(
+                SMALL_ECCENTRICITY,
+                run(SMALL_ECCENTRICITY)?.release_rotation,
+            )
         };
-        let eps_star = normal_restitution_at_release(c, out.release_rotation, out.out_normal, out.out_tangential);
+        let eps_star = normal_restitution_at_release(
+            c,
+            out.release_rotation,
+            out.out_normal,
+            out.out_tangential,
+        );
         Ok(Sample {
             values: [p, q, eps_star, out.release_time / self.time_unit],
             eps_n: out.eps_n,
@@ -204,9 +227,17 @@ impl Builder<'_> {
 
     /// (t, v) of a point.
     fn at(&self, p: Point) -> (f64, f64) {
-        let t = if p.ix == 0 && p.ox == 0.0 { 0.0 } else { self.x.value(p.ix, p.ox) - self.x.base };
+        let t = if p.ix == 0 && p.ox == 0.0 {
+            0.0
+        } else {
+            self.x.value(p.ix, p.ox) - self.x.base
+        };
         let t = if p.ix + 1 == self.x.count() { 1.0 } else { t };
-        let v = if p.iy + 1 == self.y.count() { self.y.top() } else { self.y.value(p.iy, p.oy) };
+        let v = if p.iy + 1 == self.y.count() {
+            self.y.top()
+        } else {
+            self.y.value(p.iy, p.oy)
+        };
         (t, v)
     }
 
@@ -240,7 +271,12 @@ impl Builder<'_> {
     }
 
     fn grid(&self) -> GridSpec {
-        GridSpec { eccentricity: self.x, speed: self.y, order: self.order, time_unit: self.model.time_unit }
+        GridSpec {
+            eccentricity: self.x,
+            speed: self.y,
+            order: self.order,
+            time_unit: self.model.time_unit,
+        }
     }
 
     fn table(&self, provenance: Provenance) -> Result<RuleTable> {
@@ -250,7 +286,12 @@ impl Builder<'_> {
         for iy in 0..nv {
             let row_start = eps_n.len();
             for ix in 0..nx {
-                let s = self.cache[&self.key(Point { ix, ox: 0.0, iy, oy: 0.0 })];
+                let s = self.cache[&self.key(Point {
+                    ix,
+                    ox: 0.0,
+                    iy,
+                    oy: 0.0,
+                })];
                 values.push(s.values);
                 eps_n.push(s.eps_n);
             }
@@ -270,7 +311,9 @@ impl Builder<'_> {
             let s = self.cache[&self.key(p)];
             let Some(g) = s.velocity else { continue };
             let (t, v) = self.at(p);
-            let Lookup::Table(col) = table.lookup(eccentricity_of(t), v) else { continue };
+            let Lookup::Table(col) = table.lookup(eccentricity_of(t), v) else {
+                continue;
+            };
             let dv = ((col.velocity[0] - g[0]).powi(2) + (col.velocity[1] - g[1]).powi(2)).sqrt();
             let dt = (col.release_time - s.release_time).abs() / self.scales.time_scale(v.ln());
             errors.add(dv, dt);
@@ -280,7 +323,16 @@ impl Builder<'_> {
 
     fn nodes(&self) -> Vec<Point> {
         let (nx, nv) = (self.x.count(), self.y.count());
-        (0..nv).flat_map(|iy| (0..nx).map(move |ix| Point { ix, ox: 0.0, iy, oy: 0.0 })).collect()
+        (0..nv)
+            .flat_map(|iy| {
+                (0..nx).map(move |ix| Point {
+                    ix,
+                    ox: 0.0,
+                    iy,
+                    oy: 0.0,
+                })
+            })
+            .collect()
     }
 
     /// Per cell, the offset in the cell where the interpolation error bound
@@ -292,7 +344,10 @@ impl Builder<'_> {
         let peak: Vec<f64> = (0..p - 1)
             .map(|pos| {
                 let bound = |u: f64| (0..p).map(|i| (u - i as f64).abs()).product::<f64>();
-                (1..1000).map(|k| k as f64 / 1000.0).max_by(|a, b| bound(pos as f64 + a).total_cmp(&bound(pos as f64 + b))).unwrap_or(0.5)
+                (1..1000)
+                    .map(|k| k as f64 / 1000.0)
+                    .max_by(|a, b| bound(pos as f64 + a).total_cmp(&bound(pos as f64 + b)))
+                    .unwrap_or(0.5)
             })
             .collect();
         (0..axis.count() - 1)
@@ -310,11 +365,32 @@ impl Builder<'_> {
         let (nx, nv) = (self.x.count(), self.y.count());
         let (wx, wy) = (self.worst_offsets(&self.x), self.worst_offsets(&self.y));
         let along_x = (0..nv).flat_map(|iy| (0..nx - 1).map(move |ix| (ix, iy)));
-        let along_x = along_x.map(|(ix, iy)| Point { ix, ox: wx[ix], iy, oy: 0.0 }).collect();
+        let along_x = along_x
+            .map(|(ix, iy)| Point {
+                ix,
+                ox: wx[ix],
+                iy,
+                oy: 0.0,
+            })
+            .collect();
         let along_y = (0..nv - 1).flat_map(|iy| (0..nx).map(move |ix| (ix, iy)));
-        let along_y = along_y.map(|(ix, iy)| Point { ix, ox: 0.0, iy, oy: wy[iy] }).collect();
+        let along_y = along_y
+            .map(|(ix, iy)| Point {
+                ix,
+                ox: 0.0,
+                iy,
+                oy: wy[iy],
+            })
+            .collect();
         let centres = (0..nv - 1).flat_map(|iy| (0..nx - 1).map(move |ix| (ix, iy)));
-        let centres = centres.map(|(ix, iy)| Point { ix, ox: wx[ix], iy, oy: wy[iy] }).collect();
+        let centres = centres
+            .map(|(ix, iy)| Point {
+                ix,
+                ox: wx[ix],
+                iy,
+                oy: wy[iy],
+            })
+            .collect();
         [along_x, along_y, centres]
     }
 
@@ -322,14 +398,22 @@ impl Builder<'_> {
     fn low_speed_limit_error(&self) -> f64 {
         let mut worst: f64 = 0.0;
         for ix in 0..self.x.count() {
-            let p = Point { ix, ox: 0.0, iy: 0, oy: 0.0 };
-            let Some(g) = self.cache[&self.key(p)].velocity else { continue };
+            let p = Point {
+                ix,
+                ox: 0.0,
+                iy: 0,
+                oy: 0.0,
+            };
+            let Some(g) = self.cache[&self.key(p)].velocity else {
+                continue;
+            };
             let (t, v) = self.at(p);
             let e = eccentricity_of(t);
             let c = (1.0 - e * e).sqrt();
             let (eps_star, _, _) = self.scales.low_speed_limit(c, v);
             let out = rebuild(e, c, 0.0, 0.0, eps_star);
-            worst = worst.max(((out.velocity[0] - g[0]).powi(2) + (out.velocity[1] - g[1]).powi(2)).sqrt());
+            worst = worst
+                .max(((out.velocity[0] - g[0]).powi(2) + (out.velocity[1] - g[1]).powi(2)).sqrt());
         }
         worst
     }
@@ -360,14 +444,27 @@ pub fn build(
     let kx = binades_for(1.0 + 1.0 / wanted).min(60);
     let b = 1.0 / (2f64.powi(kx as i32) - 1.0);
     let time_unit = scales.time_scale(options.speed_max.ln());
-    let model = Model { pair, law, options: &options.solver, time_unit };
+    let model = Model {
+        pair,
+        law,
+        options: &options.solver,
+        time_unit,
+    };
     let start = if options.order == 4 { 4 } else { 8 };
     let (mx, my) = options.resolution.unwrap_or((start, start));
     let mut builder = Builder {
         model,
         scales,
-        x: LogLinearAxis { base: b, binades: kx, per_binade: mx },
-        y: LogLinearAxis { base: speed_base, binades: ky, per_binade: my },
+        x: LogLinearAxis {
+            base: b,
+            binades: kx,
+            per_binade: mx,
+        },
+        y: LogLinearAxis {
+            base: speed_base,
+            binades: ky,
+            per_binade: my,
+        },
         order: options.order,
         cache: HashMap::new(),
         progress,
@@ -408,8 +505,16 @@ pub fn build(
             refine_x = exy > target && ex.worst() >= ey.worst();
             refine_y = !refine_x;
         }
-        let mx = if refine_x { 2 * builder.x.per_binade } else { builder.x.per_binade };
-        let my = if refine_y { 2 * builder.y.per_binade } else { builder.y.per_binade };
+        let mx = if refine_x {
+            2 * builder.x.per_binade
+        } else {
+            builder.x.per_binade
+        };
+        let my = if refine_y {
+            2 * builder.y.per_binade
+        } else {
+            builder.y.per_binade
+        };
         let entries = (kx as usize * mx + 1) * (ky as usize * my + 1);
         if entries > options.max_entries {
             return Err(Error::input(format!(
@@ -426,7 +531,13 @@ pub fn build(
     }
 }
 
-fn provenance(pair: &Pair, law: &NormalLaw, options: &BuildOptions, errors: Errors, limit_error: f64) -> Provenance {
+fn provenance(
+    pair: &Pair,
+    law: &NormalLaw,
+    options: &BuildOptions,
+    errors: Errors,
+    limit_error: f64,
+) -> Provenance {
     let record = LawRecord::of(law);
     Provenance {
         program: "edgas".into(),

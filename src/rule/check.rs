@@ -43,7 +43,11 @@ pub fn random_points(table: &RuleTable, samples: usize, seed: u64) -> Vec<(f64, 
     while points.len() < samples {
         let t = x.base * ((lx * rng.random::<f64>()).exp() - 1.0);
         let uniform_e: f64 = rng.random();
-        let e = if points.len() % 2 == 0 { eccentricity_of(t.min(1.0)) } else { uniform_e };
+        let e = if points.len() % 2 == 0 {
+            eccentricity_of(t.min(1.0))
+        } else {
+            uniform_e
+        };
         let v = (y.base * (ly * rng.random::<f64>()).exp()).min(y.top());
         if e < 1.0 && t > 0.0 {
             points.push((e, v));
@@ -56,19 +60,28 @@ pub fn random_points(table: &RuleTable, samples: usize, seed: u64) -> Vec<(f64, 
 /// and time lookups and solver calls on one thread.
 pub fn check(table: &RuleTable, samples: usize, seed: u64) -> Result<CheckReport> {
     if !(1..=10_000_000).contains(&samples) {
-        return Err(Error::input(format!("samples = {samples} is out of range (allowed: 1 to 10000000)")));
+        return Err(Error::input(format!(
+            "samples = {samples} is out of range (allowed: 1 to 10000000)"
+        )));
     }
     let (pair, law) = table.model()?;
-    let options = SolverOptions::new(table.provenance.solver_tolerance, table.provenance.solver_max_steps)?;
+    let options = SolverOptions::new(
+        table.provenance.solver_tolerance,
+        table.provenance.solver_max_steps,
+    )?;
     let points = random_points(table, samples, seed);
     let errors: Vec<Result<(f64, f64)>> = points
         .par_iter()
         .map(|&(e, v)| {
             let out = solve(&pair, &law, None, v, e, &options)?;
             let Lookup::Table(col) = table.lookup(e, v) else {
-                return Err(Error::internal(format!("check point e = {e}, v = {v} fell outside the table")));
+                return Err(Error::internal(format!(
+                    "check point e = {e}, v = {v} fell outside the table"
+                )));
             };
-            let dv = ((col.velocity[0] - out.out_normal).powi(2) + (col.velocity[1] - out.out_tangential).powi(2)).sqrt();
+            let dv = ((col.velocity[0] - out.out_normal).powi(2)
+                + (col.velocity[1] - out.out_tangential).powi(2))
+            .sqrt();
             let dt = (col.release_time - out.release_time).abs() / table.scales.time_scale(v.ln());
             Ok((dv, dt))
         })

@@ -47,23 +47,37 @@ fn checksum(rows: impl Iterator<Item = [f64; 5]>) -> String {
 }
 
 fn rows(table: &RuleTable) -> impl Iterator<Item = [f64; 5]> + '_ {
-    table.values.iter().zip(&table.eps_n).map(|(v, &n)| [v[0], v[1], v[2], v[3], n])
+    table
+        .values
+        .iter()
+        .zip(&table.eps_n)
+        .map(|(v, &n)| [v[0], v[1], v[2], v[3], n])
 }
 
 /// The file's text.
 pub fn to_json(table: &RuleTable) -> Result<String> {
     let mut s = String::with_capacity(64 * table.entries() + 4096);
     s.push_str("{\n");
-    s.push_str(&format!("  \"format\": \"{FORMAT}\",\n  \"version\": {VERSION},\n"));
-    s.push_str(&format!("  \"provenance\": {},\n", indent(&pretty(&table.provenance)?)));
+    s.push_str(&format!(
+        "  \"format\": \"{FORMAT}\",\n  \"version\": {VERSION},\n"
+    ));
+    s.push_str(&format!(
+        "  \"provenance\": {},\n",
+        indent(&pretty(&table.provenance)?)
+    ));
     s.push_str(&format!("  \"grid\": {},\n", indent(&pretty(&table.grid)?)));
-    s.push_str(&format!("  \"quantities\": {},\n", serde_json::to_string(&QUANTITIES).map_err(|e| Error::internal(format!("JSON: {e}")))?));
+    s.push_str(&format!(
+        "  \"quantities\": {},\n",
+        serde_json::to_string(&QUANTITIES).map_err(|e| Error::internal(format!("JSON: {e}")))?
+    ));
     s.push_str(&format!("  \"checksum\": \"{}\",\n", checksum(rows(table))));
     s.push_str("  \"data\": [\n");
     let n = table.entries();
     for (k, row) in rows(table).enumerate() {
         s.push_str("    ");
-        s.push_str(&serde_json::to_string(&row).map_err(|e| Error::internal(format!("JSON: {e}")))?);
+        s.push_str(
+            &serde_json::to_string(&row).map_err(|e| Error::internal(format!("JSON: {e}")))?,
+        );
         s.push_str(if k + 1 < n { ",\n" } else { "\n" });
     }
     s.push_str("  ]\n}\n");
@@ -87,7 +101,10 @@ pub fn save(table: &RuleTable, path: &Path) -> Result<()> {
 
 /// Write `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = std::fs::File::create(&tmp)
         .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
@@ -103,7 +120,8 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
 /// is an [`Error::Input`] naming the file and the problem.
 pub fn load(path: &Path) -> Result<RuleTable> {
     let name = path.display();
-    let bytes = std::fs::read(path).map_err(|e| Error::input(format!("cannot read table {name}: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| Error::input(format!("cannot read table {name}: {e}")))?;
     from_slice(&bytes).map_err(|e| Error::input(format!("table {name}: {e}")))
 }
 
@@ -114,13 +132,22 @@ pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
         Err(parse) => return Err(explain(bytes, parse)),
     };
     if file.format != FORMAT {
-        return Err(Error::input(format!("not an edgas rule table (format is '{}', expected '{FORMAT}')", file.format)));
+        return Err(Error::input(format!(
+            "not an edgas rule table (format is '{}', expected '{FORMAT}')",
+            file.format
+        )));
     }
     if file.version != VERSION {
-        return Err(Error::input(format!("version {} is not supported (this program reads version {VERSION})", file.version)));
+        return Err(Error::input(format!(
+            "version {} is not supported (this program reads version {VERSION})",
+            file.version
+        )));
     }
     if file.quantities != QUANTITIES {
-        return Err(Error::input(format!("quantities {:?} do not match {QUANTITIES:?}", file.quantities)));
+        return Err(Error::input(format!(
+            "quantities {:?} do not match {QUANTITIES:?}",
+            file.quantities
+        )));
     }
     let sum = checksum(file.data.iter().copied());
     if sum != file.checksum {
@@ -131,19 +158,26 @@ pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
     }
     let values = file.data.iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
     let eps_n = file.data.iter().map(|r| r[4]).collect();
-    RuleTable::from_parts(file.provenance, file.grid, values, eps_n).map_err(|e| Error::input(format!("invalid table: {e}")))
+    RuleTable::from_parts(file.provenance, file.grid, values, eps_n)
+        .map_err(|e| Error::input(format!("invalid table: {e}")))
 }
 
 fn explain(bytes: &[u8], parse: serde_json::Error) -> Error {
     use serde_json::error::Category;
     if let Ok(probe) = serde_json::from_slice::<Probe>(bytes) {
         if probe.format.as_deref() != Some(FORMAT) {
-            return Error::input(format!("not an edgas rule table (format is {:?}, expected '{FORMAT}')", probe.format));
+            return Error::input(format!(
+                "not an edgas rule table (format is {:?}, expected '{FORMAT}')",
+                probe.format
+            ));
         }
         if probe.version != Some(serde_json::Value::from(VERSION)) {
             return Error::input(format!(
                 "version {} is not supported (this program reads version {VERSION})",
-                probe.version.map(|v| v.to_string()).unwrap_or_else(|| "missing".into())
+                probe
+                    .version
+                    .map(|v| v.to_string())
+                    .unwrap_or_else(|| "missing".into())
             ));
         }
     }

@@ -76,13 +76,36 @@ impl LogLinearAxis {
 /// Lagrange weights through nodes 0 … P−1 at a (P = 4: cubic, 6: quintic).
 #[inline(always)]
 pub fn weights<const P: usize>(a: f64) -> [f64; P] {
-    if P == 4 {
-        let w = cubic_weights(a);
-        let mut out = [0.0; P];
-        out.copy_from_slice(&w[..P]);
-        return out;
+    let mut out = [0.0; P];
+    match P {
+        4 => out.copy_from_slice(&cubic_weights(a)),
+        6 => out.copy_from_slice(&quintic_weights(a)),
+        _ => return lagrange_weights::<P>(a),
     }
-    lagrange_weights::<P>(a)
+    out
+}
+
+/// The quintic Lagrange weights through nodes 0 … 5 at a ∈ [0, 5], with the
+/// denominators (−1)^{5−i} i! (5−i)! as multiplications by constants.
+#[inline(always)]
+pub fn quintic_weights(a: f64) -> [f64; 6] {
+    let d = [a, a - 1.0, a - 2.0, a - 3.0, a - 4.0, a - 5.0];
+    let l1 = d[0];
+    let l2 = l1 * d[1];
+    let l3 = l2 * d[2];
+    let l4 = l3 * d[3];
+    let r4 = d[5];
+    let r3 = r4 * d[4];
+    let r2 = r3 * d[3];
+    let r1 = r2 * d[2];
+    [
+        r1 * d[1] * (-1.0 / 120.0),
+        l1 * r1 * (1.0 / 24.0),
+        l2 * r2 * (-1.0 / 12.0),
+        l3 * r3 * (1.0 / 12.0),
+        l4 * r4 * (-1.0 / 24.0),
+        l4 * d[4] * (1.0 / 120.0),
+    ]
 }
 
 /// Weights of the Lagrange polynomial through nodes 0, 1, …, P−1 at `u`.
@@ -101,7 +124,7 @@ pub fn lagrange_weights<const P: usize>(u: f64) -> [f64; P] {
         fact[i] = fact[i - 1] * i as f64;
     }
     for i in (0..P).rev() {
-        let sign = if (P - 1 - i) % 2 == 0 { 1.0 } else { -1.0 };
+        let sign = if (P - 1 - i).is_multiple_of(2) { 1.0 } else { -1.0 };
         w[i] = sign * left[i] * right / (fact[i] * fact[P - 1 - i]);
         right *= u - i as f64;
     }
@@ -115,7 +138,12 @@ pub fn cubic_weights(a: f64) -> [f64; 4] {
     let (b, c, d) = (a - 1.0, a - 2.0, a - 3.0);
     let ab = a * b;
     let cd = c * d;
-    [-(b * cd) * (1.0 / 6.0), a * cd * 0.5, -(ab * d) * 0.5, ab * c * (1.0 / 6.0)]
+    [
+        -(b * cd) * (1.0 / 6.0),
+        a * cd * 0.5,
+        -(ab * d) * 0.5,
+        ab * c * (1.0 / 6.0),
+    ]
 }
 
 /// t = c/(1 + e), the eccentricity variable, from e and c = √(1−e²).
@@ -158,13 +186,25 @@ mod tests {
         }
         let w = weights::<4>(1.3);
         assert_eq!(w, cubic_weights(1.3));
+        // The written-out quintic weights against the general formula.
+        for k in 0..=50 {
+            let a = 0.1 * k as f64;
+            let (q, g) = (quintic_weights(a), lagrange_weights::<6>(a));
+            for i in 0..6 {
+                assert!((q[i] - g[i]).abs() < 1e-12, "a={a} i={i}");
+            }
+        }
     }
 
     #[test]
     fn locate_inverts_value() {
         // Reference: value(i) is node i, so locate gives it back at an integral
         // local coordinate inside one binade.
-        let axis = LogLinearAxis { base: 0.3, binades: 5, per_binade: 8 };
+        let axis = LogLinearAxis {
+            base: 0.3,
+            binades: 5,
+            per_binade: 8,
+        };
         for i in 0..axis.count() {
             let (start, a) = axis.locate::<4>(axis.value(i, 0.0) / axis.base);
             assert!((start as f64 + a - i as f64).abs() < 1e-12, "node {i}");

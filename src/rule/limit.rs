@@ -22,7 +22,12 @@ use crate::theory::collision::{dashpot_central, hertz_time_constant};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LawScales {
     /// τ_s = π √(m_eff/k) (Eq. 22); grazing scale s(v) = v √(m_eff/k)/l.
-    Dashpot { time: f64, grazing_per_speed: f64, eps_central: f64, release_central: f64 },
+    Dashpot {
+        time: f64,
+        grazing_per_speed: f64,
+        eps_central: f64,
+        release_central: f64,
+    },
     /// τ_s(v) = C (m_eff/ρ_el)^{2/5} v^{−1/5} (elastic Hertz time);
     /// s(v) = (v τ_s(v)/l)^{5/6}.
     Hertz { time_coefficient: f64, l: f64 },
@@ -45,7 +50,10 @@ impl LawScales {
             }
             NormalLaw::Viscoelastic { young, poisson, .. } => {
                 let rho = hertz_constant(young, poisson, pair.r_eff);
-                LawScales::Hertz { time_coefficient: hertz_time_constant() * (m / rho).powf(0.4), l: pair.l }
+                LawScales::Hertz {
+                    time_coefficient: hertz_time_constant() * (m / rho).powf(0.4),
+                    l: pair.l,
+                }
             }
         }
     }
@@ -55,7 +63,9 @@ impl LawScales {
     pub fn time_scale(&self, ln_speed: f64) -> f64 {
         match *self {
             LawScales::Dashpot { time, .. } => time,
-            LawScales::Hertz { time_coefficient, .. } => time_coefficient * (-0.2 * ln_speed).exp(),
+            LawScales::Hertz {
+                time_coefficient, ..
+            } => time_coefficient * (-0.2 * ln_speed).exp(),
         }
     }
 
@@ -63,7 +73,9 @@ impl LawScales {
     /// term dominates the contact: c ≈ v τ(c v)/l.
     pub fn grazing_scale(&self, speed: f64) -> f64 {
         match *self {
-            LawScales::Dashpot { grazing_per_speed, .. } => grazing_per_speed * speed,
+            LawScales::Dashpot {
+                grazing_per_speed, ..
+            } => grazing_per_speed * speed,
             LawScales::Hertz { l, .. } => (speed * self.time_scale(speed.ln()) / l).powf(5.0 / 6.0),
         }
     }
@@ -72,8 +84,14 @@ impl LawScales {
     /// (ε*, τ* in s, ε_n); φ* = 0.
     pub fn low_speed_limit(&self, c: f64, speed: f64) -> (f64, f64, f64) {
         match *self {
-            LawScales::Dashpot { eps_central, release_central, .. } => (eps_central, release_central, eps_central),
-            LawScales::Hertz { time_coefficient, .. } => (1.0, time_coefficient * (c * speed).powf(-0.2), 1.0),
+            LawScales::Dashpot {
+                eps_central,
+                release_central,
+                ..
+            } => (eps_central, release_central, eps_central),
+            LawScales::Hertz {
+                time_coefficient, ..
+            } => (1.0, time_coefficient * (c * speed).powf(-0.2), 1.0),
         }
     }
 }

@@ -52,7 +52,9 @@ pub struct ResolvedModel {
 }
 
 fn missing(key: &str, range: &str, model: &str) -> Error {
-    Error::input(format!("missing {key} (required for model = \"{model}\"; allowed: {range})"))
+    Error::input(format!(
+        "missing {key} (required for model = \"{model}\"; allowed: {range})"
+    ))
 }
 
 impl MaterialSpec {
@@ -63,7 +65,10 @@ impl MaterialSpec {
             Error::input("missing [material] model (allowed: \"linear-dashpot\", \"viscoelastic\")")
         })?;
         let preset = match &self.preset {
-            Some(name) => Some(Material::preset(name).map_err(|e| Error::input(format!("[material] preset: {e}")))?),
+            Some(name) => Some(
+                Material::preset(name)
+                    .map_err(|e| Error::input(format!("[material] preset: {e}")))?,
+            ),
             None => None,
         };
         let key = |e: Error| Error::input(format!("[material] {e}"));
@@ -77,36 +82,60 @@ impl MaterialSpec {
                     (self.preset.is_some(), "preset"),
                 ] {
                     if set {
-                        return Err(Error::input(format!("[material] {k} does not apply to model = \"{name}\"")));
+                        return Err(Error::input(format!(
+                            "[material] {k} does not apply to model = \"{name}\""
+                        )));
                     }
                 }
-                let k = self.stiffness.ok_or_else(|| missing("[material] stiffness", "finite, > 0 N/m", name))?;
+                let k = self
+                    .stiffness
+                    .ok_or_else(|| missing("[material] stiffness", "finite, > 0 N/m", name))?;
                 NormalLaw::linear_dashpot(k, self.damping.unwrap_or(0.0)).map_err(key)?
             }
             ModelKind::Viscoelastic => {
                 let name = "viscoelastic";
-                for (set, k) in [(self.stiffness.is_some(), "stiffness"), (self.damping.is_some(), "damping")] {
+                for (set, k) in [
+                    (self.stiffness.is_some(), "stiffness"),
+                    (self.damping.is_some(), "damping"),
+                ] {
                     if set {
-                        return Err(Error::input(format!("[material] {k} does not apply to model = \"{name}\"")));
+                        return Err(Error::input(format!(
+                            "[material] {k} does not apply to model = \"{name}\""
+                        )));
                     }
                 }
-                let young = self
-                    .young
-                    .or(preset.map(|m| m.young))
-                    .ok_or_else(|| missing("[material] young (or preset)", "finite, > 0 Pa", name))?;
-                let poisson = self
-                    .poisson
-                    .or(preset.map(|m| m.poisson))
-                    .ok_or_else(|| missing("[material] poisson (or preset)", "-1 < poisson <= 0.5", name))?;
-                NormalLaw::viscoelastic(young, poisson, self.dissipation.unwrap_or(0.0)).map_err(key)?
+                let young = self.young.or(preset.map(|m| m.young)).ok_or_else(|| {
+                    missing("[material] young (or preset)", "finite, > 0 Pa", name)
+                })?;
+                let poisson = self.poisson.or(preset.map(|m| m.poisson)).ok_or_else(|| {
+                    missing(
+                        "[material] poisson (or preset)",
+                        "-1 < poisson <= 0.5",
+                        name,
+                    )
+                })?;
+                NormalLaw::viscoelastic(young, poisson, self.dissipation.unwrap_or(0.0))
+                    .map_err(key)?
             }
         };
-        let radius = species.radius.ok_or_else(|| Error::input("missing [species] radius (allowed: finite, > 0 m)"))?;
-        let density = species.density.or(preset.map(|m| m.density)).ok_or_else(|| {
-            Error::input("missing [species] density (or [material] preset; allowed: finite, > 0 kg/m^3)")
-        })?;
-        let pair = Pair::equal(radius, density).map_err(|e| Error::input(format!("[species] {e}")))?;
-        Ok(ResolvedModel { pair, law, preset: self.preset.clone() })
+        let radius = species
+            .radius
+            .ok_or_else(|| Error::input("missing [species] radius (allowed: finite, > 0 m)"))?;
+        let density = species
+            .density
+            .or(preset.map(|m| m.density))
+            .ok_or_else(|| {
+                Error::input(
+                    "missing [species] density (or [material] preset; allowed: finite, > 0 kg/m^3)",
+                )
+            })?;
+        let pair =
+            Pair::equal(radius, density).map_err(|e| Error::input(format!("[species] {e}")))?;
+        Ok(ResolvedModel {
+            pair,
+            law,
+            preset: self.preset.clone(),
+        })
     }
 }
 
@@ -122,9 +151,17 @@ struct Sections {
 /// the line, column and key).
 pub fn from_scenario_file(path: &Path) -> Result<ResolvedModel> {
     let name = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::input(format!("cannot read scenario {name}: {e}")))?;
-    let sections: Sections = toml::from_str(&text).map_err(|e| Error::input(format!("scenario {name}: {e}")))?;
-    let material = sections.material.ok_or_else(|| Error::input(format!("scenario {name}: missing section [material]")))?;
-    let species = sections.species.ok_or_else(|| Error::input(format!("scenario {name}: missing section [species]")))?;
-    material.resolve(&species).map_err(|e| Error::input(format!("scenario {name}: {e}")))
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input(format!("cannot read scenario {name}: {e}")))?;
+    let sections: Sections =
+        toml::from_str(&text).map_err(|e| Error::input(format!("scenario {name}: {e}")))?;
+    let material = sections
+        .material
+        .ok_or_else(|| Error::input(format!("scenario {name}: missing section [material]")))?;
+    let species = sections
+        .species
+        .ok_or_else(|| Error::input(format!("scenario {name}: missing section [species]")))?;
+    material
+        .resolve(&species)
+        .map_err(|e| Error::input(format!("scenario {name}: {e}")))
 }

@@ -33,7 +33,10 @@ pub fn rebuild(e: f64, c: f64, p: f64, q: f64, eps_star: f64) -> Outgoing {
     let (nx, ny) = (nx * inv, ny * inv);
     let normal_speed = eps_star * c;
     // g* = ε* c n* + e t*, t* = (−n_y, n_x).
-    Outgoing { normal: [nx, ny], velocity: [normal_speed * nx - e * ny, normal_speed * ny + e * nx] }
+    Outgoing {
+        normal: [nx, ny],
+        velocity: [normal_speed * nx - e * ny, normal_speed * ny + e * nx],
+    }
 }
 
 /// 1/√(1 + δ) for a squared norm 1 + δ. The interpolated n* is a unit vector
@@ -58,7 +61,12 @@ pub fn rotation_quantities(e: f64, phi: f64) -> (f64, f64) {
 }
 
 /// ε* = g*·n*/(v c) from a solver outcome's φ* and g*/v (c > 0).
-pub fn normal_restitution_at_release(c: f64, phi: f64, out_normal: f64, out_tangential: f64) -> f64 {
+pub fn normal_restitution_at_release(
+    c: f64,
+    phi: f64,
+    out_normal: f64,
+    out_tangential: f64,
+) -> f64 {
     let (s, co) = phi.sin_cos();
     (out_normal * co + out_tangential * s) / c
 }

@@ -12,7 +12,13 @@ use crate::{Error, Result};
 pub const ORDERS: [usize; 2] = [4, 6];
 
 /// Tabulated quantities per node, in this order (see [`super::rebuild`]).
-pub const QUANTITIES: [&str; 5] = ["sin_phi_over_e", "one_minus_cos_phi_over_e2", "eps_star", "tau_over_scale", "eps_n"];
+pub const QUANTITIES: [&str; 5] = [
+    "sin_phi_over_e",
+    "one_minus_cos_phi_over_e2",
+    "eps_star",
+    "tau_over_scale",
+    "eps_n",
+];
 
 /// A force law with its parameters, as recorded in a table's provenance.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -21,27 +27,43 @@ pub enum LawRecord {
     /// Eq. 21: stiffness k (N/m), damping γ (kg/s).
     LinearDashpot { stiffness: f64, damping: f64 },
     /// Eq. 24–25: Young's modulus Y (Pa), Poisson ratio ν, dissipation A (s).
-    Viscoelastic { young: f64, poisson: f64, dissipation: f64 },
+    Viscoelastic {
+        young: f64,
+        poisson: f64,
+        dissipation: f64,
+    },
 }
 
 impl LawRecord {
     /// The record of a law.
     pub fn of(law: &NormalLaw) -> LawRecord {
         match *law {
-            NormalLaw::LinearDashpot { stiffness, damping } => LawRecord::LinearDashpot { stiffness, damping },
-            NormalLaw::Viscoelastic { young, poisson, dissipation } => {
-                LawRecord::Viscoelastic { young, poisson, dissipation }
+            NormalLaw::LinearDashpot { stiffness, damping } => {
+                LawRecord::LinearDashpot { stiffness, damping }
             }
+            NormalLaw::Viscoelastic {
+                young,
+                poisson,
+                dissipation,
+            } => LawRecord::Viscoelastic {
+                young,
+                poisson,
+                dissipation,
+            },
         }
     }
 
     /// The validated law.
     pub fn law(&self) -> Result<NormalLaw> {
         match *self {
-            LawRecord::LinearDashpot { stiffness, damping } => NormalLaw::linear_dashpot(stiffness, damping),
-            LawRecord::Viscoelastic { young, poisson, dissipation } => {
-                NormalLaw::viscoelastic(young, poisson, dissipation)
+            LawRecord::LinearDashpot { stiffness, damping } => {
+                NormalLaw::linear_dashpot(stiffness, damping)
             }
+            LawRecord::Viscoelastic {
+                young,
+                poisson,
+                dissipation,
+            } => NormalLaw::viscoelastic(young, poisson, dissipation),
         }
     }
 
@@ -67,7 +89,12 @@ pub struct SpeciesRecord {
 impl SpeciesRecord {
     /// The record of a pair.
     pub fn of(pair: &Pair) -> SpeciesRecord {
-        SpeciesRecord { radius1: pair.radius1, radius2: pair.radius2, density1: pair.density1, density2: pair.density2 }
+        SpeciesRecord {
+            radius1: pair.radius1,
+            radius2: pair.radius2,
+            density1: pair.density1,
+            density2: pair.density2,
+        }
     }
 
     /// The validated pair.
@@ -220,13 +247,15 @@ impl RuleTable {
         let law = provenance.law.law()?;
         let bad = |what: &str| Err(Error::input(what.to_string()));
         if !ORDERS.contains(&grid.order) {
-            return bad(&format!("grid order {} is not supported (allowed: 4, 6)", grid.order));
+            return bad(&format!(
+                "grid order {} is not supported (allowed: 4, 6)",
+                grid.order
+            ));
         }
         for (name, axis) in [("eccentricity", grid.eccentricity), ("speed", grid.speed)] {
-            if !(grid.order..=1 << 16).contains(&axis.per_binade)
-                || !(1..=64).contains(&axis.binades)
-                || !(axis.base.is_finite() && axis.base > 0.0 && axis.top().is_finite())
-            {
+            let sizes_ok = (grid.order..=1 << 16).contains(&axis.per_binade) && (1..=64).contains(&axis.binades);
+            let base_ok = axis.base.is_finite() && axis.base > 0.0 && axis.top().is_finite();
+            if !(sizes_ok && base_ok) {
                 return bad(&format!(
                     "grid axis {name} is malformed (need order to 65536 intervals per binade, 1 to 64 binades, a finite base > 0)"
                 ));
@@ -248,7 +277,12 @@ impl RuleTable {
                 grid.speed.count()
             ));
         }
-        if values.iter().flatten().chain(eps_n.iter()).any(|v| !v.is_finite()) {
+        if values
+            .iter()
+            .flatten()
+            .chain(eps_n.iter())
+            .any(|v| !v.is_finite())
+        {
             return bad("table holds a non-finite value");
         }
         let (speed_min, speed_max) = grid.speed_range();
@@ -287,7 +321,9 @@ impl RuleTable {
         let ours = self.provenance.law;
         let theirs = LawRecord::of(law);
         if ours != theirs {
-            return Err(Error::input(format!("the table was built for {ours:?}, not for {theirs:?}")));
+            return Err(Error::input(format!(
+                "the table was built for {ours:?}, not for {theirs:?}"
+            )));
         }
         let species = SpeciesRecord::of(pair);
         if self.provenance.species != species {
@@ -349,7 +385,12 @@ impl RuleTable {
     }
 
     #[inline(always)]
-    fn stencils<const P: usize>(&self, e: f64, c: f64, speed: f64) -> (usize, [f64; P], usize, [f64; P]) {
+    fn stencils<const P: usize>(
+        &self,
+        e: f64,
+        c: f64,
+        speed: f64,
+    ) -> (usize, [f64; P], usize, [f64; P]) {
         let ux = half_angle(e, c) * self.inv_b + 1.0;
         let uy = (speed * self.inv_speed_base).max(1.0);
         let (ix, ax) = self.grid.eccentricity.locate::<P>(ux);
@@ -360,7 +401,11 @@ impl RuleTable {
     fn limit(&self, e: f64, c: f64, speed: f64) -> Collision {
         let (eps_star, release_time, _) = self.scales.low_speed_limit(c, speed);
         let out: Outgoing = rebuild(e, c, 0.0, 0.0, eps_star);
-        Collision { release_normal: out.normal, release_time, velocity: out.velocity }
+        Collision {
+            release_normal: out.normal,
+            release_time,
+            velocity: out.velocity,
+        }
     }
 
     fn interpolate_eps_n<const P: usize>(&self, e: f64, c: f64, speed: f64) -> f64 {
@@ -379,7 +424,9 @@ impl RuleTable {
     pub fn diagnostics(&self, eccentricity: f64, speed: f64) -> Result<Diagnostics> {
         let e = eccentricity;
         if !(e.is_finite() && (0.0..1.0).contains(&e)) {
-            return Err(Error::input(format!("eccentricity = {e} is out of range (allowed: 0 <= e < 1)")));
+            return Err(Error::input(format!(
+                "eccentricity = {e} is out of range (allowed: 0 <= e < 1)"
+            )));
         }
         let (vmin, vmax) = self.speed_range();
         let c = (1.0 - e * e).sqrt();
@@ -391,7 +438,11 @@ impl RuleTable {
                 };
                 (col, if self.elastic { 1.0 } else { eps_n }, "table")
             }
-            Lookup::LowSpeedLimit(col) => (col, self.scales.low_speed_limit(c, speed).2, "low-speed-limit"),
+            Lookup::LowSpeedLimit(col) => (
+                col,
+                self.scales.low_speed_limit(c, speed).2,
+                "low-speed-limit",
+            ),
             Lookup::OutOfRange => {
                 return Err(Error::input(format!(
                     "speed = {speed} m/s is out of the table's range (allowed: 0 < speed <= {vmax} m/s; \

@@ -1,0 +1,112 @@
+//! Rule-table benchmarks: error against entries against lookup time for the
+//! linear dashpot and the viscoelastic law at three resolutions, build time
+//! of the default table, and loading a table of ≥ 10^5 entries.
+//! Run: `cargo bench --bench table`. Build times and errors are printed
+//! (one build each); lookups and loading are criterion measurements.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use edgas::contact::{NormalLaw, Pair};
+use edgas::rule::check::random_points;
+use edgas::rule::{BuildOptions, RuleTable, build, file};
+use std::hint::black_box;
+use std::time::Instant;
+
+fn models() -> [(&'static str, Pair, NormalLaw, f64, f64); 2] {
+    [
+        // The seed's Fig. 4 dashpot over three decades.
+        (
+            "dashpot",
+            Pair::equal(0.1, 1140.0).unwrap(),
+            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
+            0.01,
+            10.0,
+        ),
+        // Soft silicon rubber, A = 1e-4 s, R = 0.1 m, over three decades
+        // (at ~90 m/s the overlap of a central impact reaches l).
+        (
+            "viscoelastic",
+            Pair::equal(0.1, 2000.0).unwrap(),
+            NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap(),
+            0.05,
+            50.0,
+        ),
+    ]
+}
+
+fn timed_build(pair: &Pair, law: &NormalLaw, options: &BuildOptions) -> (RuleTable, f64) {
+    let start = Instant::now();
+    let table = build(pair, law, options, None).unwrap();
+    (table, start.elapsed().as_secs_f64())
+}
+
+fn lookups(c: &mut Criterion) {
+    let mut group = c.benchmark_group("table_lookup");
+    for (name, pair, law, vmin, vmax) in models() {
+        for per_binade in [8, 16, 32] {
+            let mut options = BuildOptions::new(vmin, vmax);
+            options.resolution = Some((per_binade, per_binade));
+            options.random_checks = 200;
+            let (table, seconds) = timed_build(&pair, &law, &options);
+            eprintln!(
+                "{name} order 6, {per_binade}:{per_binade}: {} entries, max error {:.3e}, max tau* error {:.3e}, build {seconds:.2} s",
+                table.entries(),
+                table.provenance.max_error,
+                table.provenance.max_time_error
+            );
+            let points = random_points(&table, 1024, 99);
+            group.bench_function(
+                format!("{name}_{per_binade}x{per_binade}_1024_lookups"),
+                |b| {
+                    b.iter(|| {
+                        for &(e, v) in &points {
+                            black_box(table.lookup(black_box(e), black_box(v)));
+                        }
+                    })
+                },
+            );
+        }
+        // The default table (refined to max error 1e-8).
+        let (table, seconds) = timed_build(&pair, &law, &BuildOptions::new(vmin, vmax));
+        eprintln!(
+            "{name} default (max-error 1e-8): {} entries ({} x {}), max error {:.3e}, build {seconds:.2} s",
+            table.entries(),
+            table.grid.eccentricity.count(),
+            table.grid.speed.count(),
+            table.provenance.max_error
+        );
+        let points = random_points(&table, 1024, 99);
+        group.bench_function(format!("{name}_default_1024_lookups"), |b| {
+            b.iter(|| {
+                for &(e, v) in &points {
+                    black_box(table.lookup(black_box(e), black_box(v)));
+                }
+            })
+        });
+    }
+    group.finish();
+}
+
+fn loading(c: &mut Criterion) {
+    let (_, pair, law, vmin, vmax) = models().into_iter().next().unwrap();
+    let mut options = BuildOptions::new(vmin, vmax);
+    options.resolution = Some((32, 24));
+    options.random_checks = 10;
+    let table = build(&pair, &law, &options, None).unwrap();
+    let path = std::env::temp_dir().join(format!("edgas-bench-table-{}.json", std::process::id()));
+    file::save(&table, &path).unwrap();
+    eprintln!(
+        "load: {} entries, {} bytes",
+        table.entries(),
+        std::fs::metadata(&path).unwrap().len()
+    );
+    let mut group = c.benchmark_group("table_file");
+    group.sample_size(20);
+    group.bench_function(format!("load_{}_entries", table.entries()), |b| {
+        b.iter(|| black_box(file::load(&path).unwrap()))
+    });
+    group.finish();
+    let _ = std::fs::remove_file(&path);
+}
+
+criterion_group!(benches, lookups, loading);
+criterion_main!(benches);
