@@ -124,7 +124,11 @@ pub fn lagrange_weights<const P: usize>(u: f64) -> [f64; P] {
         fact[i] = fact[i - 1] * i as f64;
     }
     for i in (0..P).rev() {
-        let sign = if (P - 1 - i).is_multiple_of(2) { 1.0 } else { -1.0 };
+        let sign = if (P - 1 - i).is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        };
         w[i] = sign * left[i] * right / (fact[i] * fact[P - 1 - i]);
         right *= u - i as f64;
     }

@@ -253,7 +253,8 @@ impl RuleTable {
             ));
         }
         for (name, axis) in [("eccentricity", grid.eccentricity), ("speed", grid.speed)] {
-            let sizes_ok = (grid.order..=1 << 16).contains(&axis.per_binade) && (1..=64).contains(&axis.binades);
+            let sizes_ok = (grid.order..=1 << 16).contains(&axis.per_binade)
+                && (1..=64).contains(&axis.binades);
             let base_ok = axis.base.is_finite() && axis.base > 0.0 && axis.top().is_finite();
             if !(sizes_ok && base_ok) {
                 return bad(&format!(
