@@ -483,18 +483,42 @@ pub fn build(
                 oy: rng.random::<f64>(),
             })
             .collect();
-        for set in [&along_x, &along_y, &centres, &random] {
-            builder.ensure(set)?;
-        }
-        let draft = builder.table(provenance(pair, law, options, Errors::default(), 0.0))?;
-        let ex = builder.errors(&draft, &along_x);
-        let ey = builder.errors(&draft, &along_y);
-        let mut all = builder.errors(&draft, &centres);
-        let exy = all.worst();
-        all.merge(ex);
-        all.merge(ey);
-        all.merge(builder.errors(&draft, &random));
         let target = options.max_error;
+        // A level that fails is recognised on every 4th row / column of its
+        // check points (cheaper); a level is accepted, and its error figure
+        // recorded, only on all of them.
+        let strided = |set: &[Point], by_x: bool, by_y: bool| -> Vec<Point> {
+            let keep = |p: &Point| (!by_x || p.ix % 4 == 0) && (!by_y || p.iy % 4 == 0);
+            set.iter().copied().filter(keep).collect()
+        };
+        let mut full = options.resolution.is_some();
+        let (ex, ey, exy, all, draft) = loop {
+            let (sx, sy, sc) = if full {
+                (along_x.clone(), along_y.clone(), centres.clone())
+            } else {
+                (
+                    strided(&along_x, false, true),
+                    strided(&along_y, true, false),
+                    strided(&centres, true, true),
+                )
+            };
+            for set in [&sx, &sy, &sc, &random] {
+                builder.ensure(set)?;
+            }
+            let draft = builder.table(provenance(pair, law, options, Errors::default(), 0.0))?;
+            let ex = builder.errors(&draft, &sx);
+            let ey = builder.errors(&draft, &sy);
+            let mut all = builder.errors(&draft, &sc);
+            let exy = all.worst();
+            all.merge(ex);
+            all.merge(ey);
+            all.merge(builder.errors(&draft, &random));
+            if full || all.worst() > target {
+                break (ex, ey, exy, all, draft);
+            }
+            full = true;
+        };
+        drop(draft);
         if options.resolution.is_some() || all.worst() <= target {
             let limit_error = builder.low_speed_limit_error();
             return builder.table(provenance(pair, law, options, all, limit_error));
