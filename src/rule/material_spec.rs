@@ -165,3 +165,73 @@ pub fn from_scenario_file(path: &Path) -> Result<ResolvedModel> {
         .resolve(&species)
         .map_err(|e| Error::input(format!("scenario {name}: {e}")))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<ResolvedModel> {
+        let sections: Sections = toml::from_str(text).map_err(|e| Error::input(e.to_string()))?;
+        sections
+            .material
+            .unwrap_or_default()
+            .resolve(&sections.species.unwrap_or_default())
+    }
+
+    #[test]
+    fn preset_values_with_explicit_overrides() {
+        // Reference: the seed's Table I, iron: Y = 200 GPa, ν = 0.291, ρ = 7870 kg/m³.
+        let r = parse("[material]\nmodel = \"viscoelastic\"\npreset = \"iron\"\npoisson = 0.3\n[species]\nradius = 0.05\n")
+            .unwrap();
+        assert_eq!(
+            r.law,
+            NormalLaw::Viscoelastic {
+                young: 200e9,
+                poisson: 0.3,
+                dissipation: 0.0
+            }
+        );
+        assert_eq!((r.pair.radius1, r.pair.density1), (0.05, 7870.0));
+        assert_eq!(r.preset.as_deref(), Some("iron"));
+        let r = parse("[material]\nmodel = \"viscoelastic\"\npreset = \"iron\"\n[species]\nradius = 0.05\ndensity = 1000\n")
+            .unwrap();
+        assert_eq!(r.pair.density1, 1000.0);
+    }
+
+    #[test]
+    fn bad_sections_name_the_key() {
+        for (text, phrase) in [
+            (
+                "[material]\nmodel = \"hookean\"\n[species]\nradius = 0.1\n",
+                "hookean",
+            ),
+            (
+                "[material]\nmodel = \"linear-dashpot\"\nstiffness = 1e5\nyoung = 1e9\n[species]\nradius = 0.1\ndensity = 1\n",
+                "young",
+            ),
+            (
+                "[material]\nmodel = \"linear-dashpot\"\nstiffness = -1\n[species]\nradius = 0.1\ndensity = 1\n",
+                "stiffness",
+            ),
+            (
+                "[material]\nmodel = \"linear-dashpot\"\nstiffness = 1e5\n[species]\ndensity = 1\n",
+                "[species] radius",
+            ),
+            (
+                "[material]\nmodel = \"viscoelastic\"\nyoung = 1e9\npoisson = 0.3\n[species]\nradius = 0.1\n",
+                "density",
+            ),
+            (
+                "[material]\nmodel = \"viscoelastic\"\npreset = \"cheese\"\n[species]\nradius = 0.1\n",
+                "cheese",
+            ),
+            (
+                "[material]\nstiffness = 1e5\n[species]\nradius = 0.1\n",
+                "model",
+            ),
+        ] {
+            let err = parse(text).expect_err(text).to_string();
+            assert!(err.contains(phrase), "{text}: {err}");
+        }
+    }
+}
