@@ -488,7 +488,8 @@ pub fn build(
         // check points (cheaper); a level is accepted, and its error figure
         // recorded, only on all of them.
         let strided = |set: &[Point], by_x: bool, by_y: bool| -> Vec<Point> {
-            let keep = |p: &Point| (!by_x || p.ix % 4 == 0) && (!by_y || p.iy % 4 == 0);
+            let keep =
+                |p: &Point| (!by_x || p.ix.is_multiple_of(4)) && (!by_y || p.iy.is_multiple_of(4));
             set.iter().copied().filter(keep).collect()
         };
         let mut full = options.resolution.is_some();
