@@ -5,3 +5,4 @@ pub mod contact_plot;
 pub mod inspect;
 pub mod model_args;
 pub mod run;
+pub mod table;
