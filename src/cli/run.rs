@@ -1,10 +1,91 @@
-//! `edgas run`.
+//! `edgas run`: run a scenario file with the event-driven engine.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
 
 use edgas::Result;
+use edgas::engine::StopReason;
+use edgas::scenario::{self, simulate::write_outputs};
+
+/// Exit status of a run that a physical outcome stopped early (an event
+/// storm: inelastic collapse without the TC model). Outputs up to the storm
+/// are written. Distinct from 1 (internal failure) and 2 (bad input).
+pub const EXIT_EVENT_STORM: i32 = 3;
 
 #[derive(clap::Args)]
-pub struct RunArgs {}
+pub struct RunArgs {
+    /// The scenario file (TOML, version = 1).
+    pub file: PathBuf,
+    /// Override or add a scenario key with a TOML value, e.g.
+    /// `--set scene.particles=4000 --set 'output.dir="out/x"'`. Repeatable.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub set: Vec<String>,
+    /// Print summary.json to stdout, and nothing else.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar and no human-readable report.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: RunArgs) -> Result<()> {
-    Err(edgas::Error::internal("run: not yet implemented"))
+pub fn run(args: RunArgs) -> Result<()> {
+    let scenario = scenario::load(&args.file, &args.set)?;
+    scenario::check_output(&scenario)?;
+
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(1000);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} {msg}",
+            )
+            .expect("valid template"),
+        );
+        bar.set_message(match scenario.length {
+            scenario::RunLength::CollisionsPerParticle(c) => format!("to C = {c}"),
+            scenario::RunLength::Time(t) => format!("to t = {t} s"),
+        });
+        bar
+    });
+    let mut progress = |fraction: f64| {
+        if let Some(bar) = &bar {
+            bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+        }
+    };
+    let outcome = scenario::simulate(&scenario, None, &mut progress)?;
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    write_outputs(&scenario, &outcome)?;
+
+    let s = &outcome.summary;
+    if args.json {
+        print!("{}", s.to_json());
+    } else if !args.quiet {
+        println!(
+            "{} collisions (C = {:.3}) in {:.4} s simulated, {:.3} s wall, {:.3e} collisions/s",
+            s.collisions,
+            s.collisions_per_particle,
+            s.simulated_time,
+            s.wall_seconds,
+            s.collisions_per_second
+        );
+        println!(
+            "T: {:.6e} J -> {:.6e} J; energy dissipated {:.6e} J; a2 = {:.4}; pressure {:.6e} Pa",
+            s.temperature_initial, s.temperature_final, s.energy_dissipated, s.a2, s.pressure
+        );
+        println!("outputs in {}", scenario.output_dir.display());
+    }
+    if let StopReason::EventStorm {
+        particle,
+        time,
+        collisions_in_window,
+    } = outcome.stop
+    {
+        eprintln!(
+            "edgas: event storm (inelastic collapse): particle {particle} collided {collisions_in_window} times within one initial mean free time ({:.3e} s) at t = {time:.6e} s; the run stopped there (outputs written). Use the TC model: rule.tc > 0.",
+            outcome.mean_free_time
+        );
+        std::process::exit(EXIT_EVENT_STORM);
+    }
+    Ok(())
 }

@@ -1,1 +1,25 @@
-//! (to be written)
+//! Event-driven engine for equal smooth hard spheres in a periodic cube
+//! (DESIGN.md §5).
+//!
+//! - [`state`]: struct-of-arrays particle state with lazy positions;
+//! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
+//! - [`queue`]: one entry per particle in an indexed binary heap;
+//! - [`prediction`]: the pure kernels (stable collision root, cell exit);
+//! - [`rule`]: collision rules, generic (constant ε with the TC model);
+//! - [`observer`]: the snapshot observers see at each sample;
+//! - [`event_loop`]: the loop itself.
+
+pub mod cells;
+pub mod event_loop;
+pub mod observer;
+pub mod prediction;
+pub mod queue;
+pub mod rule;
+pub mod state;
+
+pub use event_loop::{
+    Engine, RunPlan, RunReport, StopAt, StopReason, StormCriterion, SystemGeometry, check_geometry,
+};
+pub use observer::{Counters, Observer, Snapshot};
+pub use rule::{CollisionRule, ConstantRestitution};
+pub use state::Particles;

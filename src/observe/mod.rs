@@ -1,1 +1,14 @@
-//! (to be written)
+//! Observers and outputs: moments of the velocity distribution, the CSV
+//! time series, the run summary, state files. Nothing here depends on the
+//! event engine's internals, so a DSMC sampler can reuse all of it: the
+//! engine's [`crate::engine::Observer`] adapter is [`TimeSeries`].
+
+pub mod files;
+pub mod moments;
+pub mod summary;
+pub mod timeseries;
+
+pub use files::{read_state_csv, write_atomically, write_state_csv};
+pub use moments::{Moments, measure};
+pub use summary::Summary;
+pub use timeseries::{Row, TimeSeries};

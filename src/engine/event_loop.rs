@@ -1,0 +1,569 @@
+//! The event loop: pop the earliest particle event, discard it if stale,
+//! stream the particle(s) to it, execute it, re-predict.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::cells::{CellGrid, Neighbour};
+use super::observer::{Counters, Observer, Snapshot};
+use super::prediction::{interval_exit_time, pair_collision_time};
+use super::queue::EventQueue;
+use super::rule::CollisionRule;
+use super::state::Particles;
+
+const NO_PARTNER: u32 = u32::MAX;
+
+/// Fixed parameters of a hard-sphere system in a periodic cube.
+#[derive(Clone, Copy, Debug)]
+pub struct SystemGeometry {
+    /// cube edge L, m.
+    pub box_edge: f64,
+    /// sphere diameter σ, m.
+    pub diameter: f64,
+    /// particle mass, kg.
+    pub mass: f64,
+}
+
+/// Event-storm criterion: the run stops if one particle collides more than
+/// `collisions` times within `window` seconds (inelastic collapse).
+#[derive(Clone, Copy, Debug)]
+pub struct StormCriterion {
+    /// s; the scenario uses one initial mean free time 1/ν(T0).
+    pub window: f64,
+    /// collisions of one particle within the window; default 10⁴.
+    pub collisions: u32,
+}
+
+/// When a run ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopAt {
+    /// After this many pair collisions in total.
+    Collisions(u64),
+    /// At this simulated time, s.
+    Time(f64),
+}
+
+/// What to run: the end and the number of statistics samples (≥ 2,
+/// including t = 0 and the final state), equally spaced in collisions or
+/// time.
+#[derive(Clone, Copy, Debug)]
+pub struct RunPlan {
+    pub stop: StopAt,
+    pub samples: usize,
+}
+
+/// Why a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopReason {
+    /// The planned end was reached.
+    Completed,
+    /// A particle collided too often in too short a time (inelastic
+    /// collapse); the state at the storm was sampled last.
+    EventStorm {
+        particle: usize,
+        time: f64,
+        collisions_in_window: u32,
+    },
+    /// The stop flag was raised; the state at that moment was sampled last.
+    Interrupted,
+}
+
+/// The outcome of [`Engine::run`].
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    pub stop: StopReason,
+    pub counters: Counters,
+    /// simulated time at the end, s.
+    pub final_time: f64,
+    /// wall-clock seconds in the event loop, sampling excluded.
+    pub loop_seconds: f64,
+    /// wall-clock seconds spent synchronising and sampling.
+    pub sample_seconds: f64,
+}
+
+/// The next event of one particle: its best collision candidate and its
+/// cell crossing (absolute times, s). The queue key is the earlier of the two.
+#[derive(Clone, Copy)]
+struct Prediction {
+    collision_time: f64,
+    partner: u32,
+    partner_collisions: u32,
+    crossing_time: f64,
+}
+
+/// Event-driven engine for equal hard spheres in a periodic cube, generic
+/// over the collision rule (monomorphised, no per-collision dispatch).
+pub struct Engine<R: CollisionRule> {
+    particles: Particles,
+    geometry: SystemGeometry,
+    sigma_sq: f64,
+    cells: CellGrid,
+    predictions: Vec<Prediction>,
+    queue: EventQueue,
+    rule: R,
+    storm: StormCriterion,
+    storm_window_start: Vec<f64>,
+    storm_window_base: Vec<u32>,
+    storm_hit: Option<(usize, u32)>,
+    counters: Counters,
+    now: f64,
+    collision_log: Option<Vec<(f64, u32, u32)>>,
+}
+
+/// Why an engine cannot be built for a state (bad input, exit status 2).
+pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usize, String> {
+    CellGrid::cells_per_axis(geometry.box_edge, geometry.diameter, particles).ok_or_else(|| {
+        format!(
+            "the box edge {} m is less than 3 particle diameters ({} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis",
+            geometry.box_edge,
+            3.0 * geometry.diameter
+        )
+    })
+}
+
+impl<R: CollisionRule> Engine<R> {
+    /// An engine for `particles` (positions in `[0, L)³` at time 0) with
+    /// collision `rule`. Fails with a message if the box is too small for the
+    /// cell grid. Overlaps are not checked here (the scenario does that).
+    pub fn new(
+        particles: Particles,
+        geometry: SystemGeometry,
+        rule: R,
+        storm: StormCriterion,
+    ) -> Result<Self, String> {
+        let n = particles.len();
+        let per_axis = check_geometry(&geometry, n)?;
+        let cells = CellGrid::new(geometry.box_edge, per_axis, n);
+        let mut engine = Engine {
+            particles,
+            geometry,
+            sigma_sq: geometry.diameter * geometry.diameter,
+            cells,
+            predictions: vec![
+                Prediction {
+                    collision_time: f64::INFINITY,
+                    partner: NO_PARTNER,
+                    partner_collisions: 0,
+                    crossing_time: f64::INFINITY,
+                };
+                n
+            ],
+            queue: EventQueue::new(n),
+            rule,
+            storm,
+            storm_window_start: vec![0.0; n],
+            storm_window_base: vec![0; n],
+            storm_hit: None,
+            counters: Counters::default(),
+            now: 0.0,
+            collision_log: None,
+        };
+        for i in 0..n {
+            let cell = engine.cells.cell_of(engine.particles.position[i]);
+            engine.particles.cell[i] = cell;
+            engine.cells.insert(i, cell);
+        }
+        for i in 0..n {
+            engine.predict(i, 0.0);
+        }
+        let predictions = &engine.predictions;
+        engine.queue.rebuild(|i| {
+            predictions[i]
+                .collision_time
+                .min(predictions[i].crossing_time)
+        });
+        Ok(engine)
+    }
+
+    /// Record every collision (time, i, j) from now on (tests, diagnostics).
+    pub fn record_collisions(&mut self) {
+        self.collision_log = Some(Vec::new());
+    }
+
+    /// The recorded collisions, if recording was switched on.
+    pub fn collision_log(&self) -> Option<&[(f64, u32, u32)]> {
+        self.collision_log.as_deref()
+    }
+
+    /// The particle state (positions at `time[i]`; call after a run, when
+    /// all particles are synchronised at the final time).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The collision rule.
+    pub fn rule(&self) -> &R {
+        &self.rule
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.now
+    }
+
+    /// Memory of the engine per particle, bytes (all per-particle arrays and
+    /// the cell heads, by capacity).
+    pub fn bytes_per_particle(&self) -> f64 {
+        let n = self.particles.len().max(1) as f64;
+        let own = std::mem::size_of::<Prediction>() * self.predictions.capacity()
+            + 12 * self.storm_window_start.capacity();
+        Particles::BYTES_PER_PARTICLE as f64
+            + EventQueue::BYTES_PER_PARTICLE as f64
+            + self.cells.bytes_per_particle()
+            + own as f64 / n
+            + self.rule.bytes_per_particle() as f64
+    }
+
+    /// Run to the end of `plan`, handing a snapshot to every observer at each
+    /// sample. `stop` (if given) is polled every few thousand events; when it
+    /// is raised the run ends cleanly after a last sample. `progress` gets the
+    /// fraction done now and then.
+    pub fn run(
+        &mut self,
+        plan: &RunPlan,
+        observers: &mut [&mut dyn Observer],
+        stop: Option<&AtomicBool>,
+        progress: &mut dyn FnMut(f64),
+    ) -> crate::Result<RunReport> {
+        let samples = plan.samples.max(2);
+        let start_collisions = self.counters.collisions;
+        let start_time = self.now;
+        let mut sample_seconds = 0.0;
+        let loop_start = Instant::now();
+        sample_seconds += self.sample(self.now, observers)?;
+        let mut next_sample = 1usize;
+        let sample_collisions = |k: usize, total: u64| -> u64 {
+            start_collisions + (total as u128 * k as u128).div_ceil((samples - 1) as u128) as u64
+        };
+        let sample_time = |k: usize, total: f64| -> f64 {
+            if k == samples - 1 {
+                start_time + total
+            } else {
+                start_time + total * k as f64 / (samples - 1) as f64
+            }
+        };
+        let mut reason = StopReason::Completed;
+        let mut polls: u32 = 0;
+        'events: loop {
+            polls = polls.wrapping_add(1);
+            if polls & 0xFFF == 0 {
+                if stop.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+                    reason = StopReason::Interrupted;
+                    sample_seconds += self.sample(self.now, observers)?;
+                    break;
+                }
+                if polls & 0xFFFF == 0 {
+                    progress(match plan.stop {
+                        StopAt::Collisions(total) => {
+                            (self.counters.collisions - start_collisions) as f64
+                                / total.max(1) as f64
+                        }
+                        StopAt::Time(total) => (self.now - start_time) / total,
+                    });
+                }
+            }
+            // Samples due before the next event (time-planned runs), and the
+            // end of a collision-planned run that asks for no collisions.
+            match plan.stop {
+                StopAt::Time(total) => {
+                    let (t_next, _) = self.queue.peek().unwrap_or((f64::INFINITY, 0));
+                    let mut due = sample_time(next_sample, total);
+                    while t_next >= due {
+                        sample_seconds += self.sample(due, observers)?;
+                        next_sample += 1;
+                        if next_sample == samples {
+                            break 'events;
+                        }
+                        due = sample_time(next_sample, total);
+                    }
+                }
+                StopAt::Collisions(total) => {
+                    if total == 0 || self.queue.peek().is_none_or(|(t, _)| !t.is_finite()) {
+                        while next_sample < samples {
+                            sample_seconds += self.sample(self.now, observers)?;
+                            next_sample += 1;
+                        }
+                        break 'events;
+                    }
+                }
+            }
+            let Some((t, i)) = self.queue.peek() else {
+                break;
+            };
+            self.now = t;
+            self.counters.events += 1;
+            let prediction = self.predictions[i];
+            if prediction.crossing_time <= prediction.collision_time {
+                self.cross(i, t);
+                continue;
+            }
+            let j = prediction.partner as usize;
+            if self.particles.collisions[j] != prediction.partner_collisions {
+                self.counters.stale += 1;
+                self.particles.advance(i, t);
+                self.predict(i, t);
+                self.requeue(i);
+                continue;
+            }
+            self.collide(i, j, t);
+            if let Some((particle, count)) = self.storm_hit {
+                reason = StopReason::EventStorm {
+                    particle,
+                    time: t,
+                    collisions_in_window: count,
+                };
+                sample_seconds += self.sample(t, observers)?;
+                break;
+            }
+            if let StopAt::Collisions(total) = plan.stop {
+                while next_sample < samples
+                    && self.counters.collisions >= sample_collisions(next_sample, total)
+                {
+                    sample_seconds += self.sample(t, observers)?;
+                    next_sample += 1;
+                }
+                if next_sample == samples {
+                    break;
+                }
+            }
+        }
+        let total_seconds = loop_start.elapsed().as_secs_f64();
+        Ok(RunReport {
+            stop: reason,
+            counters: self.counters.clone(),
+            final_time: self.now,
+            loop_seconds: (total_seconds - sample_seconds).max(0.0),
+            sample_seconds,
+        })
+    }
+
+    /// Synchronise every particle at `t`, then hand observers a snapshot.
+    /// Returns the wall-clock seconds it took.
+    fn sample(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
+        let start = Instant::now();
+        self.now = t;
+        for i in 0..self.particles.len() {
+            self.particles.advance(i, t);
+        }
+        let min_separation = self.min_separation();
+        let snapshot = Snapshot {
+            time: t,
+            positions: &self.particles.position,
+            velocities: &self.particles.velocity,
+            mass: self.geometry.mass,
+            diameter: self.geometry.diameter,
+            box_edge: self.geometry.box_edge,
+            counters: &self.counters,
+            min_separation,
+        };
+        for observer in observers.iter_mut() {
+            observer.observe(&snapshot)?;
+        }
+        Ok(start.elapsed().as_secs_f64())
+    }
+
+    /// Smallest pair distance over σ (particles synchronised), +∞ for N < 2.
+    fn min_separation(&self) -> f64 {
+        let mut min_sq = f64::INFINITY;
+        for i in 0..self.particles.len() {
+            let ri = self.particles.position[i];
+            for neighbour in self.cells.neighbourhood(self.particles.cell[i]) {
+                let mut k = self.cells.first(neighbour.cell);
+                while let Some(m) = k {
+                    if m > i {
+                        let d = self.particles.position[m] + neighbour.shift - ri;
+                        min_sq = min_sq.min(d.length_squared());
+                    }
+                    k = self.cells.after(m);
+                }
+            }
+        }
+        min_sq.sqrt() / self.geometry.diameter
+    }
+
+    #[inline]
+    fn requeue(&mut self, i: usize) {
+        let p = &self.predictions[i];
+        self.queue.update(i, p.collision_time.min(p.crossing_time));
+    }
+
+    /// Absolute time at which particle `i` (updated at `t`) leaves its cell.
+    #[inline]
+    fn crossing_time(&self, i: usize, t: f64) -> f64 {
+        let c = self.cells.coordinates(self.particles.cell[i]);
+        let r = self.particles.position[i];
+        let v = self.particles.velocity[i];
+        let mut dt = f64::INFINITY;
+        for axis in 0..3 {
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            dt = dt.min(interval_exit_time(r[axis], v[axis], lower, upper));
+        }
+        t + dt
+    }
+
+    /// Earliest collision of particle `i` (updated at `t`) with a particle in
+    /// the given cells: (absolute time, partner).
+    #[inline]
+    fn scan(&self, i: usize, t: f64, neighbours: &[Neighbour]) -> (f64, u32) {
+        let ri = self.particles.position[i];
+        let vi = self.particles.velocity[i];
+        let mut best = f64::INFINITY;
+        let mut partner = NO_PARTNER;
+        for neighbour in neighbours {
+            let mut k = self.cells.first(neighbour.cell);
+            while let Some(m) = k {
+                if m != i {
+                    let rm = self.particles.position_at(m, t) + neighbour.shift;
+                    let dt = pair_collision_time(
+                        rm - ri,
+                        self.particles.velocity[m] - vi,
+                        self.sigma_sq,
+                    );
+                    if dt < best {
+                        best = dt;
+                        partner = m as u32;
+                    }
+                }
+                k = self.cells.after(m);
+            }
+        }
+        (t + best, partner)
+    }
+
+    /// Full prediction for particle `i`, whose state is at `t`.
+    fn predict(&mut self, i: usize, t: f64) {
+        let neighbours = self.cells.neighbourhood(self.particles.cell[i]);
+        let (collision_time, partner) = self.scan(i, t, &neighbours);
+        let partner_collisions = if partner == NO_PARTNER {
+            0
+        } else {
+            self.particles.collisions[partner as usize]
+        };
+        self.predictions[i] = Prediction {
+            collision_time,
+            partner,
+            partner_collisions,
+            crossing_time: self.crossing_time(i, t),
+        };
+    }
+
+    /// Particle `i` leaves its cell at `t`.
+    fn cross(&mut self, i: usize, t: f64) {
+        self.counters.crossings += 1;
+        self.particles.advance(i, t);
+        let old_cell = self.particles.cell[i];
+        let mut c = self.cells.coordinates(old_cell);
+        let r = self.particles.position[i];
+        let v = self.particles.velocity[i];
+        let mut axis = 0;
+        let mut dt_min = f64::INFINITY;
+        for a in 0..3 {
+            let (lower, upper) = self.cells.bounds(c[a]);
+            let dt = interval_exit_time(r[a], v[a], lower, upper);
+            if dt < dt_min {
+                dt_min = dt;
+                axis = a;
+            }
+        }
+        let n = self.cells.per_axis;
+        let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
+        if sign > 0 {
+            if c[axis] + 1 == n {
+                c[axis] = 0;
+                self.particles.position[i][axis] -= self.geometry.box_edge;
+            } else {
+                c[axis] += 1;
+            }
+        } else if c[axis] == 0 {
+            c[axis] = n - 1;
+            self.particles.position[i][axis] += self.geometry.box_edge;
+        } else {
+            c[axis] -= 1;
+        }
+        let new_cell = self.cells.index(c);
+        self.cells.remove(i, old_cell);
+        self.cells.insert(i, new_cell);
+        self.particles.cell[i] = new_cell;
+
+        let old = self.predictions[i];
+        let candidate_valid = old.partner != NO_PARTNER
+            && self.particles.collisions[old.partner as usize] == old.partner_collisions;
+        if candidate_valid {
+            // The old candidate still holds; only the newly adjacent layer
+            // of 9 cells can offer an earlier collision.
+            let layer = self.cells.new_layer(new_cell, axis, sign);
+            let (time, partner) = self.scan(i, t, &layer);
+            if time < old.collision_time {
+                self.predictions[i].collision_time = time;
+                self.predictions[i].partner = partner;
+                self.predictions[i].partner_collisions =
+                    self.particles.collisions[partner as usize];
+            }
+            self.predictions[i].crossing_time = self.crossing_time(i, t);
+        } else {
+            self.predict(i, t);
+        }
+        self.requeue(i);
+    }
+
+    /// Particles `i` and `j` collide at `t`.
+    fn collide(&mut self, i: usize, j: usize, t: f64) {
+        self.particles.advance(i, t);
+        self.particles.advance(j, t);
+        let shift = self
+            .cells
+            .adjacent_shift(self.particles.cell[i], self.particles.cell[j]);
+        let r = self.particles.position[j] + shift - self.particles.position[i];
+        let distance = r.length();
+        let normal = r / distance;
+        let g = self.particles.velocity[j] - self.particles.velocity[i];
+        let normal_speed = -g.dot(normal);
+        let (restitution, tc_elastic) = self.rule.restitution(i, j, t, normal_speed);
+        // g' = g − (1 + ε)(g·n) n; equal masses share the change equally.
+        let dv: DVec3 = normal * (0.5 * (1.0 + restitution) * normal_speed);
+        self.particles.velocity[j] += dv;
+        self.particles.velocity[i] -= dv;
+        let mass = self.geometry.mass;
+        let counters = &mut self.counters;
+        counters.collisions += 1;
+        counters.energy_dissipated +=
+            0.25 * mass * (1.0 - restitution * restitution) * normal_speed * normal_speed;
+        counters.virial += mass * distance * 0.5 * (1.0 + restitution) * normal_speed;
+        counters.tc_collisions += tc_elastic as u64;
+        let g_sq = g.length_squared();
+        let e_sq = if g_sq > 0.0 {
+            (1.0 - normal_speed * normal_speed / g_sq).max(0.0)
+        } else {
+            0.0
+        };
+        let bin = ((e_sq.sqrt() * 20.0) as usize).min(19);
+        counters.eccentricity_histogram[bin] += 1;
+        if let Some(log) = self.collision_log.as_mut() {
+            log.push((t, i as u32, j as u32));
+        }
+        self.particles.collisions[i] = self.particles.collisions[i].wrapping_add(1);
+        self.particles.collisions[j] = self.particles.collisions[j].wrapping_add(1);
+        self.watch_storm(i, t);
+        self.watch_storm(j, t);
+        self.predict(i, t);
+        self.predict(j, t);
+        self.requeue(i);
+        self.requeue(j);
+    }
+
+    /// Count particle `i`'s collisions within the storm window.
+    #[inline]
+    fn watch_storm(&mut self, i: usize, t: f64) {
+        if t - self.storm_window_start[i] > self.storm.window {
+            self.storm_window_start[i] = t;
+            self.storm_window_base[i] = self.particles.collisions[i];
+        } else {
+            let count = self.particles.collisions[i].wrapping_sub(self.storm_window_base[i]);
+            if count > self.storm.collisions && self.storm_hit.is_none() {
+                self.storm_hit = Some((i, count));
+            }
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! What the event loop hands to observers at every statistics sample.
+
+use glam::DVec3;
+
+/// A read-only view of the synchronised system at one sampling time.
+/// All positions are at `time`; SI units.
+pub struct Snapshot<'a> {
+    /// s since the start of the run.
+    pub time: f64,
+    /// m, in the box `[0, L)³` up to rounding.
+    pub positions: &'a [DVec3],
+    /// m/s.
+    pub velocities: &'a [DVec3],
+    /// particle mass, kg.
+    pub mass: f64,
+    /// sphere diameter σ = l, m.
+    pub diameter: f64,
+    /// cube edge L, m.
+    pub box_edge: f64,
+    /// collisions, events, energy sums so far.
+    pub counters: &'a Counters,
+    /// smallest pair distance over σ at this time.
+    pub min_separation: f64,
+}
+
+/// Running totals of the event loop.
+#[derive(Clone, Debug, Default)]
+pub struct Counters {
+    /// pair collisions executed.
+    pub collisions: u64,
+    /// events popped from the queue (collisions, cell crossings, stale).
+    pub events: u64,
+    /// cell crossings.
+    pub crossings: u64,
+    /// stale predictions discarded (partner collided meanwhile).
+    pub stale: u64,
+    /// kinetic energy dissipated, summed over collisions, J.
+    pub energy_dissipated: f64,
+    /// collisional virial Σ r_ij·Δp_j over collisions, J·s (= kg m²/s).
+    pub virial: f64,
+    /// collisions made elastic by the TC model.
+    pub tc_collisions: u64,
+    /// collisions by eccentricity e = |g_t|/|g|, 20 equal bins on [0, 1).
+    pub eccentricity_histogram: [u64; 20],
+}
+
+/// Receives a snapshot at every statistics sample (t = 0, …, final).
+pub trait Observer {
+    /// Look at the system; an error ends the run.
+    fn observe(&mut self, snapshot: &Snapshot) -> crate::Result<()>;
+}

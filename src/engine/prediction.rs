@@ -1,0 +1,98 @@
+//! Event prediction kernels: pure functions of plain numbers.
+//!
+//! Times are durations from the moment the inputs describe, in seconds;
+//! "never" is `f64::INFINITY`. Nothing here knows about the engine.
+
+use glam::DVec3;
+
+/// Time until two spheres reach centre distance `sigma` (`sigma_sq` = σ²).
+///
+/// `r` is the relative position (partner − particle, the image to use) and
+/// `g` the relative velocity (partner − particle). The earlier root of
+/// |r + g t|² = σ² is computed in the cancellation-free form
+/// t = c / (−b + √(b² − a c)) with a = g·g, b = r·g, c = r·r − σ².
+///
+/// Overlap tolerance: a receding pair (b ≥ 0) never collides, even when it
+/// overlaps; an overlapping (c ≤ 0) approaching pair collides now (0).
+#[inline(always)]
+pub fn pair_collision_time(r: DVec3, g: DVec3, sigma_sq: f64) -> f64 {
+    let b = r.dot(g);
+    if b >= 0.0 {
+        return f64::INFINITY;
+    }
+    let c = r.length_squared() - sigma_sq;
+    if c <= 0.0 {
+        return 0.0;
+    }
+    let a = g.length_squared();
+    let discriminant = b * b - a * c;
+    if discriminant < 0.0 {
+        return f64::INFINITY;
+    }
+    c / (discriminant.sqrt() - b)
+}
+
+/// Time until a coordinate `x` moving at speed `v` leaves the interval
+/// `[lower, upper)`; never negative (a point already outside, moving out,
+/// leaves now), infinite for `v = 0`.
+#[inline(always)]
+pub fn interval_exit_time(x: f64, v: f64, lower: f64, upper: f64) -> f64 {
+    if v > 0.0 {
+        ((upper - x) / v).max(0.0)
+    } else if v < 0.0 {
+        ((lower - x) / v).max(0.0)
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn head_on_pair_meets_at_closed_form_time() {
+        // Two unit-diameter spheres 3 apart closing at speed 2: contact when
+        // the gap 3 − 1 = 2 is closed, t = 2 / 2 = 1 (elementary kinematics).
+        let t = pair_collision_time(DVec3::new(3.0, 0.0, 0.0), DVec3::new(-2.0, 0.0, 0.0), 1.0);
+        assert!((t - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn oblique_pair_uses_the_earlier_root() {
+        // r = (2, 0.6, 0), g = (−1, 0, 0): contact when (2 − t)² + 0.36 = 1,
+        // t = 2 − 0.8 = 1.2 (closed form).
+        let t = pair_collision_time(DVec3::new(2.0, 0.6, 0.0), DVec3::new(-1.0, 0.0, 0.0), 1.0);
+        assert!((t - 1.2).abs() < 1e-14);
+    }
+
+    #[test]
+    fn overlap_rules() {
+        let overlapping = DVec3::new(0.9, 0.0, 0.0);
+        assert_eq!(
+            pair_collision_time(overlapping, DVec3::new(-1.0, 0.0, 0.0), 1.0),
+            0.0
+        );
+        assert_eq!(
+            pair_collision_time(overlapping, DVec3::new(1.0, 0.0, 0.0), 1.0),
+            f64::INFINITY
+        );
+    }
+
+    #[test]
+    fn near_grazing_root_is_stable() {
+        // Far pair, tiny closing speed: the naive (−b − √d)/a form loses all
+        // digits; the stable form keeps the relative error near 1 ulp.
+        // Closed form for a head-on approach: t = (d − σ)/v.
+        let t = pair_collision_time(DVec3::new(1e8, 0.0, 0.0), DVec3::new(-1e-3, 0.0, 0.0), 1.0);
+        assert!((t / ((1e8 - 1.0) / 1e-3) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn exit_times() {
+        assert_eq!(interval_exit_time(0.25, 0.5, 0.0, 1.0), 1.5);
+        assert_eq!(interval_exit_time(0.25, -0.5, 0.0, 1.0), 0.5);
+        assert_eq!(interval_exit_time(0.25, 0.0, 0.0, 1.0), f64::INFINITY);
+        assert_eq!(interval_exit_time(1.1, 1.0, 0.0, 1.0), 0.0);
+    }
+}

@@ -1,0 +1,135 @@
+//! The event queue: one entry per particle (its next event), in an indexed
+//! binary min-heap keyed by absolute event time.
+//!
+//! Why this and not lazy deletion or a calendar queue: with one entry per
+//! particle every re-prediction *replaces* the particle's entry, so the
+//! heap never holds stale entries and stays at exactly N entries (no growth,
+//! no purge), and an update is one sift (O(log N), usually a few levels
+//! because new events lie near the front in time). The index array costs 4
+//! bytes per particle. See BENCHMARKS.md for the measured cost per event.
+
+/// Indexed binary min-heap over particle ids `0..n` with `f64` keys.
+pub struct EventQueue {
+    /// (time, particle) in heap order.
+    heap: Vec<(f64, u32)>,
+    /// position of each particle in `heap`.
+    slot: Vec<u32>,
+}
+
+impl EventQueue {
+    /// A queue holding every particle `0..n` at time +∞.
+    pub fn new(n: usize) -> Self {
+        EventQueue {
+            heap: (0..n as u32).map(|i| (f64::INFINITY, i)).collect(),
+            slot: (0..n as u32).collect(),
+        }
+    }
+
+    /// Set every key at once and rebuild the heap in O(n).
+    pub fn rebuild(&mut self, times: impl Fn(usize) -> f64) {
+        for (i, entry) in self.heap.iter_mut().enumerate() {
+            *entry = (times(i), i as u32);
+        }
+        for (k, &(_, i)) in self.heap.iter().enumerate() {
+            self.slot[i as usize] = k as u32;
+        }
+        for k in (0..self.heap.len() / 2).rev() {
+            self.sift_down(k);
+        }
+    }
+
+    /// Earliest (time, particle), if any particle exists.
+    #[inline(always)]
+    pub fn peek(&self) -> Option<(f64, usize)> {
+        self.heap.first().map(|&(t, i)| (t, i as usize))
+    }
+
+    /// Set the event time of `particle` to `time`.
+    #[inline]
+    pub fn update(&mut self, particle: usize, time: f64) {
+        let k = self.slot[particle] as usize;
+        let old = self.heap[k].0;
+        self.heap[k].0 = time;
+        if time < old {
+            self.sift_up(k);
+        } else {
+            self.sift_down(k);
+        }
+    }
+
+    /// Event time currently stored for `particle`.
+    pub fn time_of(&self, particle: usize) -> f64 {
+        self.heap[self.slot[particle] as usize].0
+    }
+
+    /// Bytes of heap memory per particle.
+    pub const BYTES_PER_PARTICLE: usize =
+        std::mem::size_of::<(f64, u32)>() + std::mem::size_of::<u32>();
+
+    #[inline]
+    fn sift_up(&mut self, mut k: usize) {
+        let entry = self.heap[k];
+        while k > 0 {
+            let parent = (k - 1) / 2;
+            if self.heap[parent].0 <= entry.0 {
+                break;
+            }
+            self.heap[k] = self.heap[parent];
+            self.slot[self.heap[k].1 as usize] = k as u32;
+            k = parent;
+        }
+        self.heap[k] = entry;
+        self.slot[entry.1 as usize] = k as u32;
+    }
+
+    #[inline]
+    fn sift_down(&mut self, mut k: usize) {
+        let n = self.heap.len();
+        let entry = self.heap[k];
+        loop {
+            let left = 2 * k + 1;
+            if left >= n {
+                break;
+            }
+            let right = left + 1;
+            let child = if right < n && self.heap[right].0 < self.heap[left].0 {
+                right
+            } else {
+                left
+            };
+            if self.heap[child].0 >= entry.0 {
+                break;
+            }
+            self.heap[k] = self.heap[child];
+            self.slot[self.heap[k].1 as usize] = k as u32;
+            k = child;
+        }
+        self.heap[k] = entry;
+        self.slot[entry.1 as usize] = k as u32;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pops_in_time_order_after_updates() {
+        // Reference: a sorted list of the same keys.
+        let mut q = EventQueue::new(50);
+        let key = |i: usize| ((i * 37) % 50) as f64 + 0.5;
+        q.rebuild(key);
+        for i in (0..50).step_by(3) {
+            q.update(i, 100.0 - i as f64);
+        }
+        let mut expected: Vec<(f64, usize)> = (0..50)
+            .map(|i| (if i % 3 == 0 { 100.0 - i as f64 } else { key(i) }, i))
+            .collect();
+        expected.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+        for &(t, i) in &expected {
+            let (tq, iq) = q.peek().unwrap();
+            assert_eq!((tq, iq), (t, i));
+            q.update(iq, f64::INFINITY);
+        }
+    }
+}

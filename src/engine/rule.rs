@@ -1,0 +1,68 @@
+//! Collision rules: what happens to a pair at contact.
+//!
+//! The engine is generic over [`CollisionRule`] and monomorphised for each
+//! rule, so the constant-ε gas pays no dynamic dispatch and no contact
+//! bookkeeping. Later rules plug in here: a *central* rule ε(v_n) is another
+//! [`CollisionRule`] with a different [`CollisionRule::restitution`]; a
+//! *geometric* rule that keeps a pair in contact for τ* will need a second
+//! kind of outcome (a delayed release event), which the event loop will
+//! schedule; it is deliberately not modelled yet (DESIGN.md §3, §5).
+
+/// A collision rule for equal smooth spheres, applied at contact.
+pub trait CollisionRule {
+    /// Normal restitution for the pair `(i, j)` colliding at time `t` with
+    /// normal approach speed `v_n = −g·n > 0` (m/s). Returns ε ∈ [0, 1] and
+    /// whether the collision was made elastic by the TC model.
+    fn restitution(&mut self, i: usize, j: usize, t: f64, normal_speed: f64) -> (f64, bool);
+
+    /// Bytes this rule keeps per particle.
+    fn bytes_per_particle(&self) -> usize {
+        0
+    }
+}
+
+/// The classic rule: constant ε with the optional TC model (Luding &
+/// McNamara, Granular Matter 1, 113 (1998)): a collision is elastic if
+/// either partner collided less than `tc` seconds before.
+pub struct ConstantRestitution {
+    restitution: f64,
+    tc: f64,
+    /// time of each particle's last collision (empty when tc = 0).
+    last_collision: Vec<f64>,
+}
+
+impl ConstantRestitution {
+    /// ε ∈ [0, 1], TC time `tc` ≥ 0 s (0 = off) for `particles` particles.
+    pub fn new(restitution: f64, tc: f64, particles: usize) -> Self {
+        let last_collision = if tc > 0.0 {
+            vec![f64::NEG_INFINITY; particles]
+        } else {
+            Vec::new()
+        };
+        ConstantRestitution {
+            restitution,
+            tc,
+            last_collision,
+        }
+    }
+}
+
+impl CollisionRule for ConstantRestitution {
+    #[inline(always)]
+    fn restitution(&mut self, i: usize, j: usize, t: f64, _normal_speed: f64) -> (f64, bool) {
+        if self.tc > 0.0 {
+            let recent =
+                t - self.last_collision[i] < self.tc || t - self.last_collision[j] < self.tc;
+            self.last_collision[i] = t;
+            self.last_collision[j] = t;
+            if recent && self.restitution < 1.0 {
+                return (1.0, true);
+            }
+        }
+        (self.restitution, false)
+    }
+
+    fn bytes_per_particle(&self) -> usize {
+        if self.last_collision.is_empty() { 0 } else { 8 }
+    }
+}

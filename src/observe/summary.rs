@@ -1,0 +1,81 @@
+//! The run summary (`summary.json`), from plain numbers.
+
+use serde::Serialize;
+
+/// Everything `summary.json` reports. Field names are part of the
+/// interface (issue 3); SI units.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// program version.
+    pub edgas_version: String,
+    /// "completed", "event_storm" or "interrupted".
+    pub stop_reason: String,
+    pub particles: usize,
+    /// m.
+    pub box_edge: f64,
+    pub packing_fraction: f64,
+    pub seed: u64,
+    /// pair collisions.
+    pub collisions: u64,
+    /// C = 2 × collisions / N.
+    pub collisions_per_particle: f64,
+    /// events popped (collisions, cell crossings, stale predictions).
+    pub events: u64,
+    pub cell_crossings: u64,
+    pub stale_events: u64,
+    /// s.
+    pub simulated_time: f64,
+    /// wall-clock seconds of the whole run (setup and output excluded).
+    pub wall_seconds: f64,
+    /// collisions per wall-clock second of the event loop alone.
+    pub collisions_per_second: f64,
+    /// J.
+    pub temperature_initial: f64,
+    pub temperature_final: f64,
+    /// J.
+    pub kinetic_energy_initial: f64,
+    pub kinetic_energy_final: f64,
+    /// J, summed over collisions.
+    pub energy_dissipated: f64,
+    /// |Σ m v| / (N m v_rms) at the end.
+    pub momentum_error: f64,
+    /// smallest pair distance over σ seen at the sampling times.
+    pub min_separation: f64,
+    /// Pa: kinetic (mean over samples) plus collisional virial, over the run.
+    pub pressure: f64,
+    /// Sonine coefficient from ⟨c⁴⟩ at the end.
+    pub a2: f64,
+    /// collisions made elastic by the TC model.
+    pub tc_collisions: u64,
+    /// collisions by eccentricity, 20 equal bins on [0, 1).
+    pub eccentricity_histogram: Vec<u64>,
+    /// engine memory per particle, bytes.
+    pub bytes_per_particle: f64,
+}
+
+/// The pressure of a hard-sphere system over a run, Pa:
+/// p = (N ⟨T⟩ + Σ r_ij·Δp_j / (3 t)) / V, with ⟨T⟩ the mean sampled
+/// temperature (J), `virial` = Σ r_ij·Δp_j over the collisions of the run
+/// (kg m²/s), `duration` = t (s), `volume` = V (m³). The virial theorem for
+/// impulsive forces (e.g. Allen & Tildesley, Computer Simulation of Liquids, §5).
+pub fn pressure(
+    particles: usize,
+    mean_temperature: f64,
+    virial: f64,
+    duration: f64,
+    volume: f64,
+) -> f64 {
+    let collisional = if duration > 0.0 {
+        virial / (3.0 * duration)
+    } else {
+        0.0
+    };
+    (particles as f64 * mean_temperature + collisional) / volume
+}
+
+impl Summary {
+    /// Pretty JSON with every f64 digit.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a summary always serialises") + "\n"
+    }
+}

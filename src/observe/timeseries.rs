@@ -1,0 +1,84 @@
+//! The statistics time series: one row per sample, written as CSV.
+
+use crate::engine::{Observer, Snapshot};
+
+use super::moments::{Moments, measure};
+
+/// One statistics sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// s.
+    pub time: f64,
+    /// J.
+    pub temperature: f64,
+    /// J.
+    pub kinetic_energy: f64,
+    /// pair collisions so far.
+    pub collisions: u64,
+    /// C = 2 × collisions / N.
+    pub collisions_per_particle: f64,
+    /// |Σ m v| / (N m v_rms).
+    pub momentum_error: f64,
+    /// Sonine a2 from ⟨c⁴⟩.
+    pub a2: f64,
+    /// smallest pair distance over σ.
+    pub min_separation: f64,
+}
+
+/// Collects a [`Row`] at every sample. Also keeps the collisional virial
+/// and dissipated energy of the last sample, for the summary.
+#[derive(Default)]
+pub struct TimeSeries {
+    pub rows: Vec<Row>,
+}
+
+impl TimeSeries {
+    /// Add a sample from plain numbers (used by any sampler).
+    pub fn push(
+        &mut self,
+        time: f64,
+        moments: Moments,
+        collisions: u64,
+        particles: usize,
+        min_separation: f64,
+    ) {
+        self.rows.push(Row {
+            time,
+            temperature: moments.temperature,
+            kinetic_energy: moments.kinetic_energy,
+            collisions,
+            collisions_per_particle: 2.0 * collisions as f64 / particles.max(1) as f64,
+            momentum_error: moments.momentum_error,
+            a2: moments.a2,
+            min_separation,
+        });
+    }
+
+    /// CSV text: header `time,temperature,kinetic_energy,collisions,collisions_per_particle`,
+    /// every float with all digits of its shortest exact representation.
+    pub fn to_csv(&self) -> String {
+        let mut out =
+            String::from("time,temperature,kinetic_energy,collisions,collisions_per_particle\n");
+        for r in &self.rows {
+            out.push_str(&format!(
+                "{},{},{},{},{}\n",
+                r.time, r.temperature, r.kinetic_energy, r.collisions, r.collisions_per_particle
+            ));
+        }
+        out
+    }
+}
+
+impl Observer for TimeSeries {
+    fn observe(&mut self, s: &Snapshot) -> crate::Result<()> {
+        let moments = measure(s.velocities, s.mass);
+        self.push(
+            s.time,
+            moments,
+            s.counters.collisions,
+            s.velocities.len(),
+            s.min_separation,
+        );
+        Ok(())
+    }
+}

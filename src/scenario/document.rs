@@ -1,0 +1,230 @@
+//! A scenario document: the TOML file plus `--set` overrides, with the
+//! location of every key (file:line:column, or the `--set` argument) so that
+//! each error names what, where, and the allowed range.
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use toml::Value;
+
+use crate::{Error, Result};
+
+/// The merged key tree of a scenario and where each key came from.
+pub struct Document {
+    /// the file as named by the user.
+    pub file: String,
+    text: String,
+    table: toml::Table,
+    spans: HashMap<Vec<String>, Range<usize>>,
+    overrides: HashMap<Vec<String>, String>,
+}
+
+fn record_spans(
+    table: &toml::de::DeTable<'_>,
+    prefix: &mut Vec<String>,
+    spans: &mut HashMap<Vec<String>, Range<usize>>,
+) {
+    for (key, value) in table.iter() {
+        prefix.push(key.get_ref().to_string());
+        spans.insert(prefix.clone(), key.span());
+        if let toml::de::DeValue::Table(inner) = value.get_ref() {
+            record_spans(inner, prefix, spans);
+        }
+        prefix.pop();
+    }
+}
+
+/// A dotted key path for messages.
+pub fn dotted(path: &[&str]) -> String {
+    path.join(".")
+}
+
+impl Document {
+    /// Parse `text` (the contents of `file`); a syntax error names the line
+    /// and column.
+    pub fn parse(file: &str, text: String) -> Result<Self> {
+        let table: toml::Table = toml::from_str(&text).map_err(|e| {
+            let place = e
+                .span()
+                .map(|s| line_column(&text, s.start))
+                .map(|(l, c)| format!("{file}:{l}:{c}"))
+                .unwrap_or_else(|| file.to_string());
+            Error::input(format!("{place}: invalid TOML: {}", e.message().trim()))
+        })?;
+        let mut spans = HashMap::new();
+        if let Ok(de) = toml::de::DeTable::parse(&text) {
+            record_spans(de.get_ref(), &mut Vec::new(), &mut spans);
+        }
+        Ok(Document {
+            file: file.to_string(),
+            text,
+            table,
+            spans,
+            overrides: HashMap::new(),
+        })
+    }
+
+    /// Apply one `--set key.path=value` argument (value in TOML syntax).
+    pub fn apply_override(&mut self, argument: &str) -> Result<()> {
+        let bad = |why: String| Error::input(format!("--set {argument}: {why}"));
+        let (key, value_text) = argument
+            .split_once('=')
+            .ok_or_else(|| bad("expected key.path=value".into()))?;
+        let path: Vec<String> = key
+            .trim()
+            .split('.')
+            .map(|s| s.trim().to_string())
+            .collect();
+        if path.iter().any(String::is_empty) {
+            return Err(bad(format!(
+                "`{}` is not a key path like rule.restitution",
+                key.trim()
+            )));
+        }
+        let parsed: toml::Table = toml::from_str(&format!("value = {value_text}")).map_err(|_| {
+            bad(format!(
+                "`{value_text}` is not a TOML value (numbers as is, strings in quotes: --set 'output.dir=\"out/x\"')"
+            ))
+        })?;
+        let value = parsed.get("value").cloned().expect("parsed above");
+        let mut table = &mut self.table;
+        for (depth, part) in path[..path.len() - 1].iter().enumerate() {
+            let entry = table
+                .entry(part.clone())
+                .or_insert_with(|| Value::Table(toml::Table::new()));
+            table = entry.as_table_mut().ok_or_else(|| {
+                bad(format!(
+                    "`{}` is a value, not a section",
+                    path[..=depth].join(".")
+                ))
+            })?;
+        }
+        table.insert(path[path.len() - 1].clone(), value);
+        self.overrides.insert(path, argument.to_string());
+        Ok(())
+    }
+
+    /// Where a key comes from: the `--set` argument, `file:line:column`, or
+    /// just the file when the key is missing.
+    pub fn locate(&self, path: &[&str]) -> String {
+        let owned: Vec<String> = path.iter().map(|s| s.to_string()).collect();
+        for depth in (1..=owned.len()).rev() {
+            if let Some(argument) = self.overrides.get(&owned[..depth]) {
+                return format!("--set {argument}");
+            }
+        }
+        match self.spans.get(&owned) {
+            Some(span) => {
+                let (l, c) = line_column(&self.text, span.start);
+                format!("{}:{l}:{c}", self.file)
+            }
+            None => self.file.clone(),
+        }
+    }
+
+    /// An input error about the key at `path`.
+    pub fn error(&self, path: &[&str], message: impl std::fmt::Display) -> Error {
+        Error::input(format!(
+            "{}: {}: {message}",
+            self.locate(path),
+            dotted(path)
+        ))
+    }
+
+    /// The top-level table.
+    pub fn root(&self) -> &toml::Table {
+        &self.table
+    }
+
+    /// The value at `path`, if present.
+    pub fn get(&self, path: &[&str]) -> Option<&Value> {
+        let mut value: Option<&Value> = None;
+        let mut table = &self.table;
+        for (k, part) in path.iter().enumerate() {
+            let v = table.get(*part)?;
+            if k + 1 < path.len() {
+                table = v.as_table()?;
+            }
+            value = Some(v);
+        }
+        value
+    }
+
+    /// A number at `path` (integers accepted), finite and satisfying
+    /// `allowed`, described as `range` in the message.
+    pub fn number(
+        &self,
+        path: &[&str],
+        allowed: impl Fn(f64) -> bool,
+        range: &str,
+    ) -> Result<Option<f64>> {
+        let Some(value) = self.get(path) else {
+            return Ok(None);
+        };
+        let x = match value {
+            Value::Float(x) => *x,
+            Value::Integer(i) => *i as f64,
+            other => {
+                return Err(self.error(
+                    path,
+                    format!("expected a number in {range}, found {}", describe(other)),
+                ));
+            }
+        };
+        if !x.is_finite() || !allowed(x) {
+            return Err(self.error(path, format!("{x} is out of range: allowed {range}")));
+        }
+        Ok(Some(x))
+    }
+
+    /// An integer at `path` in `[min, max]`.
+    pub fn integer(&self, path: &[&str], min: i64, max: i64) -> Result<Option<i64>> {
+        let Some(value) = self.get(path) else {
+            return Ok(None);
+        };
+        match value {
+            Value::Integer(i) if (min..=max).contains(i) => Ok(Some(*i)),
+            Value::Integer(i) => Err(self.error(
+                path,
+                format!("{i} is out of range: allowed integers in [{min}, {max}]"),
+            )),
+            other => Err(self.error(
+                path,
+                format!(
+                    "expected an integer in [{min}, {max}], found {}",
+                    describe(other)
+                ),
+            )),
+        }
+    }
+
+    /// A string at `path`.
+    pub fn string(&self, path: &[&str]) -> Result<Option<String>> {
+        match self.get(path) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.clone())),
+            Some(other) => Err(self.error(
+                path,
+                format!("expected a string, found {}", describe(other)),
+            )),
+        }
+    }
+}
+
+/// A value's type and text for messages.
+fn describe(value: &Value) -> String {
+    match value {
+        Value::String(s) => format!("the string \"{s}\""),
+        Value::Table(_) => "a table".into(),
+        Value::Array(_) => "an array".into(),
+        other => format!("{} {other}", other.type_str()),
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |s| s.chars().count()) + 1;
+    (line, column)
+}

@@ -1,0 +1,160 @@
+//! Initial states: lattice placement with Maxwellian velocities, and checks
+//! of a state read from a file.
+
+use glam::DVec3;
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::engine::cells::CellGrid;
+
+/// Relative tolerance on contact distance when checking a state for
+/// overlaps: pairs closer than σ (1 − 1e-9) are refused. A state written by
+/// a run can hold pairs at contact up to rounding; they must read back.
+pub const OVERLAP_TOLERANCE: f64 = 1e-9;
+
+/// FCC unit cells per axis for `particles` sites (4 sites per unit cell).
+fn fcc_cells(particles: usize) -> usize {
+    let mut m = ((particles as f64 / 4.0).cbrt().ceil() as usize).max(1);
+    while 4 * m * m * m < particles {
+        m += 1;
+    }
+    m
+}
+
+/// Largest packing fraction the FCC placement reaches with `particles`
+/// particles: nearest-neighbour distance a/√2 = σ on m³ unit cells.
+pub fn max_lattice_packing_fraction(particles: usize) -> f64 {
+    let m = fcc_cells(particles) as f64;
+    particles as f64 * std::f64::consts::PI / (6.0 * (m * std::f64::consts::SQRT_2).powi(3))
+}
+
+/// Whether `particles` spheres of diameter `sigma` fit on the FCC lattice in
+/// a cube of edge `box_edge` without overlap.
+pub fn check_lattice(particles: usize, sigma: f64, box_edge: f64) -> Result<(), String> {
+    let m = fcc_cells(particles) as f64;
+    if box_edge / m / std::f64::consts::SQRT_2 < sigma * (1.0 + 1e-12) {
+        return Err(format!(
+            "packing fraction {} cannot be reached by the lattice placement of {particles} particles (allowed up to {:.6}; or give initial.state)",
+            crate::theory::gas::packing_fraction(particles, sigma, box_edge),
+            max_lattice_packing_fraction(particles) / (1.0 + 1e-12f64).powi(3),
+        ));
+    }
+    Ok(())
+}
+
+/// Positions: `particles` sites of an FCC lattice filling the box, chosen at
+/// random, sorted by cell of the engine's grid (memory locality). Velocities:
+/// Maxwellian, shifted to zero total momentum and scaled to exactly
+/// `temperature` (J) for particles of `mass` (kg).
+pub fn generate<G: Rng>(
+    particles: usize,
+    sigma: f64,
+    box_edge: f64,
+    mass: f64,
+    temperature: f64,
+    rng: &mut G,
+) -> (Vec<DVec3>, Vec<DVec3>) {
+    let m = fcc_cells(particles);
+    let a = box_edge / m as f64;
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    let mut sites = Vec::with_capacity(4 * m * m * m);
+    for z in 0..m {
+        for y in 0..m {
+            for x in 0..m {
+                for b in basis {
+                    sites.push(DVec3::new(
+                        (x as f64 + 0.25 + b[0]) * a,
+                        (y as f64 + 0.25 + b[1]) * a,
+                        (z as f64 + 0.25 + b[2]) * a,
+                    ));
+                }
+            }
+        }
+    }
+    // Partial Fisher–Yates: the first `particles` sites become a uniform sample.
+    for k in 0..particles {
+        let pick = rng.random_range(k..sites.len());
+        sites.swap(k, pick);
+    }
+    sites.truncate(particles);
+    if let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, particles) {
+        let grid = CellGrid::new(box_edge, per_axis, 0);
+        sites.sort_by_key(|r| grid.cell_of(*r));
+    }
+    let mut velocities: Vec<DVec3> = (0..particles)
+        .map(|_| {
+            DVec3::new(
+                StandardNormal.sample(rng),
+                StandardNormal.sample(rng),
+                StandardNormal.sample(rng),
+            )
+        })
+        .collect();
+    let mean = velocities.iter().copied().sum::<DVec3>() / particles as f64;
+    let mut c2 = 0.0;
+    for v in &mut velocities {
+        *v -= mean;
+        c2 += v.length_squared();
+    }
+    if particles > 1 && c2 > 0.0 {
+        // T = m ⟨c²⟩ / 3 exactly (up to rounding).
+        let scale = (3.0 * temperature * particles as f64 / (mass * c2)).sqrt();
+        for v in &mut velocities {
+            *v *= scale;
+        }
+    }
+    (sites, velocities)
+}
+
+/// Check a state read from a file: positions in `[0, L)³`, no pair closer
+/// than σ (1 − [`OVERLAP_TOLERANCE`]) (periodic images included).
+pub fn check_state(positions: &[DVec3], sigma: f64, box_edge: f64) -> Result<(), String> {
+    for (i, r) in positions.iter().enumerate() {
+        for k in 0..3 {
+            if !(r[k] >= 0.0 && r[k] < box_edge) {
+                return Err(format!(
+                    "particle {} (row {}) is outside the box: {} = {} (allowed [0, {box_edge}))",
+                    i,
+                    i + 2,
+                    ["x", "y", "z"][k],
+                    r[k]
+                ));
+            }
+        }
+    }
+    let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, positions.len()) else {
+        return Err(format!(
+            "the box edge {box_edge} m is less than 3 diameters"
+        ));
+    };
+    let mut grid = CellGrid::new(box_edge, per_axis, positions.len());
+    let cells: Vec<u32> = positions.iter().map(|r| grid.cell_of(*r)).collect();
+    for (i, &c) in cells.iter().enumerate() {
+        grid.insert(i, c);
+    }
+    let limit = sigma * (1.0 - OVERLAP_TOLERANCE);
+    for (i, &c) in cells.iter().enumerate() {
+        for neighbour in grid.neighbourhood(c) {
+            let mut k = grid.first(neighbour.cell);
+            while let Some(m) = k {
+                if m > i {
+                    let d = (positions[m] + neighbour.shift - positions[i]).length();
+                    if d < limit {
+                        return Err(format!(
+                            "particles {i} and {m} (rows {} and {}) overlap: distance {d} m < diameter {sigma} m",
+                            i + 2,
+                            m + 2
+                        ));
+                    }
+                }
+                k = grid.after(m);
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,464 @@
+//! Scenario files (DESIGN.md §6): schema, validation, building a scene.
+//!
+//! [`load`] reads a TOML file (`version = 1`), applies `--set` overrides and
+//! checks every key: unknown keys, types, ranges and consistency are all
+//! reported before any work starts, as one message naming the file, line,
+//! column (or the `--set` argument), the key path and the allowed range.
+//! The README documents every key.
+
+pub mod document;
+pub mod initial;
+pub mod simulate;
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::theory::gas;
+use crate::{Error, Result};
+use document::Document;
+
+pub use simulate::{RunOutcome, simulate};
+
+/// How the initial state is made.
+#[derive(Clone, Debug)]
+pub enum InitialState {
+    /// FCC lattice sites chosen at random, Maxwellian velocities with zero
+    /// momentum and exactly this temperature (J).
+    Generated { temperature: f64 },
+    /// Read from a state CSV (already validated).
+    File {
+        path: PathBuf,
+        positions: Vec<DVec3>,
+        velocities: Vec<DVec3>,
+    },
+}
+
+/// When the run stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RunLength {
+    /// C = 2 × collisions / N reaches this value.
+    CollisionsPerParticle(f64),
+    /// Simulated time, s.
+    Time(f64),
+}
+
+/// A validated scenario: every number checked, SI units.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// the scenario file as named by the user.
+    pub file: String,
+    /// the scenario text (with overrides listed in `overrides`).
+    pub text: String,
+    pub overrides: Vec<String>,
+    pub particles: usize,
+    /// cube edge L, m.
+    pub box_edge: f64,
+    pub packing_fraction: f64,
+    pub seed: u64,
+    /// m.
+    pub radius: f64,
+    /// kg/m³.
+    pub density: f64,
+    pub initial: InitialState,
+    pub restitution: f64,
+    /// TC-model time, s (0 = off).
+    pub tc: f64,
+    pub length: RunLength,
+    /// statistics samples including t = 0 and the end.
+    pub samples: usize,
+    pub output_dir: PathBuf,
+    pub final_state: Option<PathBuf>,
+}
+
+impl Scenario {
+    /// σ = 2R, m.
+    pub fn diameter(&self) -> f64 {
+        2.0 * self.radius
+    }
+
+    /// m = ρ (4/3) π R³, kg.
+    pub fn mass(&self) -> f64 {
+        self.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius.powi(3)
+    }
+
+    /// n = N / L³, 1/m³.
+    pub fn number_density(&self) -> f64 {
+        self.particles as f64 / self.box_edge.powi(3)
+    }
+}
+
+/// Largest number of particles a scene may have.
+pub const MAX_PARTICLES: i64 = 100_000_000;
+
+const TOP_KEYS: &[&str] = &[
+    "version", "scene", "species", "initial", "rule", "run", "output",
+];
+const FUTURE_SECTIONS: &[&str] = &["material", "compare"];
+const SECTION_KEYS: &[(&str, &[&str])] = &[
+    (
+        "scene",
+        &["kind", "particles", "packing_fraction", "box", "seed"],
+    ),
+    ("species", &["radius", "density"]),
+    ("initial", &["temperature", "state"]),
+    ("rule", &["kind", "restitution", "tc"]),
+    ("run", &["collisions_per_particle", "time", "samples"]),
+    ("output", &["dir", "final_state"]),
+];
+const FUTURE_OUTPUT_KEYS: &[&str] = &["mcap", "frames", "topics", "collisions_sampled"];
+
+/// Read, override and validate a scenario file.
+pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input(format!("{file}: cannot read the scenario file: {e}")))?;
+    let mut doc = Document::parse(&file, text.clone())?;
+    for argument in overrides {
+        doc.apply_override(argument)?;
+    }
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut scenario = validate(&doc, &base)?;
+    scenario.text = text;
+    scenario.overrides = overrides.to_vec();
+    Ok(scenario)
+}
+
+/// Reject unknown keys and sections that are not supported yet.
+fn check_keys(doc: &Document) -> Result<()> {
+    for (key, value) in doc.root() {
+        if FUTURE_SECTIONS.contains(&key.as_str()) {
+            return Err(doc.error(
+                &[key],
+                "this section is not yet supported by this version of edgas",
+            ));
+        }
+        if !TOP_KEYS.contains(&key.as_str()) {
+            return Err(doc.error(
+                &[key],
+                format!("unknown key; allowed: {}", TOP_KEYS.join(", ")),
+            ));
+        }
+        if key == "version" {
+            continue;
+        }
+        let Some(table) = value.as_table() else {
+            return Err(doc.error(&[key], "expected a section (table)"));
+        };
+        let allowed = SECTION_KEYS
+            .iter()
+            .find(|(s, _)| s == key)
+            .map(|(_, k)| *k)
+            .unwrap_or(&[]);
+        for inner in table.keys() {
+            if key == "output" && FUTURE_OUTPUT_KEYS.contains(&inner.as_str()) {
+                return Err(doc.error(
+                    &[key, inner],
+                    "MCAP trajectory output is not yet supported by this version of edgas",
+                ));
+            }
+            if !allowed.contains(&inner.as_str()) {
+                return Err(doc.error(
+                    &[key, inner],
+                    format!("unknown key; allowed: {}", allowed.join(", ")),
+                ));
+            }
+        }
+    }
+    for section in ["scene", "species", "initial", "rule", "run", "output"] {
+        if doc.get(&[section]).is_none() {
+            return Err(Error::input(format!(
+                "{}: missing section [{section}]",
+                doc.file
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn required<T>(doc: &Document, path: &[&str], value: Option<T>, what: &str) -> Result<T> {
+    value.ok_or_else(|| doc.error(path, format!("missing key ({what})")))
+}
+
+fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
+    let version = doc.integer(&["version"], 1, 1)?;
+    required(doc, &["version"], version, "version = 1")?;
+    check_keys(doc)?;
+
+    let kind = required(
+        doc,
+        &["scene", "kind"],
+        doc.string(&["scene", "kind"])?,
+        "\"event-driven\"",
+    )?;
+    if kind != "event-driven" {
+        let why = if kind == "dsmc" {
+            "\"dsmc\" is not yet supported by this version of edgas; allowed: \"event-driven\""
+                .to_string()
+        } else {
+            format!("unknown scene kind \"{kind}\"; allowed: \"event-driven\"")
+        };
+        return Err(doc.error(&["scene", "kind"], why));
+    }
+    let seed = doc.integer(&["scene", "seed"], 0, i64::MAX)?.unwrap_or(1) as u64;
+
+    let radius = doc.number(&["species", "radius"], |x| x > 0.0, "(0, ∞) m")?;
+    let radius = required(doc, &["species", "radius"], radius, "sphere radius, m, > 0")?;
+    let density = doc.number(&["species", "density"], |x| x > 0.0, "(0, ∞) kg/m³")?;
+    let density = required(
+        doc,
+        &["species", "density"],
+        density,
+        "material density, kg/m³, > 0",
+    )?;
+    let diameter = 2.0 * radius;
+
+    let rule_kind = required(
+        doc,
+        &["rule", "kind"],
+        doc.string(&["rule", "kind"])?,
+        "\"constant\"",
+    )?;
+    match rule_kind.as_str() {
+        "constant" => {}
+        "geometric" | "central" => {
+            return Err(doc.error(
+                &["rule", "kind"],
+                format!("\"{rule_kind}\" is not yet supported by this version of edgas; allowed: \"constant\""),
+            ));
+        }
+        other => {
+            return Err(doc.error(
+                &["rule", "kind"],
+                format!("unknown rule \"{other}\"; allowed: \"constant\""),
+            ));
+        }
+    }
+    let restitution = doc.number(
+        &["rule", "restitution"],
+        |x| (0.0..=1.0).contains(&x),
+        "[0, 1]",
+    )?;
+    let restitution = required(
+        doc,
+        &["rule", "restitution"],
+        restitution,
+        "coefficient of restitution in [0, 1]",
+    )?;
+    let tc = doc
+        .number(&["rule", "tc"], |x| x >= 0.0, "[0, ∞) s (0 = TC model off)")?
+        .unwrap_or(0.0);
+
+    // Initial state and particle number.
+    let temperature = doc.number(&["initial", "temperature"], |x| x > 0.0, "(0, ∞) J")?;
+    let state_file = doc.string(&["initial", "state"])?;
+    let particles_key = doc.integer(&["scene", "particles"], 1, MAX_PARTICLES)?;
+    let (initial, particles) = match (temperature, state_file) {
+        (Some(_), Some(_)) => {
+            return Err(doc.error(
+                &["initial", "state"],
+                "give either initial.temperature or initial.state, not both",
+            ));
+        }
+        (None, None) => {
+            return Err(doc.error(
+                &["initial"],
+                "missing key: initial.temperature (J, > 0) or initial.state (a CSV file)",
+            ));
+        }
+        (Some(temperature), None) => {
+            let n = required(
+                doc,
+                &["scene", "particles"],
+                particles_key,
+                "number of particles, an integer ≥ 1",
+            )?;
+            (InitialState::Generated { temperature }, n as usize)
+        }
+        (None, Some(name)) => {
+            let path = base.join(&name);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                doc.error(
+                    &["initial", "state"],
+                    format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
+            let (positions, velocities) = crate::observe::read_state_csv(&text).map_err(|e| {
+                doc.error(&["initial", "state"], format!("{}: {e}", path.display()))
+            })?;
+            if positions.is_empty() {
+                return Err(doc.error(
+                    &["initial", "state"],
+                    format!("{}: no particles (allowed: ≥ 1 row)", path.display()),
+                ));
+            }
+            if let Some(n) = particles_key
+                && n as usize != positions.len()
+            {
+                return Err(doc.error(
+                    &["scene", "particles"],
+                    format!("{n} disagrees with the {} rows of {}; leave it out (N comes from the file)", positions.len(), path.display()),
+                ));
+            }
+            let n = positions.len();
+            (
+                InitialState::File {
+                    path,
+                    positions,
+                    velocities,
+                },
+                n,
+            )
+        }
+    };
+
+    let phi_key = doc.number(
+        &["scene", "packing_fraction"],
+        |x| x > 0.0 && x < 0.7405,
+        "(0, 0.74)",
+    )?;
+    let box_key = doc.number(&["scene", "box"], |x| x > 0.0, "(0, ∞) m")?;
+    let (box_edge, packing_fraction) = match (phi_key, box_key) {
+        (Some(_), Some(_)) => {
+            return Err(doc.error(
+                &["scene", "box"],
+                "give either scene.box or scene.packing_fraction, not both",
+            ));
+        }
+        (None, None) => {
+            return Err(doc.error(
+                &["scene"],
+                "missing key: scene.packing_fraction (0, 0.74) or scene.box (m, > 0)",
+            ));
+        }
+        (Some(phi), None) => {
+            let volume = particles as f64 * std::f64::consts::PI * diameter.powi(3) / 6.0 / phi;
+            (volume.cbrt(), phi)
+        }
+        (None, Some(edge)) => (edge, gas::packing_fraction(particles, diameter, edge)),
+    };
+    let where_geometry = if box_key.is_some() {
+        ["scene", "box"]
+    } else {
+        ["scene", "packing_fraction"]
+    };
+    if packing_fraction >= 0.7405 {
+        return Err(doc.error(
+            &where_geometry,
+            format!(
+                "packing fraction {packing_fraction} exceeds close packing (allowed below 0.7405)"
+            ),
+        ));
+    }
+    crate::engine::check_geometry(
+        &crate::engine::SystemGeometry {
+            box_edge,
+            diameter,
+            mass: 1.0,
+        },
+        particles,
+    )
+    .map_err(|why| doc.error(&where_geometry, why))?;
+
+    match &initial {
+        InitialState::Generated { .. } => {
+            initial::check_lattice(particles, diameter, box_edge)
+                .map_err(|why| doc.error(&where_geometry, why))?;
+        }
+        InitialState::File {
+            path,
+            positions,
+            velocities: _,
+        } => {
+            initial::check_state(positions, diameter, box_edge).map_err(|why| {
+                doc.error(&["initial", "state"], format!("{}: {why}", path.display()))
+            })?;
+        }
+    }
+
+    let cpp = doc.number(
+        &["run", "collisions_per_particle"],
+        |x| (0.0..=1e9).contains(&x),
+        "[0, 1e9]",
+    )?;
+    let time = doc.number(&["run", "time"], |x| x > 0.0, "(0, ∞) s")?;
+    let length = match (cpp, time) {
+        (Some(_), Some(_)) => {
+            return Err(doc.error(
+                &["run", "time"],
+                "give either run.time or run.collisions_per_particle, not both",
+            ));
+        }
+        (None, None) => {
+            return Err(doc.error(
+                &["run"],
+                "missing key: run.collisions_per_particle [0, 1e9] or run.time (s, > 0)",
+            ));
+        }
+        (Some(c), None) => RunLength::CollisionsPerParticle(c),
+        (None, Some(t)) => RunLength::Time(t),
+    };
+    let samples = doc
+        .integer(&["run", "samples"], 2, 1_000_000)?
+        .unwrap_or(100) as usize;
+
+    let dir = required(
+        doc,
+        &["output", "dir"],
+        doc.string(&["output", "dir"])?,
+        "output folder",
+    )?;
+    if dir.trim().is_empty() {
+        return Err(doc.error(&["output", "dir"], "must not be empty"));
+    }
+    let output_dir = PathBuf::from(dir);
+    let final_state = doc.string(&["output", "final_state"])?.map(|name| {
+        if name.trim().is_empty() {
+            Err(doc.error(&["output", "final_state"], "must not be empty"))
+        } else {
+            Ok(output_dir.join(name))
+        }
+    });
+    let final_state = final_state.transpose()?;
+
+    Ok(Scenario {
+        file: doc.file.clone(),
+        text: String::new(),
+        overrides: Vec::new(),
+        particles,
+        box_edge,
+        packing_fraction,
+        seed,
+        radius,
+        density,
+        initial,
+        restitution,
+        tc,
+        length,
+        samples,
+        output_dir,
+        final_state,
+    })
+}
+
+/// Check that the output folder can be created and written (and the final
+/// state's folder too), leaving nothing behind but the (empty) folder.
+pub fn check_output(scenario: &Scenario) -> Result<()> {
+    let mut folders = vec![scenario.output_dir.clone()];
+    if let Some(parent) = scenario.final_state.as_ref().and_then(|p| p.parent()) {
+        folders.push(parent.to_path_buf());
+    }
+    for folder in folders {
+        let fail = |e: std::io::Error| {
+            Error::input(format!(
+                "output dir {}: cannot be written: {e}",
+                folder.display()
+            ))
+        };
+        std::fs::create_dir_all(&folder).map_err(fail)?;
+        let probe = folder.join(format!(".edgas-write-probe-{}", std::process::id()));
+        std::fs::write(&probe, b"").map_err(fail)?;
+        std::fs::remove_file(&probe).map_err(fail)?;
+    }
+    Ok(())
+}

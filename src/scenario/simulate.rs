@@ -1,0 +1,208 @@
+//! Running a scenario with the event engine and writing its outputs.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+
+use super::{InitialState, RunLength, Scenario, initial};
+use crate::engine::{
+    ConstantRestitution, Engine, Particles, RunPlan, StopAt, StopReason, StormCriterion,
+    SystemGeometry,
+};
+use crate::observe::{self, Summary, TimeSeries, summary::pressure};
+use crate::theory::gas;
+use crate::{Error, Result};
+
+/// Collisions of one particle within one initial mean free time that mark
+/// an event storm (inelastic collapse). In a normal gas a particle collides
+/// about once per mean free time; 10⁴ is far outside any fluctuation.
+pub const STORM_COLLISIONS: u32 = 10_000;
+
+/// The result of a run, ready to be written.
+pub struct RunOutcome {
+    pub summary: Summary,
+    pub series: TimeSeries,
+    /// final positions (wrapped into [0, L)³) and velocities.
+    pub positions: Vec<DVec3>,
+    pub velocities: Vec<DVec3>,
+    pub stop: StopReason,
+    /// initial mean free time 1/ν(T0) (Enskog), s: the storm window.
+    pub mean_free_time: f64,
+}
+
+/// The initial particle state of a scenario (generated from its seed, or
+/// the state file).
+pub fn initial_state(scenario: &Scenario) -> (Vec<DVec3>, Vec<DVec3>) {
+    match &scenario.initial {
+        InitialState::Generated { temperature } => {
+            let mut rng = Pcg64::seed_from_u64(scenario.seed);
+            initial::generate(
+                scenario.particles,
+                scenario.diameter(),
+                scenario.box_edge,
+                scenario.mass(),
+                *temperature,
+                &mut rng,
+            )
+        }
+        InitialState::File {
+            positions,
+            velocities,
+            ..
+        } => (positions.clone(), velocities.clone()),
+    }
+}
+
+/// Wrap a coordinate into [0, L).
+fn wrap(x: f64, box_edge: f64) -> f64 {
+    let mut y = x;
+    if y < 0.0 {
+        y += box_edge;
+    }
+    if y >= box_edge {
+        y -= box_edge;
+    }
+    if !(0.0..box_edge).contains(&y) {
+        0.0
+    } else {
+        y
+    }
+}
+
+/// Run a validated scenario. `stop` ends the run cleanly when raised;
+/// `progress` receives the fraction done.
+pub fn simulate(
+    scenario: &Scenario,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome> {
+    let wall = Instant::now();
+    let (positions, velocities) = initial_state(scenario);
+    let n = positions.len();
+    let mass = scenario.mass();
+    let sigma = scenario.diameter();
+    let t0 = observe::measure(&velocities, mass).temperature;
+    let g2 = gas::carnahan_starling_g2(scenario.packing_fraction);
+    let nu0 = gas::enskog_collision_frequency(g2, scenario.number_density(), sigma, t0, mass);
+    let mean_free_time = if nu0 > 0.0 { 1.0 / nu0 } else { f64::INFINITY };
+    let geometry = SystemGeometry {
+        box_edge: scenario.box_edge,
+        diameter: sigma,
+        mass,
+    };
+    let rule = ConstantRestitution::new(scenario.restitution, scenario.tc, n);
+    let storm = StormCriterion {
+        window: mean_free_time,
+        collisions: STORM_COLLISIONS,
+    };
+    let mut engine = Engine::new(Particles::new(positions, velocities), geometry, rule, storm)
+        .map_err(Error::input)?;
+    let plan = RunPlan {
+        stop: match scenario.length {
+            RunLength::CollisionsPerParticle(c) => {
+                StopAt::Collisions((c * n as f64 / 2.0).round() as u64)
+            }
+            RunLength::Time(t) => StopAt::Time(t),
+        },
+        samples: scenario.samples,
+    };
+    let mut series = TimeSeries::default();
+    let report = engine.run(&plan, &mut [&mut series], stop, progress)?;
+    let wall_seconds = wall.elapsed().as_secs_f64();
+
+    let particles = engine.particles();
+    let first = *series
+        .rows
+        .first()
+        .ok_or_else(|| Error::internal("run produced no samples"))?;
+    let last = *series.rows.last().expect("non-empty");
+    let mean_temperature =
+        series.rows.iter().map(|r| r.temperature).sum::<f64>() / series.rows.len() as f64;
+    let volume = scenario.box_edge.powi(3);
+    let duration = report.final_time;
+    let counters = &report.counters;
+    let summary = Summary {
+        edgas_version: env!("CARGO_PKG_VERSION").to_string(),
+        stop_reason: match report.stop {
+            StopReason::Completed => "completed",
+            StopReason::EventStorm { .. } => "event_storm",
+            StopReason::Interrupted => "interrupted",
+        }
+        .to_string(),
+        particles: n,
+        box_edge: scenario.box_edge,
+        packing_fraction: scenario.packing_fraction,
+        seed: scenario.seed,
+        collisions: counters.collisions,
+        collisions_per_particle: 2.0 * counters.collisions as f64 / n as f64,
+        events: counters.events,
+        cell_crossings: counters.crossings,
+        stale_events: counters.stale,
+        simulated_time: duration,
+        wall_seconds,
+        collisions_per_second: if report.loop_seconds > 0.0 {
+            counters.collisions as f64 / report.loop_seconds
+        } else {
+            0.0
+        },
+        temperature_initial: first.temperature,
+        temperature_final: last.temperature,
+        kinetic_energy_initial: first.kinetic_energy,
+        kinetic_energy_final: last.kinetic_energy,
+        energy_dissipated: counters.energy_dissipated,
+        momentum_error: last.momentum_error,
+        min_separation: series
+            .rows
+            .iter()
+            .map(|r| r.min_separation)
+            .fold(f64::INFINITY, f64::min),
+        pressure: pressure(n, mean_temperature, counters.virial, duration, volume),
+        a2: last.a2,
+        tc_collisions: counters.tc_collisions,
+        eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
+        bytes_per_particle: engine.bytes_per_particle(),
+    };
+    let positions = particles
+        .position
+        .iter()
+        .map(|r| {
+            DVec3::new(
+                wrap(r.x, scenario.box_edge),
+                wrap(r.y, scenario.box_edge),
+                wrap(r.z, scenario.box_edge),
+            )
+        })
+        .collect();
+    Ok(RunOutcome {
+        summary,
+        series,
+        positions,
+        velocities: particles.velocity.clone(),
+        stop: report.stop,
+        mean_free_time,
+    })
+}
+
+/// Write `timeseries.csv`, `summary.json` and (if asked) the final state,
+/// each atomically.
+pub fn write_outputs(scenario: &Scenario, outcome: &RunOutcome) -> Result<()> {
+    let dir = &scenario.output_dir;
+    observe::write_atomically(
+        &dir.join("timeseries.csv"),
+        outcome.series.to_csv().as_bytes(),
+    )?;
+    observe::write_atomically(
+        &dir.join("summary.json"),
+        outcome.summary.to_json().as_bytes(),
+    )?;
+    if let Some(path) = &scenario.final_state {
+        observe::write_atomically(
+            path,
+            observe::write_state_csv(&outcome.positions, &outcome.velocities).as_bytes(),
+        )?;
+    }
+    Ok(())
+}
