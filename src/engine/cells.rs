@@ -1,10 +1,15 @@
 //! The cell grid of the periodic cube: cells of edge ≥ σ, so that a
-//! particle can only touch particles in its own and the 26 adjacent cells;
-//! per-cell doubly linked lists of particle ids.
+//! particle can only touch particles in its own and the 26 adjacent cells.
+//! Cells are named by packed coordinates `x | y << 10 | z << 20`; the grid
+//! holds the head of each cell's particle list (the links live in the
+//! particle records).
 
 use glam::DVec3;
 
-const NONE: u32 = u32::MAX;
+use super::state::NONE;
+
+/// Most cells per axis (10 bits per packed coordinate).
+pub const MAX_CELLS_PER_AXIS: usize = 1024;
 
 /// Cell grid over the periodic cube `[0, L)³`.
 pub struct CellGrid {
@@ -15,48 +20,46 @@ pub struct CellGrid {
     /// cell edge L / per_axis, m.
     pub width: f64,
     head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-}
-
-/// One neighbour cell of a scan: its index and the shift to add to the
-/// positions of its particles to get the image adjacent to the centre cell.
-#[derive(Clone, Copy)]
-pub struct Neighbour {
-    pub cell: u32,
-    pub shift: DVec3,
 }
 
 impl CellGrid {
     /// Cells per axis for a cube of edge `box_edge` holding `particles`
-    /// spheres of diameter `sigma`: as many as fit with edge ≥ σ, but at most
-    /// about two cells per particle (more cells only cost memory and empty
-    /// scans in dilute gases). `None` if fewer than 3 cells of edge ≥ σ fit.
+    /// spheres of diameter `sigma`: as many as fit with edge ≥ σ, but at
+    /// most about `cells_per_particle` cells per particle (more cells only
+    /// cost memory and empty scans in dilute gases). `None` if fewer than 3
+    /// cells of edge ≥ σ fit.
     pub fn cells_per_axis(box_edge: f64, sigma: f64, particles: usize) -> Option<usize> {
+        Self::cells_per_axis_with(box_edge, sigma, particles, DEFAULT_CELLS_PER_PARTICLE)
+    }
+
+    /// [`CellGrid::cells_per_axis`] with an explicit cap on cells per particle.
+    pub fn cells_per_axis_with(
+        box_edge: f64,
+        sigma: f64,
+        particles: usize,
+        cells_per_particle: f64,
+    ) -> Option<usize> {
         let fit = (box_edge / sigma).floor();
         if !(fit >= 3.0) {
             return None;
         }
-        let cap = ((2.0 * particles as f64).cbrt().floor()).max(3.0);
-        Some(fit.min(cap).min(1024.0) as usize)
+        let cap = ((cells_per_particle * particles as f64).cbrt().floor()).max(3.0);
+        Some(fit.min(cap).min(MAX_CELLS_PER_AXIS as f64) as usize)
     }
 
-    /// An empty grid with `per_axis`³ cells for `particles` particles.
-    pub fn new(box_edge: f64, per_axis: usize, particles: usize) -> Self {
+    /// An empty grid with `per_axis`³ cells.
+    pub fn new(box_edge: f64, per_axis: usize) -> Self {
         CellGrid {
             per_axis,
             box_edge,
             width: box_edge / per_axis as f64,
             head: vec![NONE; per_axis * per_axis * per_axis],
-            next: vec![NONE; particles],
-            prev: vec![NONE; particles],
         }
     }
 
-    /// Bytes of memory per particle for `particles` particles.
-    pub fn bytes_per_particle(&self) -> f64 {
-        let n = self.next.len().max(1) as f64;
-        (4.0 * (self.head.len() + self.next.len() + self.prev.len()) as f64) / n
+    /// Bytes of the cell heads.
+    pub fn bytes(&self) -> usize {
+        4 * self.head.len()
     }
 
     /// Cell coordinate along one axis of a coordinate in `[0, L)` (clamped
@@ -71,28 +74,21 @@ impl CellGrid {
         }
     }
 
-    /// Cell index of a position in the box.
+    /// Packed cell of a position in the box.
     #[inline]
     pub fn cell_of(&self, r: DVec3) -> u32 {
-        self.index([
+        pack([
             self.coordinate(r.x),
             self.coordinate(r.y),
             self.coordinate(r.z),
         ])
     }
 
-    /// Linear index of cell coordinates.
+    /// Index into the head array of a packed cell.
     #[inline(always)]
-    pub fn index(&self, c: [usize; 3]) -> u32 {
-        (c[0] + self.per_axis * (c[1] + self.per_axis * c[2])) as u32
-    }
-
-    /// Cell coordinates of a linear index.
-    #[inline(always)]
-    pub fn coordinates(&self, cell: u32) -> [usize; 3] {
-        let n = self.per_axis;
-        let c = cell as usize;
-        [c % n, (c / n) % n, c / (n * n)]
+    pub fn slot(&self, cell: u32) -> usize {
+        let [x, y, z] = unpack(cell);
+        x + self.per_axis * (y + self.per_axis * z)
     }
 
     /// Lower and upper bounds of cell coordinate `c` along an axis; the last
@@ -108,49 +104,22 @@ impl CellGrid {
         (lower, upper)
     }
 
-    /// Insert `particle` into `cell`.
-    #[inline]
-    pub fn insert(&mut self, particle: usize, cell: u32) {
-        let first = self.head[cell as usize];
-        self.next[particle] = first;
-        self.prev[particle] = NONE;
-        if first != NONE {
-            self.prev[first as usize] = particle as u32;
-        }
-        self.head[cell as usize] = particle as u32;
-    }
-
-    /// Remove `particle` from `cell`.
-    #[inline]
-    pub fn remove(&mut self, particle: usize, cell: u32) {
-        let (p, n) = (self.prev[particle], self.next[particle]);
-        if p == NONE {
-            self.head[cell as usize] = n;
-        } else {
-            self.next[p as usize] = n;
-        }
-        if n != NONE {
-            self.prev[n as usize] = p;
-        }
-    }
-
-    /// First particle of `cell`, then [`CellGrid::after`] for the rest.
+    /// First particle of the cell at head-array index `slot`, or [`NONE`].
     #[inline(always)]
-    pub fn first(&self, cell: u32) -> Option<usize> {
-        let h = self.head[cell as usize];
-        (h != NONE).then_some(h as usize)
+    pub fn head(&self, slot: usize) -> u32 {
+        self.head[slot]
     }
 
-    /// The particle after `particle` in its cell.
+    /// Set the first particle of a cell.
     #[inline(always)]
-    pub fn after(&self, particle: usize) -> Option<usize> {
-        let n = self.next[particle];
-        (n != NONE).then_some(n as usize)
+    pub fn set_head(&mut self, slot: usize, particle: u32) {
+        self.head[slot] = particle;
     }
 
-    /// Neighbour along one axis: coordinate and image shift for offset −1, 0, +1.
+    /// Neighbour along one axis for offset −1, 0, +1: coordinate and image
+    /// shift (add to the neighbour's positions to get the adjacent image).
     #[inline(always)]
-    fn axis_neighbour(&self, c: usize, offset: isize) -> (usize, f64) {
+    pub fn axis_neighbour(&self, c: usize, offset: isize) -> (usize, f64) {
         let n = self.per_axis as isize;
         let m = c as isize + offset;
         if m < 0 {
@@ -162,48 +131,51 @@ impl CellGrid {
         }
     }
 
-    /// The 27 cells around (and including) `cell`, with image shifts.
-    #[inline]
-    pub fn neighbourhood(&self, cell: u32) -> [Neighbour; 27] {
-        let c = self.coordinates(cell);
-        let mut out = [Neighbour {
-            cell: 0,
-            shift: DVec3::ZERO,
-        }; 27];
-        let mut k = 0;
-        for dz in -1..=1 {
-            let (z, sz) = self.axis_neighbour(c[2], dz);
-            for dy in -1..=1 {
-                let (y, sy) = self.axis_neighbour(c[1], dy);
-                for dx in -1..=1 {
-                    let (x, sx) = self.axis_neighbour(c[0], dx);
-                    out[k] = Neighbour {
-                        cell: self.index([x, y, z]),
-                        shift: DVec3::new(sx, sy, sz),
-                    };
-                    k += 1;
+    /// The three neighbours (−1, 0, +1) along one axis.
+    #[inline(always)]
+    pub fn axis_neighbours(&self, c: usize) -> [(usize, f64); 3] {
+        [
+            self.axis_neighbour(c, -1),
+            (c, 0.0),
+            self.axis_neighbour(c, 1),
+        ]
+    }
+
+    /// Call `visit(slot, shift)` for the 27 cells around (and including)
+    /// `cell`, with the image shift of each.
+    #[inline(always)]
+    pub fn for_neighbourhood(&self, cell: u32, mut visit: impl FnMut(usize, DVec3)) {
+        let [cx, cy, cz] = unpack(cell);
+        let n = self.per_axis;
+        let xs = self.axis_neighbours(cx);
+        let ys = self.axis_neighbours(cy);
+        let zs = self.axis_neighbours(cz);
+        for &(z, sz) in &zs {
+            for &(y, sy) in &ys {
+                let row = n * (y + n * z);
+                for &(x, sx) in &xs {
+                    visit(row + x, DVec3::new(sx, sy, sz));
                 }
             }
         }
-        out
     }
 
-    /// The 9 cells that became adjacent when a particle entered `cell` moving
-    /// along `axis` in direction `sign` (±1): the far layer ahead of it.
-    #[inline]
-    pub fn new_layer(&self, cell: u32, axis: usize, sign: isize) -> [Neighbour; 9] {
-        let c = self.coordinates(cell);
-        let mut out = [Neighbour {
-            cell: 0,
-            shift: DVec3::ZERO,
-        }; 9];
+    /// Call `visit(slot, shift)` for the 9 cells that became adjacent when a
+    /// particle entered `cell` moving along `axis` in direction `sign` (±1).
+    #[inline(always)]
+    pub fn for_new_layer(
+        &self,
+        cell: u32,
+        axis: usize,
+        sign: isize,
+        mut visit: impl FnMut(usize, DVec3),
+    ) {
+        let c = unpack(cell);
+        let n = self.per_axis;
         let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
         let (front, s_front) = self.axis_neighbour(c[axis], sign);
-        let mut k = 0;
-        for da in -1..=1 {
-            let (ca, sa) = self.axis_neighbour(c[a], da);
-            for db in -1..=1 {
-                let (cb, sb) = self.axis_neighbour(c[b], db);
+        for (ca, sa) in self.axis_neighbours(c[a]) {
+            for (cb, sb) in self.axis_neighbours(c[b]) {
                 let mut coords = [0usize; 3];
                 let mut shift = [0.0f64; 3];
                 coords[axis] = front;
@@ -212,21 +184,19 @@ impl CellGrid {
                 shift[a] = sa;
                 coords[b] = cb;
                 shift[b] = sb;
-                out[k] = Neighbour {
-                    cell: self.index(coords),
-                    shift: DVec3::from_array(shift),
-                };
-                k += 1;
+                visit(
+                    coords[0] + n * (coords[1] + n * coords[2]),
+                    DVec3::from_array(shift),
+                );
             }
         }
-        out
     }
 
     /// Image shift that brings a particle in cell `other` next to one in
     /// `cell` (the two must be adjacent or equal).
     #[inline]
     pub fn adjacent_shift(&self, cell: u32, other: u32) -> DVec3 {
-        let (a, b) = (self.coordinates(cell), self.coordinates(other));
+        let (a, b) = (unpack(cell), unpack(other));
         let n = self.per_axis as isize;
         let mut shift = [0.0; 3];
         for k in 0..3 {
@@ -238,5 +208,56 @@ impl CellGrid {
             }
         }
         DVec3::from_array(shift)
+    }
+}
+
+/// Default cap on cells per particle (see [`CellGrid::cells_per_axis`]);
+/// chosen by measurement, BENCHMARKS.md ("cell size").
+pub const DEFAULT_CELLS_PER_PARTICLE: f64 = 4.0;
+
+/// Pack cell coordinates (each < 1024) into one u32.
+#[inline(always)]
+pub fn pack(c: [usize; 3]) -> u32 {
+    (c[0] | (c[1] << 10) | (c[2] << 20)) as u32
+}
+
+/// Unpack cell coordinates.
+#[inline(always)]
+pub fn unpack(cell: u32) -> [usize; 3] {
+    let c = cell as usize;
+    [c & 1023, (c >> 10) & 1023, c >> 20]
+}
+
+/// Insert-into and remove-from cell lists whose links live in the records.
+pub mod lists {
+    use super::super::state::{NONE, Particles};
+    use super::CellGrid;
+
+    /// Insert particle `i` at the head of its cell's list.
+    #[inline]
+    pub fn insert(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
+        let slot = grid.slot(particles.items[i].cell);
+        let first = grid.head(slot);
+        particles.items[i].next = first;
+        particles.prev[i] = NONE;
+        if first != NONE {
+            particles.prev[first as usize] = i as u32;
+        }
+        grid.set_head(slot, i as u32);
+    }
+
+    /// Remove particle `i` from its cell's list.
+    #[inline]
+    pub fn remove(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
+        let slot = grid.slot(particles.items[i].cell);
+        let (p, n) = (particles.prev[i], particles.items[i].next);
+        if p == NONE {
+            grid.set_head(slot, n);
+        } else {
+            particles.items[p as usize].next = n;
+        }
+        if n != NONE {
+            particles.prev[n as usize] = p;
+        }
     }
 }

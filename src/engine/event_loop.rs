@@ -6,14 +6,26 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::cells::{CellGrid, Neighbour};
+use super::cells::{CellGrid, lists, unpack};
 use super::observer::{Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::EventQueue;
 use super::rule::CollisionRule;
-use super::state::Particles;
+use super::state::{NONE, Particles};
 
-const NO_PARTNER: u32 = u32::MAX;
+const NO_PARTNER: u32 = NONE;
+
+/// Wrap a coordinate that is at most one box edge outside into `[0, L)`.
+pub fn wrap(x: f64, box_edge: f64) -> f64 {
+    let mut y = x;
+    if y < 0.0 {
+        y += box_edge;
+    }
+    if y >= box_edge {
+        y -= box_edge;
+    }
+    if (0.0..box_edge).contains(&y) { y } else { 0.0 }
+}
 
 /// Fixed parameters of a hard-sphere system in a periodic cube.
 #[derive(Clone, Copy, Debug)]
@@ -110,6 +122,8 @@ pub struct Engine<R: CollisionRule> {
     counters: Counters,
     now: f64,
     collision_log: Option<Vec<(f64, u32, u32)>>,
+    positions_buffer: Vec<DVec3>,
+    velocities_buffer: Vec<DVec3>,
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -124,20 +138,47 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
 }
 
 impl<R: CollisionRule> Engine<R> {
-    /// An engine for `particles` (positions in `[0, L)³` at time 0) with
-    /// collision `rule`. Fails with a message if the box is too small for the
-    /// cell grid. Overlaps are not checked here (the scenario does that).
+    /// An engine for particles at `positions` (in `[0, L)³`, m) with
+    /// `velocities` (m/s) at time 0 and collision `rule`. Fails with a
+    /// message if the box is too small for the cell grid. Overlaps are not
+    /// checked here (the scenario does that).
     pub fn new(
-        particles: Particles,
+        positions: &[DVec3],
+        velocities: &[DVec3],
         geometry: SystemGeometry,
         rule: R,
         storm: StormCriterion,
     ) -> Result<Self, String> {
-        let n = particles.len();
+        let n = positions.len();
         let per_axis = check_geometry(&geometry, n)?;
-        let cells = CellGrid::new(geometry.box_edge, per_axis, n);
+        Self::with_cells(positions, velocities, geometry, rule, storm, per_axis)
+    }
+
+    /// [`Engine::new`] with an explicit number of cells per axis (≥ 3, cell
+    /// edge ≥ σ); for measuring the cell-size trade-off.
+    pub fn with_cells(
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        geometry: SystemGeometry,
+        rule: R,
+        storm: StormCriterion,
+        per_axis: usize,
+    ) -> Result<Self, String> {
+        let n = positions.len();
+        if positions.len() != velocities.len() {
+            return Err("positions and velocities differ in number".into());
+        }
+        if per_axis < 3
+            || geometry.box_edge / (per_axis as f64) < geometry.diameter
+            || per_axis > super::cells::MAX_CELLS_PER_AXIS
+        {
+            return Err(format!(
+                "{per_axis} cells per axis: cells need edge ≥ σ, 3 to 1024 per axis"
+            ));
+        }
+        let cells = CellGrid::new(geometry.box_edge, per_axis);
         let mut engine = Engine {
-            particles,
+            particles: Particles::new(positions, velocities),
             geometry,
             sigma_sq: geometry.diameter * geometry.diameter,
             cells,
@@ -159,11 +200,13 @@ impl<R: CollisionRule> Engine<R> {
             counters: Counters::default(),
             now: 0.0,
             collision_log: None,
+            positions_buffer: Vec::new(),
+            velocities_buffer: Vec::new(),
         };
         for i in 0..n {
-            let cell = engine.cells.cell_of(engine.particles.position[i]);
-            engine.particles.cell[i] = cell;
-            engine.cells.insert(i, cell);
+            engine.particles.items[i].cell =
+                engine.cells.cell_of(engine.particles.items[i].position);
+            lists::insert(&mut engine.cells, &mut engine.particles, i);
         }
         for i in 0..n {
             engine.predict(i, 0.0);
@@ -187,10 +230,27 @@ impl<R: CollisionRule> Engine<R> {
         self.collision_log.as_deref()
     }
 
-    /// The particle state (positions at `time[i]`; call after a run, when
-    /// all particles are synchronised at the final time).
-    pub fn particles(&self) -> &Particles {
-        &self.particles
+    /// Positions at the current time, wrapped into `[0, L)³`, m.
+    pub fn positions(&self) -> Vec<DVec3> {
+        let l = self.geometry.box_edge;
+        self.particles
+            .items
+            .iter()
+            .map(|p| {
+                let r = p.position_at(self.now);
+                DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l))
+            })
+            .collect()
+    }
+
+    /// Velocities, m/s.
+    pub fn velocities(&self) -> Vec<DVec3> {
+        self.particles.items.iter().map(|p| p.velocity).collect()
+    }
+
+    /// Number of cells per axis of the grid.
+    pub fn cells_per_axis(&self) -> usize {
+        self.cells.per_axis
     }
 
     /// The collision rule.
@@ -208,10 +268,10 @@ impl<R: CollisionRule> Engine<R> {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particles.len().max(1) as f64;
         let own = std::mem::size_of::<Prediction>() * self.predictions.capacity()
-            + 12 * self.storm_window_start.capacity();
+            + 12 * self.storm_window_start.capacity()
+            + self.cells.bytes();
         Particles::BYTES_PER_PARTICLE as f64
             + EventQueue::BYTES_PER_PARTICLE as f64
-            + self.cells.bytes_per_particle()
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64
     }
@@ -302,7 +362,7 @@ impl<R: CollisionRule> Engine<R> {
             let j = prediction.partner as usize;
             if self.particles.collisions[j] != prediction.partner_collisions {
                 self.counters.stale += 1;
-                self.particles.advance(i, t);
+                self.particles.items[i].advance(t);
                 self.predict(i, t);
                 self.requeue(i);
                 continue;
@@ -344,14 +404,18 @@ impl<R: CollisionRule> Engine<R> {
     fn sample(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
         let start = Instant::now();
         self.now = t;
-        for i in 0..self.particles.len() {
-            self.particles.advance(i, t);
+        self.positions_buffer.clear();
+        self.velocities_buffer.clear();
+        for p in self.particles.items.iter_mut() {
+            p.advance(t);
+            self.positions_buffer.push(p.position);
+            self.velocities_buffer.push(p.velocity);
         }
         let min_separation = self.min_separation();
         let snapshot = Snapshot {
             time: t,
-            positions: &self.particles.position,
-            velocities: &self.particles.velocity,
+            positions: &self.positions_buffer,
+            velocities: &self.velocities_buffer,
             mass: self.geometry.mass,
             diameter: self.geometry.diameter,
             box_edge: self.geometry.box_edge,
@@ -366,19 +430,19 @@ impl<R: CollisionRule> Engine<R> {
 
     /// Smallest pair distance over σ (particles synchronised), +∞ for N < 2.
     fn min_separation(&self) -> f64 {
+        let items = &self.particles.items;
         let mut min_sq = f64::INFINITY;
-        for i in 0..self.particles.len() {
-            let ri = self.particles.position[i];
-            for neighbour in self.cells.neighbourhood(self.particles.cell[i]) {
-                let mut k = self.cells.first(neighbour.cell);
-                while let Some(m) = k {
-                    if m > i {
-                        let d = self.particles.position[m] + neighbour.shift - ri;
-                        min_sq = min_sq.min(d.length_squared());
+        for (i, p) in items.iter().enumerate() {
+            self.cells.for_neighbourhood(p.cell, |slot, shift| {
+                let mut k = self.cells.head(slot);
+                while k != NONE {
+                    let q = &items[k as usize];
+                    if (k as usize) > i {
+                        min_sq = min_sq.min((q.position + shift - p.position).length_squared());
                     }
-                    k = self.cells.after(m);
+                    k = q.next;
                 }
-            }
+            });
         }
         min_sq.sqrt() / self.geometry.diameter
     }
@@ -392,9 +456,9 @@ impl<R: CollisionRule> Engine<R> {
     /// Absolute time at which particle `i` (updated at `t`) leaves its cell.
     #[inline]
     fn crossing_time(&self, i: usize, t: f64) -> f64 {
-        let c = self.cells.coordinates(self.particles.cell[i]);
-        let r = self.particles.position[i];
-        let v = self.particles.velocity[i];
+        let p = &self.particles.items[i];
+        let c = unpack(p.cell);
+        let (r, v) = (p.position, p.velocity);
         let mut dt = f64::INFINITY;
         for axis in 0..3 {
             let (lower, upper) = self.cells.bounds(c[axis]);
@@ -403,46 +467,52 @@ impl<R: CollisionRule> Engine<R> {
         t + dt
     }
 
-    /// Earliest collision of particle `i` (updated at `t`) with a particle in
-    /// the given cells: (absolute time, partner).
-    #[inline]
-    fn scan(&self, i: usize, t: f64, neighbours: &[Neighbour]) -> (f64, u32) {
-        let ri = self.particles.position[i];
-        let vi = self.particles.velocity[i];
-        let mut best = f64::INFINITY;
-        let mut partner = NO_PARTNER;
-        for neighbour in neighbours {
-            let mut k = self.cells.first(neighbour.cell);
-            while let Some(m) = k {
-                if m != i {
-                    let rm = self.particles.position_at(m, t) + neighbour.shift;
-                    let dt = pair_collision_time(
-                        rm - ri,
-                        self.particles.velocity[m] - vi,
-                        self.sigma_sq,
-                    );
-                    if dt < best {
-                        best = dt;
-                        partner = m as u32;
-                    }
+    /// Earliest collision of particle `i` (updated at `t`) with the
+    /// particles of the cell at head-array index `slot`, whose image is
+    /// shifted by `shift`; improves (`best`, `partner`) in place.
+    #[inline(always)]
+    fn scan_cell(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        let (ri, vi) = (me.position, me.velocity);
+        let mut k = self.cells.head(slot);
+        while k != NONE {
+            let q = &items[k as usize];
+            if k as usize != i {
+                let r = q.position + q.velocity * (t - q.time) + shift - ri;
+                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
                 }
-                k = self.cells.after(m);
             }
+            k = q.next;
         }
-        (t + best, partner)
     }
 
     /// Full prediction for particle `i`, whose state is at `t`.
     fn predict(&mut self, i: usize, t: f64) {
-        let neighbours = self.cells.neighbourhood(self.particles.cell[i]);
-        let (collision_time, partner) = self.scan(i, t, &neighbours);
+        let mut best = f64::INFINITY;
+        let mut partner = NO_PARTNER;
+        self.cells
+            .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+            });
         let partner_collisions = if partner == NO_PARTNER {
             0
         } else {
             self.particles.collisions[partner as usize]
         };
         self.predictions[i] = Prediction {
-            collision_time,
+            collision_time: t + best,
             partner,
             partner_collisions,
             crossing_time: self.crossing_time(i, t),
@@ -452,11 +522,12 @@ impl<R: CollisionRule> Engine<R> {
     /// Particle `i` leaves its cell at `t`.
     fn cross(&mut self, i: usize, t: f64) {
         self.counters.crossings += 1;
-        self.particles.advance(i, t);
-        let old_cell = self.particles.cell[i];
-        let mut c = self.cells.coordinates(old_cell);
-        let r = self.particles.position[i];
-        let v = self.particles.velocity[i];
+        let box_edge = self.geometry.box_edge;
+        let p = &mut self.particles.items[i];
+        p.advance(t);
+        let old_cell = p.cell;
+        let mut c = unpack(old_cell);
+        let (r, v) = (p.position, p.velocity);
         let mut axis = 0;
         let mut dt_min = f64::INFINITY;
         for a in 0..3 {
@@ -469,23 +540,26 @@ impl<R: CollisionRule> Engine<R> {
         }
         let n = self.cells.per_axis;
         let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
+        let mut position = r;
         if sign > 0 {
             if c[axis] + 1 == n {
                 c[axis] = 0;
-                self.particles.position[i][axis] -= self.geometry.box_edge;
+                position[axis] -= box_edge;
             } else {
                 c[axis] += 1;
             }
         } else if c[axis] == 0 {
             c[axis] = n - 1;
-            self.particles.position[i][axis] += self.geometry.box_edge;
+            position[axis] += box_edge;
         } else {
             c[axis] -= 1;
         }
-        let new_cell = self.cells.index(c);
-        self.cells.remove(i, old_cell);
-        self.cells.insert(i, new_cell);
-        self.particles.cell[i] = new_cell;
+        lists::remove(&mut self.cells, &mut self.particles, i);
+        let p = &mut self.particles.items[i];
+        p.position = position;
+        p.cell = super::cells::pack(c);
+        let new_cell = p.cell;
+        lists::insert(&mut self.cells, &mut self.particles, i);
 
         let old = self.predictions[i];
         let candidate_valid = old.partner != NO_PARTNER
@@ -493,10 +567,14 @@ impl<R: CollisionRule> Engine<R> {
         if candidate_valid {
             // The old candidate still holds; only the newly adjacent layer
             // of 9 cells can offer an earlier collision.
-            let layer = self.cells.new_layer(new_cell, axis, sign);
-            let (time, partner) = self.scan(i, t, &layer);
-            if time < old.collision_time {
-                self.predictions[i].collision_time = time;
+            let mut best = f64::INFINITY;
+            let mut partner = NO_PARTNER;
+            self.cells
+                .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                    self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                });
+            if t + best < old.collision_time {
+                self.predictions[i].collision_time = t + best;
                 self.predictions[i].partner = partner;
                 self.predictions[i].partner_collisions =
                     self.particles.collisions[partner as usize];
@@ -510,21 +588,20 @@ impl<R: CollisionRule> Engine<R> {
 
     /// Particles `i` and `j` collide at `t`.
     fn collide(&mut self, i: usize, j: usize, t: f64) {
-        self.particles.advance(i, t);
-        self.particles.advance(j, t);
-        let shift = self
-            .cells
-            .adjacent_shift(self.particles.cell[i], self.particles.cell[j]);
-        let r = self.particles.position[j] + shift - self.particles.position[i];
+        let items = &mut self.particles.items;
+        items[i].advance(t);
+        items[j].advance(t);
+        let shift = self.cells.adjacent_shift(items[i].cell, items[j].cell);
+        let r = items[j].position + shift - items[i].position;
         let distance = r.length();
         let normal = r / distance;
-        let g = self.particles.velocity[j] - self.particles.velocity[i];
+        let g = items[j].velocity - items[i].velocity;
         let normal_speed = -g.dot(normal);
         let (restitution, tc_elastic) = self.rule.restitution(i, j, t, normal_speed);
         // g' = g − (1 + ε)(g·n) n; equal masses share the change equally.
         let dv: DVec3 = normal * (0.5 * (1.0 + restitution) * normal_speed);
-        self.particles.velocity[j] += dv;
-        self.particles.velocity[i] -= dv;
+        items[j].velocity += dv;
+        items[i].velocity -= dv;
         let mass = self.geometry.mass;
         let counters = &mut self.counters;
         counters.collisions += 1;

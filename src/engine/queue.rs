@@ -1,5 +1,6 @@
 //! The event queue: one entry per particle (its next event), in an indexed
-//! binary min-heap keyed by absolute event time.
+//! 4-ary min-heap keyed by absolute event time (the four children of a node
+//! are adjacent: 64 bytes, one cache line).
 //!
 //! Why this and not lazy deletion or a calendar queue: with one entry per
 //! particle every re-prediction *replaces* the particle's entry, so the
@@ -8,7 +9,10 @@
 //! because new events lie near the front in time). The index array costs 4
 //! bytes per particle. See BENCHMARKS.md for the measured cost per event.
 
-/// Indexed binary min-heap over particle ids `0..n` with `f64` keys.
+/// Children per node.
+const ARITY: usize = 4;
+
+/// Indexed 4-ary min-heap over particle ids `0..n` with `f64` keys.
 pub struct EventQueue {
     /// (time, particle) in heap order.
     heap: Vec<(f64, u32)>,
@@ -33,7 +37,7 @@ impl EventQueue {
         for (k, &(_, i)) in self.heap.iter().enumerate() {
             self.slot[i as usize] = k as u32;
         }
-        for k in (0..self.heap.len() / 2).rev() {
+        for k in (0..self.heap.len() / ARITY + 1).rev() {
             self.sift_down(k);
         }
     }
@@ -70,7 +74,7 @@ impl EventQueue {
     fn sift_up(&mut self, mut k: usize) {
         let entry = self.heap[k];
         while k > 0 {
-            let parent = (k - 1) / 2;
+            let parent = (k - 1) / ARITY;
             if self.heap[parent].0 <= entry.0 {
                 break;
             }
@@ -87,17 +91,21 @@ impl EventQueue {
         let n = self.heap.len();
         let entry = self.heap[k];
         loop {
-            let left = 2 * k + 1;
-            if left >= n {
+            let first = ARITY * k + 1;
+            if first >= n {
                 break;
             }
-            let right = left + 1;
-            let child = if right < n && self.heap[right].0 < self.heap[left].0 {
-                right
-            } else {
-                left
-            };
-            if self.heap[child].0 >= entry.0 {
+            let last = (first + ARITY).min(n);
+            let mut child = first;
+            let mut best = self.heap[first].0;
+            for c in first + 1..last {
+                let t = self.heap[c].0;
+                if t < best {
+                    best = t;
+                    child = c;
+                }
+            }
+            if best >= entry.0 {
                 break;
             }
             self.heap[k] = self.heap[child];

@@ -1,61 +1,92 @@
-//! Particle state as struct-of-arrays.
+//! Particle state: one 64-byte record (one cache line) per particle holding
+//! what a collision scan reads — position, update time, velocity, the next
+//! particle in its cell, its cell — plus cold per-particle arrays.
+//!
+//! Why records and not separate position/velocity/time arrays: a scan over
+//! a neighbour touches position, time and velocity of each candidate, and
+//! the next link; as separate arrays that is four cache lines per
+//! candidate, as a record one. Measured: see BENCHMARKS.md ("layout").
 
 use glam::DVec3;
 
-/// Positions, velocities and per-particle bookkeeping of N equal spheres.
-///
-/// Positions are advanced lazily: `position[i]` is where particle i was at
-/// `time[i]` (s); its position at t is `position[i] + velocity[i]·(t − time[i])`.
+/// "No particle" in links.
+pub const NONE: u32 = u32::MAX;
+
+/// The hot state of one particle. Positions are advanced lazily:
+/// `position` is where the particle was at `time` (s); at t it is at
+/// `position + velocity·(t − time)`.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct Particle {
+    /// m, inside the box up to rounding, at `time`.
+    pub position: DVec3,
+    /// s, time of the last update.
+    pub time: f64,
+    /// m/s.
+    pub velocity: DVec3,
+    /// next particle in the same cell, or [`NONE`].
+    pub next: u32,
+    /// packed cell coordinates (see `CellGrid::pack`).
+    pub cell: u32,
+}
+
+impl Particle {
+    /// Position at time `t`, m.
+    #[inline(always)]
+    pub fn position_at(&self, t: f64) -> DVec3 {
+        self.position + self.velocity * (t - self.time)
+    }
+
+    /// Move to time `t`.
+    #[inline(always)]
+    pub fn advance(&mut self, t: f64) {
+        self.position = self.position_at(t);
+        self.time = t;
+    }
+}
+
+/// All particles: hot records plus cold arrays.
 #[derive(Clone, Debug)]
 pub struct Particles {
-    /// m, inside the box (up to rounding), at `time[i]`.
-    pub position: Vec<DVec3>,
-    /// m/s.
-    pub velocity: Vec<DVec3>,
-    /// s, time of the last update of each particle.
-    pub time: Vec<f64>,
+    pub items: Vec<Particle>,
+    /// previous particle in the same cell, or [`NONE`] (cell-list removal).
+    pub prev: Vec<u32>,
     /// collisions of each particle so far (stale-event detection).
     pub collisions: Vec<u32>,
-    /// cell index of each particle.
-    pub cell: Vec<u32>,
 }
 
 impl Particles {
-    /// Particles at `positions` with `velocities`, all at time 0.
-    pub fn new(positions: Vec<DVec3>, velocities: Vec<DVec3>) -> Self {
-        let n = positions.len();
+    /// Particles at `positions` with `velocities`, at time 0, in no cell.
+    pub fn new(positions: &[DVec3], velocities: &[DVec3]) -> Self {
+        let items = positions
+            .iter()
+            .zip(velocities)
+            .map(|(&position, &velocity)| Particle {
+                position,
+                time: 0.0,
+                velocity,
+                next: NONE,
+                cell: 0,
+            })
+            .collect::<Vec<_>>();
+        let n = items.len();
         Particles {
-            position: positions,
-            velocity: velocities,
-            time: vec![0.0; n],
+            items,
+            prev: vec![NONE; n],
             collisions: vec![0; n],
-            cell: vec![0; n],
         }
     }
 
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.position.len()
+        self.items.len()
     }
 
     /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
-        self.position.is_empty()
-    }
-
-    /// Position of particle `i` at time `t`.
-    #[inline(always)]
-    pub fn position_at(&self, i: usize, t: f64) -> DVec3 {
-        self.position[i] + self.velocity[i] * (t - self.time[i])
-    }
-
-    /// Move particle `i` to time `t`.
-    #[inline(always)]
-    pub fn advance(&mut self, i: usize, t: f64) {
-        self.position[i] = self.position_at(i, t);
-        self.time[i] = t;
+        self.items.is_empty()
     }
 
     /// Bytes per particle of these arrays.
-    pub const BYTES_PER_PARTICLE: usize = 2 * 24 + 8 + 4 + 4;
+    pub const BYTES_PER_PARTICLE: usize = std::mem::size_of::<Particle>() + 4 + 4;
 }

@@ -83,8 +83,8 @@ pub fn generate<G: Rng>(
     }
     sites.truncate(particles);
     if let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, particles) {
-        let grid = CellGrid::new(box_edge, per_axis, 0);
-        sites.sort_by_key(|r| grid.cell_of(*r));
+        let grid = CellGrid::new(box_edge, per_axis);
+        sites.sort_by_key(|r| grid.slot(grid.cell_of(*r)));
     }
     let mut velocities: Vec<DVec3> = (0..particles)
         .map(|_| {
@@ -132,28 +132,36 @@ pub fn check_state(positions: &[DVec3], sigma: f64, box_edge: f64) -> Result<(),
             "the box edge {box_edge} m is less than 3 diameters"
         ));
     };
-    let mut grid = CellGrid::new(box_edge, per_axis, positions.len());
+    let mut grid = CellGrid::new(box_edge, per_axis);
     let cells: Vec<u32> = positions.iter().map(|r| grid.cell_of(*r)).collect();
+    let mut next = vec![u32::MAX; positions.len()];
     for (i, &c) in cells.iter().enumerate() {
-        grid.insert(i, c);
+        let slot = grid.slot(c);
+        next[i] = grid.head(slot);
+        grid.set_head(slot, i as u32);
     }
     let limit = sigma * (1.0 - OVERLAP_TOLERANCE);
+    let mut overlap = None;
     for (i, &c) in cells.iter().enumerate() {
-        for neighbour in grid.neighbourhood(c) {
-            let mut k = grid.first(neighbour.cell);
-            while let Some(m) = k {
-                if m > i {
-                    let d = (positions[m] + neighbour.shift - positions[i]).length();
+        grid.for_neighbourhood(c, |slot, shift| {
+            let mut k = grid.head(slot);
+            while k != u32::MAX {
+                let m = k as usize;
+                if m > i && overlap.is_none() {
+                    let d = (positions[m] + shift - positions[i]).length();
                     if d < limit {
-                        return Err(format!(
-                            "particles {i} and {m} (rows {} and {}) overlap: distance {d} m < diameter {sigma} m",
-                            i + 2,
-                            m + 2
-                        ));
+                        overlap = Some((m, d));
                     }
                 }
-                k = grid.after(m);
+                k = next[m];
             }
+        });
+        if let Some((m, d)) = overlap {
+            return Err(format!(
+                "particles {i} and {m} (rows {} and {}) overlap: distance {d} m < diameter {sigma} m",
+                i + 2,
+                m + 2
+            ));
         }
     }
     Ok(())

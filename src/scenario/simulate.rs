@@ -9,8 +9,7 @@ use rand_pcg::Pcg64;
 
 use super::{InitialState, RunLength, Scenario, initial};
 use crate::engine::{
-    ConstantRestitution, Engine, Particles, RunPlan, StopAt, StopReason, StormCriterion,
-    SystemGeometry,
+    ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion, SystemGeometry,
 };
 use crate::observe::{self, Summary, TimeSeries, summary::pressure};
 use crate::theory::gas;
@@ -56,22 +55,6 @@ pub fn initial_state(scenario: &Scenario) -> (Vec<DVec3>, Vec<DVec3>) {
     }
 }
 
-/// Wrap a coordinate into [0, L).
-fn wrap(x: f64, box_edge: f64) -> f64 {
-    let mut y = x;
-    if y < 0.0 {
-        y += box_edge;
-    }
-    if y >= box_edge {
-        y -= box_edge;
-    }
-    if !(0.0..box_edge).contains(&y) {
-        0.0
-    } else {
-        y
-    }
-}
-
 /// Run a validated scenario. `stop` ends the run cleanly when raised;
 /// `progress` receives the fraction done.
 pub fn simulate(
@@ -98,8 +81,8 @@ pub fn simulate(
         window: mean_free_time,
         collisions: STORM_COLLISIONS,
     };
-    let mut engine = Engine::new(Particles::new(positions, velocities), geometry, rule, storm)
-        .map_err(Error::input)?;
+    let mut engine =
+        Engine::new(&positions, &velocities, geometry, rule, storm).map_err(Error::input)?;
     let plan = RunPlan {
         stop: match scenario.length {
             RunLength::CollisionsPerParticle(c) => {
@@ -113,7 +96,6 @@ pub fn simulate(
     let report = engine.run(&plan, &mut [&mut series], stop, progress)?;
     let wall_seconds = wall.elapsed().as_secs_f64();
 
-    let particles = engine.particles();
     let first = *series
         .rows
         .first()
@@ -165,22 +147,12 @@ pub fn simulate(
         eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
         bytes_per_particle: engine.bytes_per_particle(),
     };
-    let positions = particles
-        .position
-        .iter()
-        .map(|r| {
-            DVec3::new(
-                wrap(r.x, scenario.box_edge),
-                wrap(r.y, scenario.box_edge),
-                wrap(r.z, scenario.box_edge),
-            )
-        })
-        .collect();
+    let positions = engine.positions();
     Ok(RunOutcome {
         summary,
         series,
         positions,
-        velocities: particles.velocity.clone(),
+        velocities: engine.velocities(),
         stop: report.stop,
         mean_free_time,
     })

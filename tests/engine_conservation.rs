@@ -1,0 +1,64 @@
+//! Conservation laws of the elastic gas (exact for ε = 1): total energy and
+//! momentum stay at their initial values up to rounding, and no pair ever
+//! overlaps. 10⁶ collisions at φ = 0.1 and φ = 0.3.
+
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
+use edgas::observe::{TimeSeries, measure};
+use rand::SeedableRng;
+
+fn conservation(phi: f64, seed: u64) {
+    let n = 4000;
+    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let (positions, velocities) =
+        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: 1.0,
+        mass: 1.0,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: 10_000,
+    };
+    let rule = ConstantRestitution::new(1.0, 0.0, n);
+    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
+    let initial = measure(&velocities, 1.0);
+    let mut series = TimeSeries::default();
+    let plan = RunPlan {
+        stop: StopAt::Collisions(1_000_000),
+        samples: 20,
+    };
+    let report = engine
+        .run(&plan, &mut [&mut series], None, &mut |_| {})
+        .unwrap();
+    assert_eq!(report.counters.collisions, 1_000_000);
+    let last = series.rows.last().unwrap();
+    let drift = (last.kinetic_energy - initial.kinetic_energy).abs() / initial.kinetic_energy;
+    assert!(drift <= 1e-10, "energy drift {drift}");
+    for row in &series.rows {
+        assert!(
+            row.momentum_error <= 1e-10,
+            "momentum error {} at t = {}",
+            row.momentum_error,
+            row.time
+        );
+        assert!(
+            row.min_separation >= 1.0 - 1e-9,
+            "min separation {} at t = {}",
+            row.min_separation,
+            row.time
+        );
+    }
+    assert_eq!(report.counters.energy_dissipated, 0.0);
+}
+
+#[test]
+fn elastic_gas_conserves_energy_and_momentum_at_phi_0_1() {
+    conservation(0.1, 11);
+}
+
+#[test]
+fn elastic_gas_conserves_energy_and_momentum_at_phi_0_3() {
+    conservation(0.3, 12);
+}
