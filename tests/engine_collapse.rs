@@ -1,0 +1,74 @@
+//! Inelastic collapse (ε = 0.3, φ = 0.3, N = 4000): without the TC model a
+//! constant-ε gas makes infinitely many collisions in finite time, which the
+//! engine must detect (event storm) instead of hanging; with the TC model
+//! (Luding & McNamara 1998; t_c = 10⁻⁵ of the initial mean free time) it
+//! reaches C = 100.
+
+use edgas::engine::{
+    ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion, SystemGeometry,
+};
+use edgas::theory::gas;
+use rand::SeedableRng;
+
+fn collapse_run(tc_in_mean_free_times: f64) -> (StopReason, u64, u64, f64) {
+    let (n, phi, restitution) = (4000usize, 0.3, 0.3);
+    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+    let (positions, velocities) =
+        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    // initial mean free time 1/ν(T0), Enskog with Carnahan–Starling g2
+    let nu0 = gas::enskog_collision_frequency(
+        gas::carnahan_starling_g2(phi),
+        n as f64 / box_edge.powi(3),
+        1.0,
+        1.0,
+        1.0,
+    );
+    let mean_free_time = 1.0 / nu0;
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: 1.0,
+        mass: 1.0,
+    };
+    // the documented criterion: > 10⁴ collisions of one particle within one
+    // initial mean free time
+    let storm = StormCriterion {
+        window: mean_free_time,
+        collisions: 10_000,
+    };
+    let rule = ConstantRestitution::new(restitution, tc_in_mean_free_times * mean_free_time, n);
+    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
+    let plan = RunPlan {
+        stop: StopAt::Collisions(100 * n as u64 / 2),
+        samples: 10,
+    };
+    let report = engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+    let c = 2.0 * report.counters.collisions as f64 / n as f64;
+    (
+        report.stop,
+        report.counters.collisions,
+        report.counters.tc_collisions,
+        c,
+    )
+}
+
+#[test]
+fn tc_model_prevents_inelastic_collapse() {
+    let (stop, collisions, tc_collisions, c) = collapse_run(1e-5);
+    assert_eq!(stop, StopReason::Completed);
+    assert_eq!(collisions, 200_000);
+    assert_eq!(c, 100.0);
+    // the TC model was what made the difference
+    assert!(tc_collisions > 0);
+}
+
+#[test]
+fn inelastic_collapse_without_tc_stops_with_an_event_storm() {
+    let (stop, _, tc_collisions, c) = collapse_run(0.0);
+    assert!(
+        matches!(stop, StopReason::EventStorm { collisions_in_window, .. } if collisions_in_window > 10_000),
+        "{stop:?}"
+    );
+    assert_eq!(tc_collisions, 0);
+    assert!(c < 100.0);
+}
