@@ -30,12 +30,17 @@ pub fn max_lattice_packing_fraction(particles: usize) -> f64 {
 
 /// Whether `particles` spheres of diameter `sigma` fit on the FCC lattice in
 /// a cube of edge `box_edge` without overlap.
-pub fn check_lattice(particles: usize, sigma: f64, box_edge: f64) -> Result<(), String> {
+/// `packing_fraction` is only quoted in the message.
+pub fn check_lattice(
+    particles: usize,
+    sigma: f64,
+    box_edge: f64,
+    packing_fraction: f64,
+) -> Result<(), String> {
     let m = fcc_cells(particles) as f64;
     if box_edge / m / std::f64::consts::SQRT_2 < sigma * (1.0 + 1e-12) {
         return Err(format!(
-            "packing fraction {} cannot be reached by the lattice placement of {particles} particles (allowed up to {:.6}; or give initial.state)",
-            crate::theory::gas::packing_fraction(particles, sigma, box_edge),
+            "packing fraction {packing_fraction} cannot be reached by the lattice placement of {particles} particles (allowed up to {:.6}; or give initial.state)",
             max_lattice_packing_fraction(particles) / (1.0 + 1e-12f64).powi(3),
         ));
     }

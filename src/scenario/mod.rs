@@ -362,7 +362,7 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
 
     match &initial {
         InitialState::Generated { .. } => {
-            initial::check_lattice(particles, diameter, box_edge)
+            initial::check_lattice(particles, diameter, box_edge, packing_fraction)
                 .map_err(|why| doc.error(&where_geometry, why))?;
         }
         InitialState::File {
