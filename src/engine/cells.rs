@@ -40,7 +40,7 @@ impl CellGrid {
         cells_per_particle: f64,
     ) -> Option<usize> {
         let fit = (box_edge / sigma).floor();
-        if !(fit >= 3.0) {
+        if fit.is_nan() || fit < 3.0 {
             return None;
         }
         let cap = ((cells_per_particle * particles as f64).cbrt().floor()).max(3.0);

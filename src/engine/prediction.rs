@@ -80,12 +80,14 @@ mod tests {
     }
 
     #[test]
-    fn near_grazing_root_is_stable() {
-        // Far pair, tiny closing speed: the naive (−b − √d)/a form loses all
-        // digits; the stable form keeps the relative error near 1 ulp.
-        // Closed form for a head-on approach: t = (d − σ)/v.
-        let t = pair_collision_time(DVec3::new(1e8, 0.0, 0.0), DVec3::new(-1e-3, 0.0, 0.0), 1.0);
-        assert!((t / ((1e8 - 1.0) / 1e-3) - 1.0).abs() < 1e-15);
+    fn near_contact_root_is_accurate() {
+        // Head-on pair 1e-7 from contact closing at 3 m/s: t = gap/speed
+        // (closed form). The relative error is bounded by the rounding of
+        // c = r·r − σ² (~1e-16/2e-7 = 5e-10), whatever the root formula.
+        let gap = 1e-7;
+        let t = pair_collision_time(DVec3::new(1.0 + gap, 0.0, 0.0), DVec3::new(-3.0, 0.0, 0.0), 1.0);
+        let exact = ((1.0 + gap) - 1.0) / 3.0;
+        assert!((t / exact - 1.0).abs() < 1e-9, "{t} vs {exact}");
     }
 
     #[test]

@@ -90,26 +90,46 @@ impl EventQueue {
     fn sift_down(&mut self, mut k: usize) {
         let n = self.heap.len();
         let entry = self.heap[k];
+        let heap = self.heap.as_mut_ptr();
+        let slot = self.slot.as_mut_ptr();
         loop {
             let first = ARITY * k + 1;
-            if first >= n {
-                break;
-            }
-            let last = (first + ARITY).min(n);
-            let mut child = first;
-            let mut best = self.heap[first].0;
-            for c in first + 1..last {
-                let t = self.heap[c].0;
-                if t < best {
-                    best = t;
-                    child = c;
+            let (child, best) = if first + ARITY <= n {
+                // SAFETY: first + 3 < n, all four children exist.
+                unsafe {
+                    let t = [
+                        (*heap.add(first)).0,
+                        (*heap.add(first + 1)).0,
+                        (*heap.add(first + 2)).0,
+                        (*heap.add(first + 3)).0,
+                    ];
+                    let (a, ta) = if t[1] < t[0] { (first + 1, t[1]) } else { (first, t[0]) };
+                    let (b, tb) = if t[3] < t[2] { (first + 3, t[3]) } else { (first + 2, t[2]) };
+                    if tb < ta { (b, tb) } else { (a, ta) }
                 }
-            }
+            } else if first < n {
+                let mut child = first;
+                let mut best = self.heap[first].0;
+                for c in first + 1..n {
+                    let t = self.heap[c].0;
+                    if t < best {
+                        best = t;
+                        child = c;
+                    }
+                }
+                (child, best)
+            } else {
+                break;
+            };
             if best >= entry.0 {
                 break;
             }
-            self.heap[k] = self.heap[child];
-            self.slot[self.heap[k].1 as usize] = k as u32;
+            // SAFETY: k and child are < n; ids are < slot.len().
+            unsafe {
+                let moved = *heap.add(child);
+                *heap.add(k) = moved;
+                *slot.add(moved.1 as usize) = k as u32;
+            }
             k = child;
         }
         self.heap[k] = entry;

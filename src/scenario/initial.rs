@@ -89,7 +89,7 @@ pub fn generate<G: Rng>(
     sites.truncate(particles);
     if let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, particles) {
         let grid = CellGrid::new(box_edge, per_axis);
-        sites.sort_by_key(|r| grid.slot(grid.cell_of(*r)));
+        sites.sort_by_cached_key(|r| grid.slot(grid.cell_of(*r)));
     }
     let mut velocities: Vec<DVec3> = (0..particles)
         .map(|_| {
