@@ -85,7 +85,11 @@ mod tests {
         // (closed form). The relative error is bounded by the rounding of
         // c = r·r − σ² (~1e-16/2e-7 = 5e-10), whatever the root formula.
         let gap = 1e-7;
-        let t = pair_collision_time(DVec3::new(1.0 + gap, 0.0, 0.0), DVec3::new(-3.0, 0.0, 0.0), 1.0);
+        let t = pair_collision_time(
+            DVec3::new(1.0 + gap, 0.0, 0.0),
+            DVec3::new(-3.0, 0.0, 0.0),
+            1.0,
+        );
         let exact = ((1.0 + gap) - 1.0) / 3.0;
         assert!((t / exact - 1.0).abs() < 1e-9, "{t} vs {exact}");
     }

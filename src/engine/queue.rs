@@ -103,8 +103,16 @@ impl EventQueue {
                         (*heap.add(first + 2)).0,
                         (*heap.add(first + 3)).0,
                     ];
-                    let (a, ta) = if t[1] < t[0] { (first + 1, t[1]) } else { (first, t[0]) };
-                    let (b, tb) = if t[3] < t[2] { (first + 3, t[3]) } else { (first + 2, t[2]) };
+                    let (a, ta) = if t[1] < t[0] {
+                        (first + 1, t[1])
+                    } else {
+                        (first, t[0])
+                    };
+                    let (b, tb) = if t[3] < t[2] {
+                        (first + 3, t[3])
+                    } else {
+                        (first + 2, t[2])
+                    };
                     if tb < ta { (b, tb) } else { (a, ta) }
                 }
             } else if first < n {

@@ -1,0 +1,84 @@
+//! Event-engine throughput: collisions per second of the event loop (sampling
+//! excluded) for an elastic gas, and engine bytes per particle.
+//!
+//! `cargo bench --bench engine`; larger systems: `tools/bench-engine-large.sh`.
+
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
+use rand::SeedableRng;
+
+/// An equilibrated elastic gas of `n` unit spheres at packing fraction `phi`.
+fn gas(n: usize, phi: f64) -> Engine<ConstantRestitution> {
+    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let (positions, velocities) =
+        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: 1.0,
+        mass: 1.0,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: u32::MAX,
+    };
+    let mut engine = Engine::new(
+        &positions,
+        &velocities,
+        geometry,
+        ConstantRestitution::new(1.0, 0.0, n),
+        storm,
+    )
+    .unwrap();
+    // melt the lattice: 5 collisions per particle
+    let plan = RunPlan {
+        stop: StopAt::Collisions(5 * n as u64 / 2),
+        samples: 2,
+    };
+    engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+    engine
+}
+
+fn throughput(c: &mut Criterion) {
+    let mut group = c.benchmark_group("engine_elastic");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(6));
+    for (n, phi) in [
+        (10_000usize, 0.1),
+        (10_000, 0.3),
+        (32_000, 0.1),
+        (32_000, 0.3),
+    ] {
+        let mut engine = gas(n, phi);
+        eprintln!(
+            "N = {n}, φ = {phi}: {:.1} bytes per particle",
+            engine.bytes_per_particle()
+        );
+        let collisions = 2 * n as u64; // C = 4 per iteration
+        group.throughput(Throughput::Elements(collisions));
+        group.bench_function(format!("N={n}/phi={phi}"), |b| {
+            b.iter_custom(|iterations| {
+                let mut seconds = 0.0;
+                for _ in 0..iterations {
+                    let plan = RunPlan {
+                        stop: StopAt::Collisions(collisions),
+                        samples: 2,
+                    };
+                    seconds += engine
+                        .run(&plan, &mut [], None, &mut |_| {})
+                        .unwrap()
+                        .loop_seconds;
+                }
+                Duration::from_secs_f64(seconds)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, throughput);
+criterion_main!(benches);
