@@ -32,23 +32,23 @@ pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
     scenario::check_output(&scenario)?;
 
+    // Progress in collisions (or in milliseconds of simulated time).
+    let (total, unit) = match scenario.length {
+        scenario::RunLength::CollisionsPerParticle(c) => (
+            (c * scenario.particles as f64 / 2.0).round() as u64,
+            "collisions",
+        ),
+        scenario::RunLength::Time(t) => ((t * 1e3).ceil() as u64, "ms simulated"),
+    };
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = indicatif::ProgressBar::new(1000);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} {msg}",
-            )
-            .expect("valid template"),
-        );
-        bar.set_message(match scenario.length {
-            scenario::RunLength::CollisionsPerParticle(c) => format!("to C = {c}"),
-            scenario::RunLength::Time(t) => format!("to t = {t} s"),
-        });
+        let bar = indicatif::ProgressBar::new(total.max(1));
+        let template = format!("{{spinner}} [{{elapsed_precise}}] {{wide_bar}} {{human_pos}}/{{human_len}} {unit} ({{per_sec}}, ETA {{eta}})");
+        bar.set_style(indicatif::ProgressStyle::with_template(&template).expect("valid template"));
         bar
     });
     let mut progress = |fraction: f64| {
         if let Some(bar) = &bar {
-            bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+            bar.set_position((fraction.clamp(0.0, 1.0) * total as f64) as u64);
         }
     };
     let outcome = scenario::simulate(&scenario, None, &mut progress)?;

@@ -107,7 +107,10 @@ impl CellGrid {
     /// First particle of the cell at head-array index `slot`, or [`NONE`].
     #[inline(always)]
     pub fn head(&self, slot: usize) -> u32 {
-        self.head[slot]
+        debug_assert!(slot < self.head.len());
+        // SAFETY: slots come from `slot()` or the neighbourhood iterators,
+        // which only form indices of coordinates < per_axis.
+        unsafe { *self.head.get_unchecked(slot) }
     }
 
     /// Set the first particle of a cell.

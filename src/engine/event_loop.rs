@@ -122,8 +122,6 @@ pub struct Engine<R: CollisionRule> {
     counters: Counters,
     now: f64,
     collision_log: Option<Vec<(f64, u32, u32)>>,
-    positions_buffer: Vec<DVec3>,
-    velocities_buffer: Vec<DVec3>,
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -200,8 +198,6 @@ impl<R: CollisionRule> Engine<R> {
             counters: Counters::default(),
             now: 0.0,
             collision_log: None,
-            positions_buffer: Vec::new(),
-            velocities_buffer: Vec::new(),
         };
         for i in 0..n {
             engine.particles.items[i].cell =
@@ -399,23 +395,28 @@ impl<R: CollisionRule> Engine<R> {
         })
     }
 
-    /// Synchronise every particle at `t`, then hand observers a snapshot.
-    /// Returns the wall-clock seconds it took.
+    /// Synchronise every particle at `t`, then hand observers a snapshot
+    /// (nothing to do without observers). Returns the wall-clock seconds it
+    /// took. The snapshot's position and velocity arrays (48 bytes per
+    /// particle) exist only while observers look at them.
     fn sample(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
         let start = Instant::now();
         self.now = t;
-        self.positions_buffer.clear();
-        self.velocities_buffer.clear();
+        if observers.is_empty() {
+            return Ok(start.elapsed().as_secs_f64());
+        }
+        let n = self.particles.len();
+        let (mut positions, mut velocities) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for p in self.particles.items.iter_mut() {
             p.advance(t);
-            self.positions_buffer.push(p.position);
-            self.velocities_buffer.push(p.velocity);
+            positions.push(p.position);
+            velocities.push(p.velocity);
         }
         let min_separation = self.min_separation();
         let snapshot = Snapshot {
             time: t,
-            positions: &self.positions_buffer,
-            velocities: &self.velocities_buffer,
+            positions: &positions,
+            velocities: &velocities,
             mass: self.geometry.mass,
             diameter: self.geometry.diameter,
             box_edge: self.geometry.box_edge,
@@ -482,12 +483,14 @@ impl<R: CollisionRule> Engine<R> {
     ) {
         let items = &self.particles.items;
         let me = &items[i];
-        let (ri, vi) = (me.position, me.velocity);
+        // the centre particle seen from the neighbour cell's image
+        let (origin, vi) = (me.position - shift, me.velocity);
         let mut k = self.cells.head(slot);
         while k != NONE {
-            let q = &items[k as usize];
+            // SAFETY: cell lists only hold particle indices < items.len().
+            let q = unsafe { items.get_unchecked(k as usize) };
             if k as usize != i {
-                let r = q.position + q.velocity * (t - q.time) + shift - ri;
+                let r = q.position + q.velocity * (t - q.time) - origin;
                 let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
                 if dt < *best {
                     *best = dt;

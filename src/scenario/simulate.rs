@@ -83,6 +83,7 @@ pub fn simulate(
     };
     let mut engine =
         Engine::new(&positions, &velocities, geometry, rule, storm).map_err(Error::input)?;
+    drop((positions, velocities)); // the engine holds its own copy
     let plan = RunPlan {
         stop: match scenario.length {
             RunLength::CollisionsPerParticle(c) => {
