@@ -11,6 +11,11 @@ use rand::SeedableRng;
 
 /// An equilibrated elastic gas of `n` unit spheres at packing fraction `phi`.
 fn gas(n: usize, phi: f64) -> Engine<ConstantRestitution> {
+    gas_with_cells(n, phi, edgas::engine::cells::DEFAULT_CELLS_PER_PARTICLE)
+}
+
+/// [`gas`] with at most `cells_per_particle` cells per particle.
+fn gas_with_cells(n: usize, phi: f64, cells_per_particle: f64) -> Engine<ConstantRestitution> {
     let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
     let (positions, velocities) =
@@ -24,14 +29,12 @@ fn gas(n: usize, phi: f64) -> Engine<ConstantRestitution> {
         window: 1.0,
         collisions: u32::MAX,
     };
-    let mut engine = Engine::new(
-        &positions,
-        &velocities,
-        geometry,
-        ConstantRestitution::new(1.0, 0.0, n),
-        storm,
-    )
-    .unwrap();
+    let per_axis =
+        edgas::engine::cells::CellGrid::cells_per_axis_with(box_edge, 1.0, n, cells_per_particle)
+            .unwrap();
+    let rule = ConstantRestitution::new(1.0, 0.0, n);
+    let mut engine =
+        Engine::with_cells(&positions, &velocities, geometry, rule, storm, per_axis).unwrap();
     // melt the lattice: 5 collisions per particle
     let plan = RunPlan {
         stop: StopAt::Collisions(5 * n as u64 / 2),
@@ -80,5 +83,42 @@ fn throughput(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, throughput);
+/// The cell-size trade-off at N = 32 000, φ = 0.1: smaller cells mean
+/// fewer pair tests per prediction but more cell crossings.
+fn cell_size(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cell_size");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    let n = 32_000;
+    for cells_per_particle in [0.5, 1.0, 2.0, 4.0, 100.0] {
+        let mut engine = gas_with_cells(n, 0.1, cells_per_particle);
+        let collisions = n as u64;
+        group.throughput(Throughput::Elements(collisions));
+        let name = format!(
+            "cells_per_particle<={cells_per_particle}/per_axis={}",
+            engine.cells_per_axis()
+        );
+        group.bench_function(name, |b| {
+            b.iter_custom(|iterations| {
+                let mut seconds = 0.0;
+                for _ in 0..iterations {
+                    let plan = RunPlan {
+                        stop: StopAt::Collisions(collisions),
+                        samples: 2,
+                    };
+                    seconds += engine
+                        .run(&plan, &mut [], None, &mut |_| {})
+                        .unwrap()
+                        .loop_seconds;
+                }
+                Duration::from_secs_f64(seconds)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, throughput, cell_size);
 criterion_main!(benches);
