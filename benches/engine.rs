@@ -120,5 +120,72 @@ fn cell_size(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, throughput, cell_size);
+/// The two queues on the same gas: indexed 4-ary heap against the calendar
+/// queue (the default).
+fn queues(c: &mut Criterion) {
+    use edgas::engine::calendar::CalendarQueue;
+    use edgas::engine::queue::{EventQueue, Scheduler};
+    fn engine<Q: Scheduler>(n: usize, phi: f64) -> Engine<ConstantRestitution, Q> {
+        let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let (positions, velocities) =
+            edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+        let geometry = SystemGeometry {
+            box_edge,
+            diameter: 1.0,
+            mass: 1.0,
+        };
+        let storm = StormCriterion {
+            window: 1.0,
+            collisions: u32::MAX,
+        };
+        let per_axis = edgas::engine::cells::CellGrid::cells_per_axis(box_edge, 1.0, n).unwrap();
+        let rule = ConstantRestitution::new(1.0, 0.0, n);
+        let mut e = Engine::<_, Q>::build(&positions, &velocities, geometry, rule, storm, per_axis)
+            .unwrap();
+        let plan = RunPlan {
+            stop: StopAt::Collisions(5 * n as u64 / 2),
+            samples: 2,
+        };
+        e.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+        e
+    }
+    fn bench<Q: Scheduler>(
+        group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+        name: &str,
+        n: usize,
+    ) {
+        let mut e = engine::<Q>(n, 0.1);
+        let collisions = n as u64;
+        group.throughput(Throughput::Elements(collisions));
+        group.bench_function(format!("{name}/N={n}"), |b| {
+            b.iter_custom(|iterations| {
+                let mut seconds = 0.0;
+                for _ in 0..iterations {
+                    let plan = RunPlan {
+                        stop: StopAt::Collisions(collisions),
+                        samples: 2,
+                    };
+                    seconds += e
+                        .run(&plan, &mut [], None, &mut |_| {})
+                        .unwrap()
+                        .loop_seconds;
+                }
+                Duration::from_secs_f64(seconds)
+            })
+        });
+    }
+    let mut group = c.benchmark_group("queue");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    for n in [32_000, 100_000] {
+        bench::<EventQueue>(&mut group, "heap4", n);
+        bench::<CalendarQueue>(&mut group, "calendar", n);
+    }
+    group.finish();
+}
+
+criterion_group!(benches, throughput, cell_size, queues);
 criterion_main!(benches);

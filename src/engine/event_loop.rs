@@ -6,10 +6,11 @@ use std::time::Instant;
 
 use glam::DVec3;
 
+use super::calendar::CalendarQueue;
 use super::cells::{CellGrid, lists, unpack};
 use super::observer::{Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
-use super::queue::EventQueue;
+use super::queue::Scheduler;
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
 
@@ -107,13 +108,13 @@ struct Prediction {
 
 /// Event-driven engine for equal hard spheres in a periodic cube, generic
 /// over the collision rule (monomorphised, no per-collision dispatch).
-pub struct Engine<R: CollisionRule> {
+pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     particles: Particles,
     geometry: SystemGeometry,
     sigma_sq: f64,
     cells: CellGrid,
     predictions: Vec<Prediction>,
-    queue: EventQueue,
+    queue: Q,
     rule: R,
     storm: StormCriterion,
     storm_window_start: Vec<f64>,
@@ -135,7 +136,11 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
     })
 }
 
-impl<R: CollisionRule> Engine<R> {
+/// The queue the engine uses unless told otherwise (chosen by measurement,
+/// BENCHMARKS.md "queue").
+pub type DefaultQueue = CalendarQueue;
+
+impl<R: CollisionRule> Engine<R, DefaultQueue> {
     /// An engine for particles at `positions` (in `[0, L)³`, m) with
     /// `velocities` (m/s) at time 0 and collision `rule`. Fails with a
     /// message if the box is too small for the cell grid. Overlaps are not
@@ -155,6 +160,20 @@ impl<R: CollisionRule> Engine<R> {
     /// [`Engine::new`] with an explicit number of cells per axis (≥ 3, cell
     /// edge ≥ σ); for measuring the cell-size trade-off.
     pub fn with_cells(
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        geometry: SystemGeometry,
+        rule: R,
+        storm: StormCriterion,
+        per_axis: usize,
+    ) -> Result<Self, String> {
+        Self::build(positions, velocities, geometry, rule, storm, per_axis)
+    }
+}
+
+impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
+    /// [`Engine::with_cells`] with any queue `Q` (for measuring queues).
+    pub fn build(
         positions: &[DVec3],
         velocities: &[DVec3],
         geometry: SystemGeometry,
@@ -189,7 +208,7 @@ impl<R: CollisionRule> Engine<R> {
                 };
                 n
             ],
-            queue: EventQueue::new(n),
+            queue: Q::with_particles(n),
             rule,
             storm,
             storm_window_start: vec![0.0; n],
@@ -267,7 +286,7 @@ impl<R: CollisionRule> Engine<R> {
             + 12 * self.storm_window_start.capacity()
             + self.cells.bytes();
         Particles::BYTES_PER_PARTICLE as f64
-            + EventQueue::BYTES_PER_PARTICLE as f64
+            + self.queue.bytes_per_particle()
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64
     }

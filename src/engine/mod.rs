@@ -3,12 +3,14 @@
 //!
 //! - [`state`]: struct-of-arrays particle state with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
-//! - [`queue`]: one entry per particle in an indexed binary heap;
+//! - [`queue`], [`calendar`]: one entry per particle, in an indexed 4-ary
+//!   heap or a calendar queue (the default, measured faster);
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
 //! - [`rule`]: collision rules, generic (constant ε with the TC model);
 //! - [`observer`]: the snapshot observers see at each sample;
 //! - [`event_loop`]: the loop itself.
 
+pub mod calendar;
 pub mod cells;
 pub mod event_loop;
 pub mod observer;
@@ -18,7 +20,8 @@ pub mod rule;
 pub mod state;
 
 pub use event_loop::{
-    Engine, RunPlan, RunReport, StopAt, StopReason, StormCriterion, SystemGeometry, check_geometry,
+    DefaultQueue, Engine, RunPlan, RunReport, StopAt, StopReason, StormCriterion, SystemGeometry,
+    check_geometry,
 };
 pub use observer::{Counters, Observer, Snapshot};
 pub use rule::{CollisionRule, ConstantRestitution};

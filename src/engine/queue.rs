@@ -2,12 +2,48 @@
 //! 4-ary min-heap keyed by absolute event time (the four children of a node
 //! are adjacent: 64 bytes, one cache line).
 //!
-//! Why this and not lazy deletion or a calendar queue: with one entry per
-//! particle every re-prediction *replaces* the particle's entry, so the
-//! heap never holds stale entries and stays at exactly N entries (no growth,
-//! no purge), and an update is one sift (O(log N), usually a few levels
-//! because new events lie near the front in time). The index array costs 4
-//! bytes per particle. See BENCHMARKS.md for the measured cost per event.
+//! Why indexed and not lazy deletion: with one entry per particle every
+//! re-prediction *replaces* the particle's entry, so the queue never holds
+//! stale entries and stays at exactly N entries (no growth, no purge). An
+//! update is one sift, O(log N). The engine's default is the calendar queue
+//! ([`super::calendar`]), measured faster (BENCHMARKS.md, "queue"); this
+//! heap stays as the reference it is measured and tested against.
+
+/// What the event loop needs from a priority queue with one entry per
+/// particle. Keys are absolute event times (s), never earlier than the
+/// current minimum when set.
+pub trait Scheduler {
+    /// A queue holding every particle `0..n` at time +∞.
+    fn with_particles(n: usize) -> Self;
+    /// Set every key at once.
+    fn rebuild(&mut self, times: impl Fn(usize) -> f64);
+    /// Earliest (time, particle), if any particle exists.
+    fn peek(&mut self) -> Option<(f64, usize)>;
+    /// Set the event time of `particle` to `time`.
+    fn update(&mut self, particle: usize, time: f64);
+    /// Bytes of memory per particle.
+    fn bytes_per_particle(&self) -> f64;
+}
+
+impl Scheduler for EventQueue {
+    fn with_particles(n: usize) -> Self {
+        EventQueue::new(n)
+    }
+    fn rebuild(&mut self, times: impl Fn(usize) -> f64) {
+        EventQueue::rebuild(self, times)
+    }
+    #[inline(always)]
+    fn peek(&mut self) -> Option<(f64, usize)> {
+        EventQueue::peek(self)
+    }
+    #[inline(always)]
+    fn update(&mut self, particle: usize, time: f64) {
+        EventQueue::update(self, particle, time)
+    }
+    fn bytes_per_particle(&self) -> f64 {
+        Self::BYTES_PER_PARTICLE as f64
+    }
+}
 
 /// Children per node.
 const ARITY: usize = 4;
