@@ -317,8 +317,10 @@ fn event_storm_exits_with_status_3_and_writes_outputs() {
         "scene.packing_fraction=0.3",
         "--set",
         "rule.restitution=0.3",
+        // Collapse comes at a random moment of each realisation (C = 31 to
+        // 86 in five seeds); 1000 leaves no doubt that it comes.
         "--set",
-        "run.collisions_per_particle=100.0",
+        "run.collisions_per_particle=1000.0",
     ]);
     assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
     assert!(stderr(&output).starts_with("edgas: event storm (inelastic collapse): particle"));

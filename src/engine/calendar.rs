@@ -259,12 +259,12 @@ mod tests {
         let mut now = 0.0;
         for step in 0..20_000 {
             let (t, i) = q.peek().unwrap();
-            let reference = keys
-                .iter()
-                .enumerate()
-                .fold((f64::INFINITY, usize::MAX), |best, (k, &t)| {
-                    if t < best.0 { (t, k) } else { best }
-                });
+            let reference =
+                keys.iter()
+                    .enumerate()
+                    .fold((f64::INFINITY, usize::MAX), |best, (k, &t)| {
+                        if t < best.0 { (t, k) } else { best }
+                    });
             assert_eq!(t, reference.0, "step {step}");
             assert!(t >= now);
             now = t;

@@ -584,8 +584,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         lists::insert(&mut self.cells, &mut self.particles, i);
 
         let old = self.predictions[i];
-        let candidate_valid = old.partner != NO_PARTNER
-            && self.particles.collisions[old.partner as usize] == old.partner_collisions;
+        // The old prediction holds if it had no partner (nothing within
+        // reach) or its partner has not collided since.
+        let candidate_valid = old.partner == NO_PARTNER
+            || self.particles.collisions[old.partner as usize] == old.partner_collisions;
         if candidate_valid {
             // The old candidate still holds; only the newly adjacent layer
             // of 9 cells can offer an earlier collision.
