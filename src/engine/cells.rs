@@ -175,21 +175,21 @@ impl CellGrid {
     ) {
         let c = unpack(cell);
         let n = self.per_axis;
+        let stride = [1, n, n * n];
         let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
         let (front, s_front) = self.axis_neighbour(c[axis], sign);
-        for (ca, sa) in self.axis_neighbours(c[a]) {
-            for (cb, sb) in self.axis_neighbours(c[b]) {
-                let mut coords = [0usize; 3];
-                let mut shift = [0.0f64; 3];
-                coords[axis] = front;
-                shift[axis] = s_front;
-                coords[a] = ca;
-                shift[a] = sa;
-                coords[b] = cb;
-                shift[b] = sb;
+        let front_slot = front * stride[axis];
+        let front_shift = DVec3::AXES[axis] * s_front;
+        let side = |k: usize| {
+            self.axis_neighbours(c[k])
+                .map(|(ck, sk)| (ck * stride[k], DVec3::AXES[k] * sk))
+        };
+        let (side_a, side_b) = (side(a), side(b));
+        for &(slot_a, shift_a) in &side_a {
+            for &(slot_b, shift_b) in &side_b {
                 visit(
-                    coords[0] + n * (coords[1] + n * coords[2]),
-                    DVec3::from_array(shift),
+                    front_slot + slot_a + slot_b,
+                    front_shift + shift_a + shift_b,
                 );
             }
         }
