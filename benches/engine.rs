@@ -92,7 +92,7 @@ fn cell_size(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(4));
     let n = 32_000;
-    for cells_per_particle in [0.5, 1.0, 2.0, 4.0, 100.0] {
+    for cells_per_particle in [1.0, 2.0, 4.0, 8.0] {
         let mut engine = gas_with_cells(n, 0.1, cells_per_particle);
         let collisions = n as u64;
         group.throughput(Throughput::Elements(collisions));

@@ -216,7 +216,7 @@ impl CellGrid {
 
 /// Default cap on cells per particle (see [`CellGrid::cells_per_axis`]);
 /// chosen by measurement, BENCHMARKS.md ("cell size").
-pub const DEFAULT_CELLS_PER_PARTICLE: f64 = 4.0;
+pub const DEFAULT_CELLS_PER_PARTICLE: f64 = 8.0;
 
 /// Pack cell coordinates (each < 1024) into one u32.
 #[inline(always)]
