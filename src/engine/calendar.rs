@@ -9,6 +9,12 @@
 //! because no event is ever scheduled before the present. The width adapts
 //! to the event rate (a cooling gas slows down by decades): every N
 //! minimum searches the measured events per day is brought back to about 2.
+//!
+//! Not the default (see [`super::queue`]): its first width comes from the
+//! mean of the pending times, which the heavy tail of crossing times (∝ 1/v)
+//! inflates; until the first check (N searches later) a search then scans
+//! long bucket lists. Measured: a lattice start at N = 10⁵ ran at a third of
+//! the heap's speed. A robust (quantile) estimate is the fix to try next.
 
 use super::queue::Scheduler;
 use super::state::NONE;

@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::calendar::CalendarQueue;
 use super::cells::{CellGrid, lists, unpack};
 use super::observer::{Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
+use super::queue::EventQueue;
 use super::queue::Scheduler;
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
@@ -96,14 +96,23 @@ pub struct RunReport {
     pub sample_seconds: f64,
 }
 
-/// The next event of one particle: its best collision candidate and its
-/// cell crossing (absolute times, s). The queue key is the earlier of the two.
+/// The event bookkeeping of one particle, in one 40-byte record (one or two
+/// cache lines per touched particle instead of four arrays): its next event
+/// — best collision candidate and cell crossing (absolute times, s; the
+/// queue key is the earlier of the two) — its collision counter
+/// (stale-event detection) and its event-storm window.
 #[derive(Clone, Copy)]
 struct Prediction {
     collision_time: f64,
+    crossing_time: f64,
     partner: u32,
     partner_collisions: u32,
-    crossing_time: f64,
+    /// collisions of this particle so far.
+    collisions: u32,
+    /// `collisions` when the storm window opened.
+    storm_base: u32,
+    /// s, when the storm window opened.
+    storm_start: f64,
 }
 
 /// Event-driven engine for equal hard spheres in a periodic cube, generic
@@ -117,8 +126,6 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     queue: Q,
     rule: R,
     storm: StormCriterion,
-    storm_window_start: Vec<f64>,
-    storm_window_base: Vec<u32>,
     storm_hit: Option<(usize, u32)>,
     counters: Counters,
     now: f64,
@@ -138,7 +145,7 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
 
 /// The queue the engine uses unless told otherwise (chosen by measurement,
 /// BENCHMARKS.md "queue").
-pub type DefaultQueue = CalendarQueue;
+pub type DefaultQueue = EventQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
     /// An engine for particles at `positions` (in `[0, L)³`, m) with
@@ -202,17 +209,18 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             predictions: vec![
                 Prediction {
                     collision_time: f64::INFINITY,
+                    crossing_time: f64::INFINITY,
                     partner: NO_PARTNER,
                     partner_collisions: 0,
-                    crossing_time: f64::INFINITY,
+                    collisions: 0,
+                    storm_base: 0,
+                    storm_start: 0.0,
                 };
                 n
             ],
             queue: Q::with_particles(n),
             rule,
             storm,
-            storm_window_start: vec![0.0; n],
-            storm_window_base: vec![0; n],
             storm_hit: None,
             counters: Counters::default(),
             now: 0.0,
@@ -282,9 +290,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// the cell heads, by capacity).
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particles.len().max(1) as f64;
-        let own = std::mem::size_of::<Prediction>() * self.predictions.capacity()
-            + 12 * self.storm_window_start.capacity()
-            + self.cells.bytes();
+        let own =
+            std::mem::size_of::<Prediction>() * self.predictions.capacity() + self.cells.bytes();
         Particles::BYTES_PER_PARTICLE as f64
             + self.queue.bytes_per_particle()
             + own as f64 / n
@@ -375,7 +382,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 continue;
             }
             let j = prediction.partner as usize;
-            if self.particles.collisions[j] != prediction.partner_collisions {
+            if self.predictions[j].collisions != prediction.partner_collisions {
                 self.counters.stale += 1;
                 self.particles.items[i].advance(t);
                 self.predict(i, t);
@@ -531,14 +538,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let partner_collisions = if partner == NO_PARTNER {
             0
         } else {
-            self.particles.collisions[partner as usize]
+            self.predictions[partner as usize].collisions
         };
-        self.predictions[i] = Prediction {
-            collision_time: t + best,
-            partner,
-            partner_collisions,
-            crossing_time: self.crossing_time(i, t),
-        };
+        let crossing_time = self.crossing_time(i, t);
+        let p = &mut self.predictions[i];
+        p.collision_time = t + best;
+        p.partner = partner;
+        p.partner_collisions = partner_collisions;
+        p.crossing_time = crossing_time;
     }
 
     /// Particle `i` leaves its cell at `t`.
@@ -587,7 +594,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // The old prediction holds if it had no partner (nothing within
         // reach) or its partner has not collided since.
         let candidate_valid = old.partner == NO_PARTNER
-            || self.particles.collisions[old.partner as usize] == old.partner_collisions;
+            || self.predictions[old.partner as usize].collisions == old.partner_collisions;
         if candidate_valid {
             // The old candidate still holds; only the newly adjacent layer
             // of 9 cells can offer an earlier collision.
@@ -601,7 +608,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.predictions[i].collision_time = t + best;
                 self.predictions[i].partner = partner;
                 self.predictions[i].partner_collisions =
-                    self.particles.collisions[partner as usize];
+                    self.predictions[partner as usize].collisions;
             }
             self.predictions[i].crossing_time = self.crossing_time(i, t);
         } else {
@@ -644,8 +651,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if let Some(log) = self.collision_log.as_mut() {
             log.push((t, i as u32, j as u32));
         }
-        self.particles.collisions[i] = self.particles.collisions[i].wrapping_add(1);
-        self.particles.collisions[j] = self.particles.collisions[j].wrapping_add(1);
+        self.predictions[i].collisions = self.predictions[i].collisions.wrapping_add(1);
+        self.predictions[j].collisions = self.predictions[j].collisions.wrapping_add(1);
         self.watch_storm(i, t);
         self.watch_storm(j, t);
         self.predict(i, t);
@@ -657,11 +664,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// Count particle `i`'s collisions within the storm window.
     #[inline]
     fn watch_storm(&mut self, i: usize, t: f64) {
-        if t - self.storm_window_start[i] > self.storm.window {
-            self.storm_window_start[i] = t;
-            self.storm_window_base[i] = self.particles.collisions[i];
+        let p = &mut self.predictions[i];
+        if t - p.storm_start > self.storm.window {
+            p.storm_start = t;
+            p.storm_base = p.collisions;
         } else {
-            let count = self.particles.collisions[i].wrapping_sub(self.storm_window_base[i]);
+            let count = p.collisions.wrapping_sub(p.storm_base);
             if count > self.storm.collisions && self.storm_hit.is_none() {
                 self.storm_hit = Some((i, count));
             }

@@ -4,7 +4,7 @@
 //! - [`state`]: struct-of-arrays particle state with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
 //! - [`queue`], [`calendar`]: one entry per particle, in an indexed 4-ary
-//!   heap or a calendar queue (the default, measured faster);
+//!   heap (the default) or a calendar queue (measured: BENCHMARKS.md);
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
 //! - [`rule`]: collision rules, generic (constant ε with the TC model);
 //! - [`observer`]: the snapshot observers see at each sample;

@@ -5,9 +5,11 @@
 //! Why indexed and not lazy deletion: with one entry per particle every
 //! re-prediction *replaces* the particle's entry, so the queue never holds
 //! stale entries and stays at exactly N entries (no growth, no purge). An
-//! update is one sift, O(log N). The engine's default is the calendar queue
-//! ([`super::calendar`]), measured faster (BENCHMARKS.md, "queue"); this
-//! heap stays as the reference it is measured and tested against.
+//! update is one sift, O(log N). This heap is the engine's default: the
+//! calendar queue ([`super::calendar`]) is a few per cent faster in a
+//! steady gas but degrades badly when its day width is mis-estimated (from a
+//! lattice start, whose event times have a heavy tail), measured in
+//! BENCHMARKS.md ("queue").
 
 /// What the event loop needs from a priority queue with one entry per
 /// particle. Keys are absolute event times (s), never earlier than the

@@ -1,6 +1,6 @@
 //! Particle state: one 64-byte record (one cache line) per particle holding
 //! what a collision scan reads — position, update time, velocity, the next
-//! particle in its cell, its cell — plus cold per-particle arrays.
+//! particle in its cell, its cell — plus the cell-list back links.
 //!
 //! Why records and not separate position/velocity/time arrays: a scan over
 //! a neighbour touches position, time and velocity of each candidate, and
@@ -51,8 +51,6 @@ pub struct Particles {
     pub items: Vec<Particle>,
     /// previous particle in the same cell, or [`NONE`] (cell-list removal).
     pub prev: Vec<u32>,
-    /// collisions of each particle so far (stale-event detection).
-    pub collisions: Vec<u32>,
 }
 
 impl Particles {
@@ -73,7 +71,6 @@ impl Particles {
         Particles {
             items,
             prev: vec![NONE; n],
-            collisions: vec![0; n],
         }
     }
 
@@ -88,5 +85,5 @@ impl Particles {
     }
 
     /// Bytes per particle of these arrays.
-    pub const BYTES_PER_PARTICLE: usize = std::mem::size_of::<Particle>() + 4 + 4;
+    pub const BYTES_PER_PARTICLE: usize = std::mem::size_of::<Particle>() + 4;
 }
