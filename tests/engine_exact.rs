@@ -156,3 +156,22 @@ fn time_planned_run_ends_at_the_planned_time() {
     // collisions at t_k = 0.5/1.4 + k·3/1.4 ≤ 10 → k ≤ 4.47 → 5 collisions.
     assert_eq!(report.counters.collisions, 5);
 }
+
+/// Two spheres moving together never collide: a collision-planned run must
+/// fail with a message instead of hanging.
+#[test]
+fn unreachable_collision_target_fails_instead_of_hanging() {
+    let v = DVec3::new(0.3, 0.2, 0.1);
+    let mut e = engine(
+        &[DVec3::new(1.0, 1.0, 1.0), DVec3::new(3.0, 3.0, 3.0)],
+        &[v, v],
+        5.0,
+    );
+    let plan = RunPlan {
+        stop: StopAt::Collisions(1),
+        samples: 2,
+    };
+    let error = e.run(&plan, &mut [], None, &mut |_| {}).unwrap_err();
+    assert_eq!(error.exit_code(), 1);
+    assert!(error.to_string().starts_with("no collision in"));
+}

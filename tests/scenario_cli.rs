@@ -97,6 +97,7 @@ bad_scenarios!(
     missing_radius,
     missing_state_file,
     negative_tc,
+    one_particle_collisions,
     overlapping_state,
     packing_above_close_packing,
     packing_unreachable,

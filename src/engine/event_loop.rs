@@ -328,6 +328,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         };
         let mut reason = StopReason::Completed;
         let mut polls: u32 = 0;
+        // Guard against runs that wait for collisions that never come
+        // (parallel motion): far more events than crossings of the whole box.
+        let mut events_without_collision: u64 = 0;
+        let quiet_limit = 1_000_000 + 1000 * self.particles.len() as u64;
         'events: loop {
             polls = polls.wrapping_add(1);
             if polls & 0xFFF == 0 {
@@ -376,6 +380,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             };
             self.now = t;
             self.counters.events += 1;
+            events_without_collision += 1;
+            if events_without_collision > quiet_limit && matches!(plan.stop, StopAt::Collisions(_))
+            {
+                return Err(crate::Error::internal(format!(
+                    "no collision in {events_without_collision} events at t = {t} s: the collision target cannot be reached (are all particles moving together?)"
+                )));
+            }
             let prediction = self.predictions[i];
             if prediction.crossing_time <= prediction.collision_time {
                 self.cross(i, t);
@@ -390,6 +401,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 continue;
             }
             self.collide(i, j, t);
+            events_without_collision = 0;
             if let Some((particle, count)) = self.storm_hit {
                 reason = StopReason::EventStorm {
                     particle,

@@ -398,6 +398,23 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         (Some(c), None) => RunLength::CollisionsPerParticle(c),
         (None, Some(t)) => RunLength::Time(t),
     };
+    if let RunLength::CollisionsPerParticle(c) = length
+        && c > 0.0
+    {
+        let no_collisions = particles < 2
+            || match &initial {
+                InitialState::File { velocities, .. } => {
+                    crate::observe::measure(velocities, 1.0).temperature == 0.0
+                }
+                InitialState::Generated { .. } => false,
+            };
+        if no_collisions {
+            return Err(doc.error(
+                &["run", "collisions_per_particle"],
+                "no collision can happen (fewer than 2 particles, or all moving together): allowed 0 here, or use run.time",
+            ));
+        }
+    }
     let samples = doc
         .integer(&["run", "samples"], 2, 1_000_000)?
         .unwrap_or(100) as usize;
