@@ -1,0 +1,266 @@
+//! The cell grid of the periodic cube: cells of edge ≥ σ, so that a
+//! particle can only touch particles in its own and the 26 adjacent cells.
+//! Cells are named by packed coordinates `x | y << 10 | z << 20`; the grid
+//! holds the head of each cell's particle list (the links live in the
+//! particle records).
+
+use glam::DVec3;
+
+use super::state::NONE;
+
+/// Most cells per axis (10 bits per packed coordinate).
+pub const MAX_CELLS_PER_AXIS: usize = 1024;
+
+/// Cell grid over the periodic cube `[0, L)³`.
+pub struct CellGrid {
+    /// cells per axis (≥ 3, so that the 27 neighbours are distinct).
+    pub per_axis: usize,
+    /// cube edge L, m.
+    pub box_edge: f64,
+    /// cell edge L / per_axis, m.
+    pub width: f64,
+    head: Vec<u32>,
+}
+
+impl CellGrid {
+    /// Cells per axis for a cube of edge `box_edge` holding `particles`
+    /// spheres of diameter `sigma`: as many as fit with edge ≥ σ, but at
+    /// most about `cells_per_particle` cells per particle (more cells only
+    /// cost memory and empty scans in dilute gases). `None` if fewer than 3
+    /// cells of edge ≥ σ fit.
+    pub fn cells_per_axis(box_edge: f64, sigma: f64, particles: usize) -> Option<usize> {
+        Self::cells_per_axis_with(box_edge, sigma, particles, DEFAULT_CELLS_PER_PARTICLE)
+    }
+
+    /// [`CellGrid::cells_per_axis`] with an explicit cap on cells per particle.
+    pub fn cells_per_axis_with(
+        box_edge: f64,
+        sigma: f64,
+        particles: usize,
+        cells_per_particle: f64,
+    ) -> Option<usize> {
+        let fit = (box_edge / sigma).floor();
+        if fit.is_nan() || fit < 3.0 {
+            return None;
+        }
+        let cap = ((cells_per_particle * particles as f64).cbrt().floor()).max(3.0);
+        Some(fit.min(cap).min(MAX_CELLS_PER_AXIS as f64) as usize)
+    }
+
+    /// An empty grid with `per_axis`³ cells.
+    pub fn new(box_edge: f64, per_axis: usize) -> Self {
+        CellGrid {
+            per_axis,
+            box_edge,
+            width: box_edge / per_axis as f64,
+            head: vec![NONE; per_axis * per_axis * per_axis],
+        }
+    }
+
+    /// Bytes of the cell heads.
+    pub fn bytes(&self) -> usize {
+        4 * self.head.len()
+    }
+
+    /// Cell coordinate along one axis of a coordinate in `[0, L)` (clamped
+    /// into range against rounding).
+    #[inline]
+    pub fn coordinate(&self, x: f64) -> usize {
+        let c = (x / self.width).floor();
+        if c < 0.0 {
+            0
+        } else {
+            (c as usize).min(self.per_axis - 1)
+        }
+    }
+
+    /// Packed cell of a position in the box.
+    #[inline]
+    pub fn cell_of(&self, r: DVec3) -> u32 {
+        pack([
+            self.coordinate(r.x),
+            self.coordinate(r.y),
+            self.coordinate(r.z),
+        ])
+    }
+
+    /// Index into the head array of a packed cell.
+    #[inline(always)]
+    pub fn slot(&self, cell: u32) -> usize {
+        let [x, y, z] = unpack(cell);
+        x + self.per_axis * (y + self.per_axis * z)
+    }
+
+    /// Lower and upper bounds of cell coordinate `c` along an axis; the last
+    /// cell ends exactly at L.
+    #[inline(always)]
+    pub fn bounds(&self, c: usize) -> (f64, f64) {
+        let lower = c as f64 * self.width;
+        let upper = if c + 1 == self.per_axis {
+            self.box_edge
+        } else {
+            (c + 1) as f64 * self.width
+        };
+        (lower, upper)
+    }
+
+    /// First particle of the cell at head-array index `slot`, or [`NONE`].
+    #[inline(always)]
+    pub fn head(&self, slot: usize) -> u32 {
+        debug_assert!(slot < self.head.len());
+        // SAFETY: slots come from `slot()` or the neighbourhood iterators,
+        // which only form indices of coordinates < per_axis.
+        unsafe { *self.head.get_unchecked(slot) }
+    }
+
+    /// Set the first particle of a cell.
+    #[inline(always)]
+    pub fn set_head(&mut self, slot: usize, particle: u32) {
+        self.head[slot] = particle;
+    }
+
+    /// Neighbour along one axis for offset −1, 0, +1: coordinate and image
+    /// shift (add to the neighbour's positions to get the adjacent image).
+    #[inline(always)]
+    pub fn axis_neighbour(&self, c: usize, offset: isize) -> (usize, f64) {
+        let n = self.per_axis as isize;
+        let m = c as isize + offset;
+        if m < 0 {
+            ((m + n) as usize, -self.box_edge)
+        } else if m >= n {
+            ((m - n) as usize, self.box_edge)
+        } else {
+            (m as usize, 0.0)
+        }
+    }
+
+    /// The three neighbours (−1, 0, +1) along one axis.
+    #[inline(always)]
+    pub fn axis_neighbours(&self, c: usize) -> [(usize, f64); 3] {
+        [
+            self.axis_neighbour(c, -1),
+            (c, 0.0),
+            self.axis_neighbour(c, 1),
+        ]
+    }
+
+    /// Call `visit(slot, shift)` for the 27 cells around (and including)
+    /// `cell`, with the image shift of each.
+    #[inline(always)]
+    pub fn for_neighbourhood(&self, cell: u32, mut visit: impl FnMut(usize, DVec3)) {
+        let [cx, cy, cz] = unpack(cell);
+        let n = self.per_axis;
+        let xs = self.axis_neighbours(cx);
+        let ys = self.axis_neighbours(cy);
+        let zs = self.axis_neighbours(cz);
+        for &(z, sz) in &zs {
+            for &(y, sy) in &ys {
+                let row = n * (y + n * z);
+                for &(x, sx) in &xs {
+                    visit(row + x, DVec3::new(sx, sy, sz));
+                }
+            }
+        }
+    }
+
+    /// Call `visit(slot, shift)` for the 9 cells that became adjacent when a
+    /// particle entered `cell` moving along `axis` in direction `sign` (±1).
+    #[inline(always)]
+    pub fn for_new_layer(
+        &self,
+        cell: u32,
+        axis: usize,
+        sign: isize,
+        mut visit: impl FnMut(usize, DVec3),
+    ) {
+        let c = unpack(cell);
+        let n = self.per_axis;
+        let stride = [1, n, n * n];
+        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+        let (front, s_front) = self.axis_neighbour(c[axis], sign);
+        let front_slot = front * stride[axis];
+        let front_shift = DVec3::AXES[axis] * s_front;
+        let side = |k: usize| {
+            self.axis_neighbours(c[k])
+                .map(|(ck, sk)| (ck * stride[k], DVec3::AXES[k] * sk))
+        };
+        let (side_a, side_b) = (side(a), side(b));
+        for &(slot_a, shift_a) in &side_a {
+            for &(slot_b, shift_b) in &side_b {
+                visit(
+                    front_slot + slot_a + slot_b,
+                    front_shift + shift_a + shift_b,
+                );
+            }
+        }
+    }
+
+    /// Image shift that brings a particle in cell `other` next to one in
+    /// `cell` (the two must be adjacent or equal).
+    #[inline]
+    pub fn adjacent_shift(&self, cell: u32, other: u32) -> DVec3 {
+        let (a, b) = (unpack(cell), unpack(other));
+        let n = self.per_axis as isize;
+        let mut shift = [0.0; 3];
+        for k in 0..3 {
+            let d = b[k] as isize - a[k] as isize;
+            if d == n - 1 {
+                shift[k] = -self.box_edge;
+            } else if d == -(n - 1) {
+                shift[k] = self.box_edge;
+            }
+        }
+        DVec3::from_array(shift)
+    }
+}
+
+/// Default cap on cells per particle (see [`CellGrid::cells_per_axis`]);
+/// chosen by measurement, BENCHMARKS.md ("cell size").
+pub const DEFAULT_CELLS_PER_PARTICLE: f64 = 8.0;
+
+/// Pack cell coordinates (each < 1024) into one u32.
+#[inline(always)]
+pub fn pack(c: [usize; 3]) -> u32 {
+    (c[0] | (c[1] << 10) | (c[2] << 20)) as u32
+}
+
+/// Unpack cell coordinates.
+#[inline(always)]
+pub fn unpack(cell: u32) -> [usize; 3] {
+    let c = cell as usize;
+    [c & 1023, (c >> 10) & 1023, c >> 20]
+}
+
+/// Insert-into and remove-from cell lists whose links live in the records.
+pub mod lists {
+    use super::super::state::{NONE, Particles};
+    use super::CellGrid;
+
+    /// Insert particle `i` at the head of its cell's list.
+    #[inline]
+    pub fn insert(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
+        let slot = grid.slot(particles.items[i].cell);
+        let first = grid.head(slot);
+        particles.items[i].next = first;
+        particles.prev[i] = NONE;
+        if first != NONE {
+            particles.prev[first as usize] = i as u32;
+        }
+        grid.set_head(slot, i as u32);
+    }
+
+    /// Remove particle `i` from its cell's list.
+    #[inline]
+    pub fn remove(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
+        let slot = grid.slot(particles.items[i].cell);
+        let (p, n) = (particles.prev[i], particles.items[i].next);
+        if p == NONE {
+            grid.set_head(slot, n);
+        } else {
+            particles.items[p as usize].next = n;
+        }
+        if n != NONE {
+            particles.prev[n as usize] = p;
+        }
+    }
+}

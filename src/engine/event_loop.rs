@@ -1,0 +1,690 @@
+//! The event loop: pop the earliest particle event, discard it if stale,
+//! stream the particle(s) to it, execute it, re-predict.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::cells::{CellGrid, lists, unpack};
+use super::observer::{Counters, Observer, Snapshot};
+use super::prediction::{interval_exit_time, pair_collision_time};
+use super::queue::EventQueue;
+use super::queue::Scheduler;
+use super::rule::CollisionRule;
+use super::state::{NONE, Particles};
+
+const NO_PARTNER: u32 = NONE;
+
+/// Wrap a coordinate that is at most one box edge outside into `[0, L)`.
+pub fn wrap(x: f64, box_edge: f64) -> f64 {
+    let mut y = x;
+    if y < 0.0 {
+        y += box_edge;
+    }
+    if y >= box_edge {
+        y -= box_edge;
+    }
+    if (0.0..box_edge).contains(&y) { y } else { 0.0 }
+}
+
+/// Fixed parameters of a hard-sphere system in a periodic cube.
+#[derive(Clone, Copy, Debug)]
+pub struct SystemGeometry {
+    /// cube edge L, m.
+    pub box_edge: f64,
+    /// sphere diameter σ, m.
+    pub diameter: f64,
+    /// particle mass, kg.
+    pub mass: f64,
+}
+
+/// Event-storm criterion: the run stops if one particle collides more than
+/// `collisions` times within `window` seconds (inelastic collapse).
+#[derive(Clone, Copy, Debug)]
+pub struct StormCriterion {
+    /// s; the scenario uses one initial mean free time 1/ν(T0).
+    pub window: f64,
+    /// collisions of one particle within the window; default 10⁴.
+    pub collisions: u32,
+}
+
+/// When a run ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopAt {
+    /// After this many pair collisions in total.
+    Collisions(u64),
+    /// At this simulated time, s.
+    Time(f64),
+}
+
+/// What to run: the end and the number of statistics samples (≥ 2,
+/// including t = 0 and the final state), equally spaced in collisions or
+/// time.
+#[derive(Clone, Copy, Debug)]
+pub struct RunPlan {
+    pub stop: StopAt,
+    pub samples: usize,
+}
+
+/// Why a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopReason {
+    /// The planned end was reached.
+    Completed,
+    /// A particle collided too often in too short a time (inelastic
+    /// collapse); the state at the storm was sampled last.
+    EventStorm {
+        particle: usize,
+        time: f64,
+        collisions_in_window: u32,
+    },
+    /// The stop flag was raised; the state at that moment was sampled last.
+    Interrupted,
+}
+
+/// The outcome of [`Engine::run`].
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    pub stop: StopReason,
+    pub counters: Counters,
+    /// simulated time at the end, s.
+    pub final_time: f64,
+    /// wall-clock seconds in the event loop, sampling excluded.
+    pub loop_seconds: f64,
+    /// wall-clock seconds spent synchronising and sampling.
+    pub sample_seconds: f64,
+}
+
+/// The event bookkeeping of one particle, in one 40-byte record (one or two
+/// cache lines per touched particle instead of four arrays): its next event
+/// — best collision candidate and cell crossing (absolute times, s; the
+/// queue key is the earlier of the two) — its collision counter
+/// (stale-event detection) and its event-storm window.
+#[derive(Clone, Copy)]
+struct Prediction {
+    collision_time: f64,
+    crossing_time: f64,
+    partner: u32,
+    partner_collisions: u32,
+    /// collisions of this particle so far.
+    collisions: u32,
+    /// `collisions` when the storm window opened.
+    storm_base: u32,
+    /// s, when the storm window opened.
+    storm_start: f64,
+}
+
+/// Event-driven engine for equal hard spheres in a periodic cube, generic
+/// over the collision rule (monomorphised, no per-collision dispatch).
+pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
+    particles: Particles,
+    geometry: SystemGeometry,
+    sigma_sq: f64,
+    cells: CellGrid,
+    predictions: Vec<Prediction>,
+    queue: Q,
+    rule: R,
+    storm: StormCriterion,
+    storm_hit: Option<(usize, u32)>,
+    counters: Counters,
+    now: f64,
+    collision_log: Option<Vec<(f64, u32, u32)>>,
+}
+
+/// Why an engine cannot be built for a state (bad input, exit status 2).
+pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usize, String> {
+    CellGrid::cells_per_axis(geometry.box_edge, geometry.diameter, particles).ok_or_else(|| {
+        format!(
+            "the box edge {} m is less than 3 particle diameters ({} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis",
+            geometry.box_edge,
+            3.0 * geometry.diameter
+        )
+    })
+}
+
+/// The queue the engine uses unless told otherwise (chosen by measurement,
+/// BENCHMARKS.md "queue").
+pub type DefaultQueue = EventQueue;
+
+impl<R: CollisionRule> Engine<R, DefaultQueue> {
+    /// An engine for particles at `positions` (in `[0, L)³`, m) with
+    /// `velocities` (m/s) at time 0 and collision `rule`. Fails with a
+    /// message if the box is too small for the cell grid. Overlaps are not
+    /// checked here (the scenario does that).
+    pub fn new(
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        geometry: SystemGeometry,
+        rule: R,
+        storm: StormCriterion,
+    ) -> Result<Self, String> {
+        let n = positions.len();
+        let per_axis = check_geometry(&geometry, n)?;
+        Self::with_cells(positions, velocities, geometry, rule, storm, per_axis)
+    }
+
+    /// [`Engine::new`] with an explicit number of cells per axis (≥ 3, cell
+    /// edge ≥ σ); for measuring the cell-size trade-off.
+    pub fn with_cells(
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        geometry: SystemGeometry,
+        rule: R,
+        storm: StormCriterion,
+        per_axis: usize,
+    ) -> Result<Self, String> {
+        Self::build(positions, velocities, geometry, rule, storm, per_axis)
+    }
+}
+
+impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
+    /// [`Engine::with_cells`] with any queue `Q` (for measuring queues).
+    pub fn build(
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        geometry: SystemGeometry,
+        rule: R,
+        storm: StormCriterion,
+        per_axis: usize,
+    ) -> Result<Self, String> {
+        let n = positions.len();
+        if positions.len() != velocities.len() {
+            return Err("positions and velocities differ in number".into());
+        }
+        if per_axis < 3
+            || geometry.box_edge / (per_axis as f64) < geometry.diameter
+            || per_axis > super::cells::MAX_CELLS_PER_AXIS
+        {
+            return Err(format!(
+                "{per_axis} cells per axis: cells need edge ≥ σ, 3 to 1024 per axis"
+            ));
+        }
+        let cells = CellGrid::new(geometry.box_edge, per_axis);
+        let mut engine = Engine {
+            particles: Particles::new(positions, velocities),
+            geometry,
+            sigma_sq: geometry.diameter * geometry.diameter,
+            cells,
+            predictions: vec![
+                Prediction {
+                    collision_time: f64::INFINITY,
+                    crossing_time: f64::INFINITY,
+                    partner: NO_PARTNER,
+                    partner_collisions: 0,
+                    collisions: 0,
+                    storm_base: 0,
+                    storm_start: 0.0,
+                };
+                n
+            ],
+            queue: Q::with_particles(n),
+            rule,
+            storm,
+            storm_hit: None,
+            counters: Counters::default(),
+            now: 0.0,
+            collision_log: None,
+        };
+        for i in 0..n {
+            engine.particles.items[i].cell =
+                engine.cells.cell_of(engine.particles.items[i].position);
+            lists::insert(&mut engine.cells, &mut engine.particles, i);
+        }
+        for i in 0..n {
+            engine.predict(i, 0.0);
+        }
+        let predictions = &engine.predictions;
+        engine.queue.rebuild(|i| {
+            predictions[i]
+                .collision_time
+                .min(predictions[i].crossing_time)
+        });
+        Ok(engine)
+    }
+
+    /// Record every collision (time, i, j) from now on (tests, diagnostics).
+    pub fn record_collisions(&mut self) {
+        self.collision_log = Some(Vec::new());
+    }
+
+    /// The recorded collisions, if recording was switched on.
+    pub fn collision_log(&self) -> Option<&[(f64, u32, u32)]> {
+        self.collision_log.as_deref()
+    }
+
+    /// Positions at the current time, wrapped into `[0, L)³`, m.
+    pub fn positions(&self) -> Vec<DVec3> {
+        let l = self.geometry.box_edge;
+        self.particles
+            .items
+            .iter()
+            .map(|p| {
+                let r = p.position_at(self.now);
+                DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l))
+            })
+            .collect()
+    }
+
+    /// Velocities, m/s.
+    pub fn velocities(&self) -> Vec<DVec3> {
+        self.particles.items.iter().map(|p| p.velocity).collect()
+    }
+
+    /// Number of cells per axis of the grid.
+    pub fn cells_per_axis(&self) -> usize {
+        self.cells.per_axis
+    }
+
+    /// The collision rule.
+    pub fn rule(&self) -> &R {
+        &self.rule
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.now
+    }
+
+    /// Memory of the engine per particle, bytes (all per-particle arrays and
+    /// the cell heads, by capacity).
+    pub fn bytes_per_particle(&self) -> f64 {
+        let n = self.particles.len().max(1) as f64;
+        let own =
+            std::mem::size_of::<Prediction>() * self.predictions.capacity() + self.cells.bytes();
+        Particles::BYTES_PER_PARTICLE as f64
+            + self.queue.bytes_per_particle()
+            + own as f64 / n
+            + self.rule.bytes_per_particle() as f64
+    }
+
+    /// Run to the end of `plan`, handing a snapshot to every observer at each
+    /// sample. `stop` (if given) is polled every few thousand events; when it
+    /// is raised the run ends cleanly after a last sample. `progress` gets the
+    /// fraction done now and then.
+    pub fn run(
+        &mut self,
+        plan: &RunPlan,
+        observers: &mut [&mut dyn Observer],
+        stop: Option<&AtomicBool>,
+        progress: &mut dyn FnMut(f64),
+    ) -> crate::Result<RunReport> {
+        let samples = plan.samples.max(2);
+        let start_collisions = self.counters.collisions;
+        let start_time = self.now;
+        let mut sample_seconds = 0.0;
+        let loop_start = Instant::now();
+        sample_seconds += self.sample(self.now, observers)?;
+        let mut next_sample = 1usize;
+        let sample_collisions = |k: usize, total: u64| -> u64 {
+            start_collisions + (total as u128 * k as u128).div_ceil((samples - 1) as u128) as u64
+        };
+        let sample_time = |k: usize, total: f64| -> f64 {
+            if k == samples - 1 {
+                start_time + total
+            } else {
+                start_time + total * k as f64 / (samples - 1) as f64
+            }
+        };
+        let mut reason = StopReason::Completed;
+        let mut polls: u32 = 0;
+        // Guard against runs that wait for collisions that never come
+        // (parallel motion): far more events than crossings of the whole box.
+        let mut events_without_collision: u64 = 0;
+        let quiet_limit = 1_000_000 + 1000 * self.particles.len() as u64;
+        'events: loop {
+            polls = polls.wrapping_add(1);
+            if polls & 0xFFF == 0 {
+                if stop.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+                    reason = StopReason::Interrupted;
+                    sample_seconds += self.sample(self.now, observers)?;
+                    break;
+                }
+                if polls & 0xFFFF == 0 {
+                    progress(match plan.stop {
+                        StopAt::Collisions(total) => {
+                            (self.counters.collisions - start_collisions) as f64
+                                / total.max(1) as f64
+                        }
+                        StopAt::Time(total) => (self.now - start_time) / total,
+                    });
+                }
+            }
+            // Samples due before the next event (time-planned runs), and the
+            // end of a collision-planned run that asks for no collisions.
+            match plan.stop {
+                StopAt::Time(total) => {
+                    let (t_next, _) = self.queue.peek().unwrap_or((f64::INFINITY, 0));
+                    let mut due = sample_time(next_sample, total);
+                    while t_next >= due {
+                        sample_seconds += self.sample(due, observers)?;
+                        next_sample += 1;
+                        if next_sample == samples {
+                            break 'events;
+                        }
+                        due = sample_time(next_sample, total);
+                    }
+                }
+                StopAt::Collisions(total) => {
+                    if total == 0 || self.queue.peek().is_none_or(|(t, _)| !t.is_finite()) {
+                        while next_sample < samples {
+                            sample_seconds += self.sample(self.now, observers)?;
+                            next_sample += 1;
+                        }
+                        break 'events;
+                    }
+                }
+            }
+            let Some((t, i)) = self.queue.peek() else {
+                break;
+            };
+            self.now = t;
+            self.counters.events += 1;
+            events_without_collision += 1;
+            if events_without_collision > quiet_limit && matches!(plan.stop, StopAt::Collisions(_))
+            {
+                return Err(crate::Error::internal(format!(
+                    "no collision in {events_without_collision} events at t = {t} s: the collision target cannot be reached (are all particles moving together?)"
+                )));
+            }
+            let prediction = self.predictions[i];
+            if prediction.crossing_time <= prediction.collision_time {
+                self.cross(i, t);
+                continue;
+            }
+            let j = prediction.partner as usize;
+            if self.predictions[j].collisions != prediction.partner_collisions {
+                self.counters.stale += 1;
+                self.particles.items[i].advance(t);
+                self.predict(i, t);
+                self.requeue(i);
+                continue;
+            }
+            self.collide(i, j, t);
+            events_without_collision = 0;
+            if let Some((particle, count)) = self.storm_hit {
+                reason = StopReason::EventStorm {
+                    particle,
+                    time: t,
+                    collisions_in_window: count,
+                };
+                sample_seconds += self.sample(t, observers)?;
+                break;
+            }
+            if let StopAt::Collisions(total) = plan.stop {
+                while next_sample < samples
+                    && self.counters.collisions >= sample_collisions(next_sample, total)
+                {
+                    sample_seconds += self.sample(t, observers)?;
+                    next_sample += 1;
+                }
+                if next_sample == samples {
+                    break;
+                }
+            }
+        }
+        let total_seconds = loop_start.elapsed().as_secs_f64();
+        Ok(RunReport {
+            stop: reason,
+            counters: self.counters.clone(),
+            final_time: self.now,
+            loop_seconds: (total_seconds - sample_seconds).max(0.0),
+            sample_seconds,
+        })
+    }
+
+    /// Synchronise every particle at `t`, then hand observers a snapshot
+    /// (nothing to do without observers). Returns the wall-clock seconds it
+    /// took. The snapshot's position and velocity arrays (48 bytes per
+    /// particle) exist only while observers look at them.
+    fn sample(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
+        let start = Instant::now();
+        self.now = t;
+        if observers.is_empty() {
+            return Ok(start.elapsed().as_secs_f64());
+        }
+        let n = self.particles.len();
+        let (mut positions, mut velocities) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for p in self.particles.items.iter_mut() {
+            p.advance(t);
+            positions.push(p.position);
+            velocities.push(p.velocity);
+        }
+        let min_separation = self.min_separation();
+        let snapshot = Snapshot {
+            time: t,
+            positions: &positions,
+            velocities: &velocities,
+            mass: self.geometry.mass,
+            diameter: self.geometry.diameter,
+            box_edge: self.geometry.box_edge,
+            counters: &self.counters,
+            min_separation,
+        };
+        for observer in observers.iter_mut() {
+            observer.observe(&snapshot)?;
+        }
+        Ok(start.elapsed().as_secs_f64())
+    }
+
+    /// Smallest pair distance over σ (particles synchronised), +∞ for N < 2.
+    fn min_separation(&self) -> f64 {
+        let items = &self.particles.items;
+        let mut min_sq = f64::INFINITY;
+        for (i, p) in items.iter().enumerate() {
+            self.cells.for_neighbourhood(p.cell, |slot, shift| {
+                let mut k = self.cells.head(slot);
+                while k != NONE {
+                    let q = &items[k as usize];
+                    if (k as usize) > i {
+                        min_sq = min_sq.min((q.position + shift - p.position).length_squared());
+                    }
+                    k = q.next;
+                }
+            });
+        }
+        min_sq.sqrt() / self.geometry.diameter
+    }
+
+    #[inline]
+    fn requeue(&mut self, i: usize) {
+        let p = &self.predictions[i];
+        self.queue.update(i, p.collision_time.min(p.crossing_time));
+    }
+
+    /// Absolute time at which particle `i` (updated at `t`) leaves its cell.
+    #[inline]
+    fn crossing_time(&self, i: usize, t: f64) -> f64 {
+        let p = &self.particles.items[i];
+        let c = unpack(p.cell);
+        let (r, v) = (p.position, p.velocity);
+        let mut dt = f64::INFINITY;
+        for axis in 0..3 {
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            dt = dt.min(interval_exit_time(r[axis], v[axis], lower, upper));
+        }
+        t + dt
+    }
+
+    /// Earliest collision of particle `i` (updated at `t`) with the
+    /// particles of the cell at head-array index `slot`, whose image is
+    /// shifted by `shift`; improves (`best`, `partner`) in place.
+    #[inline(always)]
+    fn scan_cell(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        // the centre particle seen from the neighbour cell's image
+        let (origin, vi) = (me.position - shift, me.velocity);
+        let mut k = self.cells.head(slot);
+        while k != NONE {
+            // SAFETY: cell lists only hold particle indices < items.len().
+            let q = unsafe { items.get_unchecked(k as usize) };
+            if k as usize != i {
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
+    /// Full prediction for particle `i`, whose state is at `t`.
+    fn predict(&mut self, i: usize, t: f64) {
+        let mut best = f64::INFINITY;
+        let mut partner = NO_PARTNER;
+        self.cells
+            .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+            });
+        let partner_collisions = if partner == NO_PARTNER {
+            0
+        } else {
+            self.predictions[partner as usize].collisions
+        };
+        let crossing_time = self.crossing_time(i, t);
+        let p = &mut self.predictions[i];
+        p.collision_time = t + best;
+        p.partner = partner;
+        p.partner_collisions = partner_collisions;
+        p.crossing_time = crossing_time;
+    }
+
+    /// Particle `i` leaves its cell at `t`.
+    fn cross(&mut self, i: usize, t: f64) {
+        self.counters.crossings += 1;
+        let box_edge = self.geometry.box_edge;
+        let p = &mut self.particles.items[i];
+        p.advance(t);
+        let old_cell = p.cell;
+        let mut c = unpack(old_cell);
+        let (r, v) = (p.position, p.velocity);
+        let mut axis = 0;
+        let mut dt_min = f64::INFINITY;
+        for a in 0..3 {
+            let (lower, upper) = self.cells.bounds(c[a]);
+            let dt = interval_exit_time(r[a], v[a], lower, upper);
+            if dt < dt_min {
+                dt_min = dt;
+                axis = a;
+            }
+        }
+        let n = self.cells.per_axis;
+        let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
+        let mut position = r;
+        if sign > 0 {
+            if c[axis] + 1 == n {
+                c[axis] = 0;
+                position[axis] -= box_edge;
+            } else {
+                c[axis] += 1;
+            }
+        } else if c[axis] == 0 {
+            c[axis] = n - 1;
+            position[axis] += box_edge;
+        } else {
+            c[axis] -= 1;
+        }
+        lists::remove(&mut self.cells, &mut self.particles, i);
+        let p = &mut self.particles.items[i];
+        p.position = position;
+        p.cell = super::cells::pack(c);
+        let new_cell = p.cell;
+        lists::insert(&mut self.cells, &mut self.particles, i);
+
+        let old = self.predictions[i];
+        // The old prediction holds if it had no partner (nothing within
+        // reach) or its partner has not collided since.
+        let candidate_valid = old.partner == NO_PARTNER
+            || self.predictions[old.partner as usize].collisions == old.partner_collisions;
+        if candidate_valid {
+            // The old candidate still holds; only the newly adjacent layer
+            // of 9 cells can offer an earlier collision.
+            let mut best = f64::INFINITY;
+            let mut partner = NO_PARTNER;
+            self.cells
+                .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                    self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                });
+            if t + best < old.collision_time {
+                self.predictions[i].collision_time = t + best;
+                self.predictions[i].partner = partner;
+                self.predictions[i].partner_collisions =
+                    self.predictions[partner as usize].collisions;
+            }
+            self.predictions[i].crossing_time = self.crossing_time(i, t);
+        } else {
+            self.predict(i, t);
+        }
+        self.requeue(i);
+    }
+
+    /// Particles `i` and `j` collide at `t`.
+    fn collide(&mut self, i: usize, j: usize, t: f64) {
+        let items = &mut self.particles.items;
+        items[i].advance(t);
+        items[j].advance(t);
+        let shift = self.cells.adjacent_shift(items[i].cell, items[j].cell);
+        let r = items[j].position + shift - items[i].position;
+        let distance = r.length();
+        let normal = r / distance;
+        let g = items[j].velocity - items[i].velocity;
+        let normal_speed = -g.dot(normal);
+        let (restitution, tc_elastic) = self.rule.restitution(i, j, t, normal_speed);
+        // g' = g − (1 + ε)(g·n) n; equal masses share the change equally.
+        let dv: DVec3 = normal * (0.5 * (1.0 + restitution) * normal_speed);
+        items[j].velocity += dv;
+        items[i].velocity -= dv;
+        let mass = self.geometry.mass;
+        let counters = &mut self.counters;
+        counters.collisions += 1;
+        counters.energy_dissipated +=
+            0.25 * mass * (1.0 - restitution * restitution) * normal_speed * normal_speed;
+        counters.virial += mass * distance * 0.5 * (1.0 + restitution) * normal_speed;
+        counters.tc_collisions += tc_elastic as u64;
+        let g_sq = g.length_squared();
+        let e_sq = if g_sq > 0.0 {
+            (1.0 - normal_speed * normal_speed / g_sq).max(0.0)
+        } else {
+            0.0
+        };
+        let bin = ((e_sq.sqrt() * 20.0) as usize).min(19);
+        counters.eccentricity_histogram[bin] += 1;
+        if let Some(log) = self.collision_log.as_mut() {
+            log.push((t, i as u32, j as u32));
+        }
+        self.predictions[i].collisions = self.predictions[i].collisions.wrapping_add(1);
+        self.predictions[j].collisions = self.predictions[j].collisions.wrapping_add(1);
+        self.watch_storm(i, t);
+        self.watch_storm(j, t);
+        self.predict(i, t);
+        self.predict(j, t);
+        self.requeue(i);
+        self.requeue(j);
+    }
+
+    /// Count particle `i`'s collisions within the storm window.
+    #[inline]
+    fn watch_storm(&mut self, i: usize, t: f64) {
+        let p = &mut self.predictions[i];
+        if t - p.storm_start > self.storm.window {
+            p.storm_start = t;
+            p.storm_base = p.collisions;
+        } else {
+            let count = p.collisions.wrapping_sub(p.storm_base);
+            if count > self.storm.collisions && self.storm_hit.is_none() {
+                self.storm_hit = Some((i, count));
+            }
+        }
+    }
+}
