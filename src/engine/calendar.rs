@@ -14,7 +14,10 @@
 //! mean of the pending times, which the heavy tail of crossing times (∝ 1/v)
 //! inflates; until the first check (N searches later) a search then scans
 //! long bucket lists. Measured: a lattice start at N = 10⁵ ran at a third of
-//! the heap's speed. A robust (quantile) estimate is the fix to try next.
+//! the heap's speed. A quantile estimate was tried and fails too: from a
+//! lattice start over 30% of the pending events sit at the present (sites on
+//! cell faces cross at once). The fix to try next: check the width after a
+//! few hundred searches instead of N.
 
 use super::queue::Scheduler;
 use super::state::NONE;
