@@ -2,16 +2,32 @@
 //! linear dashpot (seed Fig. 4, γ = 1000 kg/s) and the viscoelastic Hertz
 //! law (soft silicon rubber, A = 1e-4 s), R = 0.1 m, v = 10 m/s, e = 0.5 and
 //! 0.99; the error is the largest relative deviation of τ, φ′, φ*, τ* and the
-//! absolute deviation of ε_n, ε_n^HS from a run at 1e-13. Also the mean cost
-//! over e in [0, 0.999] (200 values). The error/work table is printed to
-//! stderr before the timings.
+//! absolute deviation of ε_n, ε_n^HS from a DOP853 run at 1e-13 (the most
+//! accurate variant; its distance from the Dormand–Prince 5(4) run at 1e-13
+//! is printed too). Also the mean cost over e in [0, 0.999] (200 values).
+//! Both integrators are measured in the same run. The error/work table is
+//! printed to stderr before the timings.
+//!
+//! `EDGAS_BENCH_WORKLOAD=<law>:<integrator>:<tolerance>:<repeats>` (law
+//! `dashpot`|`hertz`, integrator `dp54`|`dop853`) instead runs the 200-e
+//! grid `repeats` times and exits, for `valgrind --tool=callgrind`
+//! instruction counts.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use edgas::contact::{NormalLaw, Outcome, Pair, SolverOptions, solve};
+use edgas::contact::{Integrator, NormalLaw, Outcome, Pair, SolverOptions, solve_with};
 use edgas::material::Material;
 use std::hint::black_box;
 
 const TOLERANCES: [f64; 7] = [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12];
+
+const INTEGRATORS: [(&str, Integrator); 2] = [
+    ("dp54", Integrator::DormandPrince54),
+    ("dop853", Integrator::Dop853),
+];
+
+fn grid() -> Vec<f64> {
+    (0..200).map(|i| 0.999 * i as f64 / 199.0).collect()
+}
 
 fn models() -> [(&'static str, Pair, NormalLaw); 2] {
     let rubber = Material::preset("soft-silicon-rubber").unwrap();
@@ -29,16 +45,22 @@ fn models() -> [(&'static str, Pair, NormalLaw); 2] {
     ]
 }
 
-fn run(pair: &Pair, law: &NormalLaw, e: f64, tol: f64) -> Outcome {
-    solve(
+fn run(pair: &Pair, law: &NormalLaw, e: f64, tol: f64, integrator: Integrator) -> Outcome {
+    solve_with(
         pair,
         law,
         None,
         10.0,
         e,
         &SolverOptions::new(tol, 1_000_000).unwrap(),
+        integrator,
     )
     .unwrap()
+}
+
+/// The reference of every error: DOP853 at tolerance 1e-13.
+fn reference(pair: &Pair, law: &NormalLaw, e: f64) -> Outcome {
+    run(pair, law, e, 1e-13, Integrator::Dop853)
 }
 
 fn error(a: &Outcome, b: &Outcome) -> f64 {
@@ -78,14 +100,16 @@ fn thread_cpu_seconds() -> f64 {
 }
 
 /// CPU µs per collision, over at least 1 s of CPU time.
-fn cpu_micros(pair: &Pair, law: &NormalLaw, es: &[f64], tol: f64) -> f64 {
+fn cpu_micros(pair: &Pair, law: &NormalLaw, es: &[f64], tol: f64, integrator: Integrator) -> f64 {
     let options = SolverOptions::new(tol, 1_000_000).unwrap();
     let start = thread_cpu_seconds();
     let mut count = 0u64;
     while thread_cpu_seconds() - start < 1.0 {
         for _ in 0..(2000 / es.len()).max(1) {
             for &e in es {
-                black_box(solve(pair, law, None, 10.0, black_box(e), &options).unwrap());
+                black_box(
+                    solve_with(pair, law, None, 10.0, black_box(e), &options, integrator).unwrap(),
+                );
             }
             count += es.len() as u64;
         }
@@ -94,70 +118,144 @@ fn cpu_micros(pair: &Pair, law: &NormalLaw, es: &[f64], tol: f64) -> f64 {
 }
 
 fn print_table() {
-    eprintln!("| law | e | tolerance | error vs 1e-13 | steps | rhs evaluations | CPU µs |");
-    eprintln!("|---|---|---|---|---|---|---|");
+    eprintln!(
+        "| law | integrator | e | tolerance | error vs 1e-13 | steps | rhs evaluations | CPU µs |"
+    );
+    eprintln!("|---|---|---|---|---|---|---|---|");
     for (name, pair, law) in models() {
         for e in [0.5, 0.99] {
-            let exact = run(&pair, &law, e, 1e-13);
+            let exact = reference(&pair, &law, e);
+            let other = run(&pair, &law, e, 1e-13, Integrator::DormandPrince54);
+            eprintln!(
+                "| {name} | dp54 vs dop853 | {e} | 1e-13 | {:.1e} | | | |",
+                error(&other, &exact)
+            );
             for tol in TOLERANCES {
-                let out = run(&pair, &law, e, tol);
-                eprintln!(
-                    "| {name} | {e} | {tol:e} | {:.1e} | {} | {} | {:.2} |",
-                    error(&out, &exact),
-                    out.steps,
-                    out.rhs_evaluations,
-                    cpu_micros(&pair, &law, &[e], tol)
-                );
+                for (iname, integrator) in INTEGRATORS {
+                    let out = run(&pair, &law, e, tol, integrator);
+                    eprintln!(
+                        "| {name} | {iname} | {e} | {tol:e} | {:.1e} | {} | {} | {:.2} |",
+                        error(&out, &exact),
+                        out.steps,
+                        out.rhs_evaluations,
+                        cpu_micros(&pair, &law, &[e], tol, integrator)
+                    );
+                }
             }
         }
-        // Worst error and mean work over e in [0, 0.999] at the default tolerance.
-        let grid: Vec<f64> = (0..200).map(|i| 0.999 * i as f64 / 199.0).collect();
-        for tol in [1e-9, 1e-10] {
-            let (mut worst, mut evals) = (0.0_f64, 0u64);
-            for &e in &grid {
-                let out = run(&pair, &law, e, tol);
-                worst = worst.max(error(&out, &run(&pair, &law, e, 1e-13)));
-                evals += out.rhs_evaluations;
+        // Worst error and mean work over e in [0, 0.999].
+        let grid = grid();
+        let exact: Vec<Outcome> = grid.iter().map(|&e| reference(&pair, &law, e)).collect();
+        for tol in [1e-8, 3e-9, 1e-9, 3e-10, 1e-10] {
+            for (iname, integrator) in INTEGRATORS {
+                let (mut worst, mut evals) = (0.0_f64, 0u64);
+                for (&e, x) in grid.iter().zip(&exact) {
+                    let out = run(&pair, &law, e, tol, integrator);
+                    worst = worst.max(error(&out, x));
+                    evals += out.rhs_evaluations;
+                }
+                eprintln!(
+                    "| {name} | {iname} | 0..0.999 (200) | {tol:e} | max {worst:.1e} | | mean {} | mean {:.2} |",
+                    evals / 200,
+                    cpu_micros(&pair, &law, &grid, tol, integrator)
+                );
             }
-            eprintln!(
-                "| {name} | 0..0.999 (200) | {tol:e} | max {worst:.1e} | | mean {} | mean {:.2} |",
-                evals / 200,
-                cpu_micros(&pair, &law, &grid, tol)
-            );
         }
     }
 }
 
+/// The callgrind workload (see the module docs); false if not asked for.
+fn workload() -> bool {
+    let Ok(spec) = std::env::var("EDGAS_BENCH_WORKLOAD") else {
+        return false;
+    };
+    let parts: Vec<&str> = spec.split(':').collect();
+    let [law, integrator, tol, repeats] = parts[..] else {
+        panic!("EDGAS_BENCH_WORKLOAD={spec}: expected law:integrator:tolerance:repeats");
+    };
+    let (_, pair, law) = models()
+        .into_iter()
+        .find(|(n, _, _)| *n == law)
+        .expect("law: dashpot or hertz");
+    let integrator = INTEGRATORS
+        .iter()
+        .find(|(n, _)| *n == integrator)
+        .expect("integrator: dp54 or dop853")
+        .1;
+    let options = SolverOptions::new(tol.parse().unwrap(), 1_000_000).unwrap();
+    let grid = grid();
+    for _ in 0..repeats.parse::<u32>().unwrap() {
+        for &e in &grid {
+            black_box(
+                solve_with(&pair, &law, None, 10.0, black_box(e), &options, integrator).unwrap(),
+            );
+        }
+    }
+    true
+}
+
 fn bench(c: &mut Criterion) {
+    if workload() {
+        return;
+    }
     if std::env::var_os("EDGAS_BENCH_NO_TABLE").is_none() {
         print_table();
     }
     for (name, pair, law) in models() {
         let mut group = c.benchmark_group(format!("collision/{name}"));
         group
-            .sample_size(30)
-            .measurement_time(std::time::Duration::from_millis(1500));
+            .sample_size(20)
+            .warm_up_time(std::time::Duration::from_millis(300))
+            .measurement_time(std::time::Duration::from_millis(1000));
         for e in [0.5, 0.99] {
-            for tol in TOLERANCES {
-                let options = SolverOptions::new(tol, 1_000_000).unwrap();
-                group.bench_with_input(
-                    BenchmarkId::new(format!("e={e}"), format!("{tol:e}")),
-                    &tol,
-                    |b, _| {
-                        b.iter(|| solve(&pair, &law, None, 10.0, black_box(e), &options).unwrap())
-                    },
-                );
+            for tol in [1e-8, 1e-9, 1e-10, 1e-12] {
+                for (iname, integrator) in INTEGRATORS {
+                    let options = SolverOptions::new(tol, 1_000_000).unwrap();
+                    group.bench_with_input(
+                        BenchmarkId::new(format!("{iname}/e={e}"), format!("{tol:e}")),
+                        &tol,
+                        |b, _| {
+                            b.iter(|| {
+                                solve_with(
+                                    &pair,
+                                    &law,
+                                    None,
+                                    10.0,
+                                    black_box(e),
+                                    &options,
+                                    integrator,
+                                )
+                                .unwrap()
+                            })
+                        },
+                    );
+                }
             }
         }
-        let grid: Vec<f64> = (0..200).map(|i| 0.999 * i as f64 / 199.0).collect();
-        let options = SolverOptions::default();
-        group.bench_function("e-grid-200/1e-10", |b| {
-            b.iter(|| {
-                for &e in &grid {
-                    black_box(solve(&pair, &law, None, 10.0, black_box(e), &options).unwrap());
-                }
-            })
-        });
+        let grid = grid();
+        for tol in [1e-9, 1e-10] {
+            for (iname, integrator) in INTEGRATORS {
+                let options = SolverOptions::new(tol, 1_000_000).unwrap();
+                group.bench_function(format!("{iname}/e-grid-200/{tol:e}"), |b| {
+                    b.iter(|| {
+                        for &e in &grid {
+                            black_box(
+                                solve_with(
+                                    &pair,
+                                    &law,
+                                    None,
+                                    10.0,
+                                    black_box(e),
+                                    &options,
+                                    integrator,
+                                )
+                                .unwrap(),
+                            );
+                        }
+                    })
+                });
+            }
+        }
         group.finish();
     }
 }

@@ -7,7 +7,7 @@
 
 use edgas::contact::dynamics::{Dynamics, Formulation, Kernel, Mode, N, XI, XI_DOT};
 use edgas::contact::rk::{self, System};
-use edgas::contact::{NormalLaw, Pair, SolverOptions, hertz_constant, solve};
+use edgas::contact::{Integrator, NormalLaw, Pair, SolverOptions, hertz_constant, solve_with};
 use edgas::material::Material;
 use edgas::theory::collision::{ElasticLaw, elastic_orbit, hertz_elastic_time};
 
@@ -95,13 +95,16 @@ fn adaptive_hertz_error_follows_the_tolerance_with_fifth_order_work() {
     );
     let mut work = Vec::new();
     for tol in [1e-6, 1e-8, 1e-10, 1e-12] {
-        let out = solve(
+        // Dormand–Prince explicitly: this test is about its order 5 (the
+        // default integrator is DOP853 since the contact-speed work).
+        let out = solve_with(
             &pair,
             &law,
             None,
             10.0,
             0.5,
             &SolverOptions::new(tol, 1_000_000).unwrap(),
+            Integrator::DormandPrince54,
         )
         .unwrap();
         let err = ((out.contact_time - tau) / tau)
@@ -118,4 +121,47 @@ fn adaptive_hertz_error_follows_the_tolerance_with_fifth_order_work() {
     }
     // The first state component is σ = √ξ in these variables.
     let _ = XI;
+}
+
+#[test]
+fn adaptive_hertz_error_follows_the_tolerance_with_dop853() {
+    // Reference: the orbit quadrature (elastic Hertz, e = 0.5, soft rubber,
+    // 10 m/s), as above, now with the default DOP853 integrator.
+    let (pair, rho) = rubber();
+    let mat = Material::preset("soft-silicon-rubber").unwrap();
+    let law = NormalLaw::viscoelastic(mat.young, mat.poisson, 0.0).unwrap();
+    let (tau, phi) = elastic_orbit(
+        ElasticLaw::Hertz { rho_el: rho },
+        pair.m_eff,
+        pair.l,
+        10.0,
+        0.5,
+        96,
+    );
+    let mut work = Vec::new();
+    for tol in [1e-6, 1e-8, 1e-10, 1e-12] {
+        let out = solve_with(
+            &pair,
+            &law,
+            None,
+            10.0,
+            0.5,
+            &SolverOptions::new(tol, 1_000_000).unwrap(),
+            Integrator::Dop853,
+        )
+        .unwrap();
+        let err = ((out.contact_time - tau) / tau)
+            .abs()
+            .max(((out.rotation - phi) / phi).abs());
+        assert!(err < tol, "tol {tol}: error {err}");
+        eprintln!("tol {tol:e}: error {err:.2e}, {} steps", out.steps);
+        work.push(out.steps as f64);
+    }
+    // Order 8 (the Sundman variables keep it too): steps grow by at most
+    // 100^{1/8} ≈ 1.78 per two decades asymptotically, below the 2.5 of
+    // order 5; more than 1, since the work does grow.
+    for w in work.windows(2) {
+        let growth = w[1] / w[0];
+        assert!(growth > 1.0 && growth < 2.2, "steps {work:?}");
+    }
 }

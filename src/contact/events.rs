@@ -5,7 +5,7 @@
 
 use super::dynamics::{Dynamics, Formulation, Kernel, Mode, XI, XI_DOT, ZETA, at};
 use super::law::FrictionCap;
-use super::rk::{self, Step};
+use super::rk::{self, DenseOutput, Embedded};
 
 /// Number of event functions.
 pub const EVENTS: usize = 4;
@@ -74,10 +74,11 @@ pub struct Located<const N: usize> {
 }
 
 /// Find the earliest event that changes sign on `step` (from `g0` at its
-/// start to `g1` at its end), or `None`. `k1` is f(step.y0).
-pub fn locate<const N: usize>(
+/// start to `g1` at its end), or `None`. `k1` is f(step start). The dense
+/// output is built only if some event changes sign.
+pub fn locate<const N: usize, P: Embedded<N>>(
     dy: &Dynamics,
-    step: &Step<N>,
+    step: &P,
     k1: &[f64; N],
     g0: &[f64; EVENTS],
     g1: &[f64; EVENTS],
@@ -85,10 +86,15 @@ pub fn locate<const N: usize>(
 where
     Dynamics: rk::System<N>,
 {
+    if !(0..EVENTS).any(|i| g0[i] > 0.0 && g1[i] <= 0.0) {
+        return None;
+    }
+    let dense = step.dense_output(dy);
+    let mut evaluations = P::DENSE_EVALUATIONS;
     let mut best: Option<(usize, f64)> = None;
     for i in 0..EVENTS {
         if g0[i] > 0.0 && g1[i] <= 0.0 {
-            let theta = illinois(|th| values(dy, &step.dense(th))[i], g0[i], g1[i]);
+            let theta = illinois(|th| values(dy, &dense.at(th))[i], g0[i], g1[i]);
             // Ties (e.g. a friction cap ∝ F_n vanishing with F_n) go to the
             // end of contact, whose indices come first.
             if best.is_none_or(|(_, b)| theta < b - 1e-12) {
@@ -98,31 +104,43 @@ where
     }
     let (which, mut theta) = best?;
     // Polish with exact steps: Newton on θ, slope from the dense output.
-    let mut evaluations = 0;
-    let mut state = step.y1;
+    // Once a Newton correction is below 1e-6 (the dense-output root is
+    // already that close), the next iterate is exact to rounding: its error
+    // is (slope error ~1e-9) × change + (g″/2g′) × change² ≲ 1e-12 in θ,
+    // so the step to it is the last one.
+    let mut state = *step.end();
+    let mut state_theta = 1.0;
+    let mut converged = false;
     for _ in 0..4 {
-        let exact = rk::step(dy, &step.y0, k1, theta * step.h);
-        evaluations += 6;
-        state = exact.y1;
+        if theta != state_theta {
+            let exact = P::take(dy, step.start(), k1, theta * step.size());
+            evaluations += P::EVALUATIONS;
+            state = *exact.end();
+            state_theta = theta;
+        }
+        if converged {
+            break;
+        }
         let g = values(dy, &state)[which];
         let d = 1e-7;
         let (lo, hi) = ((theta - d).max(0.0), (theta + d).min(1.0));
         let slope =
-            (values(dy, &step.dense(hi))[which] - values(dy, &step.dense(lo))[which]) / (hi - lo);
+            (values(dy, &dense.at(hi))[which] - values(dy, &dense.at(lo))[which]) / (hi - lo);
         if !(slope.is_finite() && slope != 0.0) {
             break;
         }
         let next = (theta - g / slope).clamp(0.0, 1.0);
         let change = (next - theta).abs();
-        theta = next;
         if change < 4.0 * f64::EPSILON {
             break;
         }
+        theta = next;
+        converged = change < 1e-6;
     }
-    if theta < 1.0 {
-        let exact = rk::step(dy, &step.y0, k1, theta * step.h);
-        evaluations += 6;
-        state = exact.y1;
+    if theta != state_theta {
+        let exact = P::take(dy, step.start(), k1, theta * step.size());
+        evaluations += P::EVALUATIONS;
+        state = *exact.end();
     }
     Some(Located {
         which,

@@ -2,9 +2,10 @@
 //!
 //! The relative motion of two spheres in polar coordinates (Eq. 6, Eq. 28
 //! with friction) is integrated from first contact to the end of contact
-//! (Eq. 8: F_n = 0 while ṙ > 0) by an adaptive Dormand–Prince 5(4) pair with
-//! dense output and located events ([`rk`], [`events`]); the free flight back
-//! to r = l is closed-form ([`outcome`]). Pure functions of plain numbers,
+//! (Eq. 8: F_n = 0 while ṙ > 0) by an adaptive embedded Runge–Kutta pair
+//! (DOP853 by default, Dormand–Prince 5(4) on request) with dense output
+//! and located events ([`rk`], [`dop853`], [`events`]); the free flight
+//! back to r = l is closed-form ([`outcome`]). Pure functions of plain numbers,
 //! no allocation per call.
 //!
 //! - [`pair`]: the two spheres and derived constants.
@@ -12,6 +13,7 @@
 //! - [`dynamics`]: the right-hand side in the two formulations.
 //! - [`solver`]: [`solve`], the driver.
 
+pub mod dop853;
 pub mod dynamics;
 pub mod events;
 pub mod law;
@@ -23,4 +25,5 @@ pub mod solver;
 pub use law::{Friction, FrictionCap, NormalLaw, SolverOptions, hertz_constant};
 pub use outcome::Outcome;
 pub use pair::Pair;
-pub use solver::solve;
+pub use rk::Integrator;
+pub use solver::{solve, solve_with};

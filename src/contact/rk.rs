@@ -2,6 +2,9 @@
 //! output (Dormand & Prince, J. Comput. Appl. Math. 6, 19 (1980); dense
 //! output coefficients of Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6).
 //! Fixed-size state arrays: no allocation per step.
+//!
+//! [`Embedded`] abstracts over this pair and DOP853 ([`super::dop853`]) so
+//! that the driver and the event location work with either ([`Integrator`]).
 
 /// An autonomous system y' = f(y) of dimension `N`.
 pub trait System<const N: usize> {
@@ -135,5 +138,184 @@ impl<const N: usize> Step<N> {
             out[i] = self.y0[i] + theta * (ydiff + t1 * (bspl + theta * (r4 + t1 * r5)));
         }
         out
+    }
+}
+
+/// Which embedded Runge–Kutta pair integrates the contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// Dormand–Prince 5(4), 6 evaluations per step, 4th-order dense output.
+    DormandPrince54,
+    /// DOP853, 12 evaluations per step, 7th-order dense output (3 more
+    /// evaluations, only on steps where an event fires). The default:
+    /// cheaper at the default tolerance (BENCHMARKS.md, "Contact solver").
+    #[default]
+    Dop853,
+}
+
+/// The dense output of one step: y(u0 + θ h) for θ in [0, 1].
+pub trait DenseOutput<const N: usize> {
+    fn at(&self, theta: f64) -> [f64; N];
+}
+
+/// An embedded pair with error estimate and dense output, as the driver
+/// needs it.
+pub trait Embedded<const N: usize>: Sized {
+    type Dense: DenseOutput<N>;
+    /// Right-hand-side evaluations per attempted step (FSAL counted once).
+    const EVALUATIONS: u64;
+    /// Extra evaluations to build the dense output of a step.
+    const DENSE_EVALUATIONS: u64;
+    /// One step of size `h` from `y0` with `k1 = f(y0)`.
+    fn take<S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N], h: f64) -> Self;
+    fn start(&self) -> &[f64; N];
+    fn end(&self) -> &[f64; N];
+    fn size(&self) -> f64;
+    /// f(end), the next step's k1.
+    fn last_derivative(&self) -> &[f64; N];
+    /// Local error relative to `tolerance × max(scale_i, |y0_i|, |y1_i|)`;
+    /// ≤ 1 accepts the step.
+    fn error_norm(&self, scale: &[f64; N], tolerance: f64) -> f64;
+    /// Step-size ratio norm^{−1/(q+1)}, q the order the estimate controls.
+    fn step_factor(norm: f64) -> f64;
+    fn dense_output<S: System<N>>(&self, sys: &S) -> Self::Dense;
+}
+
+/// max_i |err_i| / max(scale_i, |y0_i|, |y1_i|) (∞ if an error is not
+/// finite or a size is 0 where the error is not), by cross-multiplication:
+/// one division.
+#[inline]
+pub fn weighted_max<const N: usize>(
+    err: &[f64; N],
+    y0: &[f64; N],
+    y1: &[f64; N],
+    scale: &[f64; N],
+) -> f64 {
+    let (mut num, mut den) = (0.0_f64, 1.0_f64);
+    for i in 0..N {
+        let size = scale[i].max(y0[i].abs()).max(y1[i].abs());
+        let e = err[i].abs();
+        if !e.is_finite() {
+            return f64::INFINITY;
+        }
+        if size > 0.0 {
+            if e * den > num * size {
+                num = e;
+                den = size;
+            }
+        } else if e != 0.0 {
+            return f64::INFINITY;
+        }
+    }
+    num / den
+}
+
+/// norm^{−1/5}, the step-size ratio of a 5(4) pair, via exp/ln-free
+/// arithmetic: one Newton refinement of a bit-level initial guess
+/// (relative error < 1e-3, ample for a step-size factor that is clamped).
+#[inline]
+pub fn inverse_fifth_root(norm: f64) -> f64 {
+    // Initial guess from the exponent: bits(x^p) ≈ (1−p)·bits(1) + p·bits(x).
+    let one = 1.0_f64.to_bits() as f64;
+    let guess = f64::from_bits((one * 1.2 - 0.2 * norm.to_bits() as f64) as u64);
+    // Newton for f(g) = g^{−5} − x: g ← g (6 − x g⁵)/5.
+    let mut g = guess;
+    for _ in 0..2 {
+        let g5 = g * g * g * g * g;
+        g *= (6.0 - norm * g5) * 0.2;
+    }
+    g
+}
+
+impl<const N: usize> DenseOutput<N> for Step<N> {
+    #[inline]
+    fn at(&self, theta: f64) -> [f64; N] {
+        self.dense(theta)
+    }
+}
+
+impl<const N: usize> Embedded<N> for Step<N> {
+    type Dense = Step<N>;
+    const EVALUATIONS: u64 = 6;
+    const DENSE_EVALUATIONS: u64 = 0;
+    #[inline]
+    fn take<S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N], h: f64) -> Self {
+        step(sys, y0, k1, h)
+    }
+    fn start(&self) -> &[f64; N] {
+        &self.y0
+    }
+    fn end(&self) -> &[f64; N] {
+        &self.y1
+    }
+    fn size(&self) -> f64 {
+        self.h
+    }
+    fn last_derivative(&self) -> &[f64; N] {
+        &self.k[6]
+    }
+    #[inline]
+    fn error_norm(&self, scale: &[f64; N], tolerance: f64) -> f64 {
+        weighted_max(&self.err, &self.y0, &self.y1, scale) / tolerance
+    }
+    #[inline]
+    fn step_factor(norm: f64) -> f64 {
+        inverse_fifth_root(norm)
+    }
+    fn dense_output<S: System<N>>(&self, _sys: &S) -> Self::Dense {
+        *self
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for super::dop853::Dop853Dense<N> {
+    #[inline]
+    fn at(&self, theta: f64) -> [f64; N] {
+        super::dop853::Dop853Dense::at(self, theta)
+    }
+}
+
+impl<const N: usize> Embedded<N> for super::dop853::Dop853Step<N> {
+    type Dense = super::dop853::Dop853Dense<N>;
+    const EVALUATIONS: u64 = 12;
+    const DENSE_EVALUATIONS: u64 = 3;
+    #[inline]
+    fn take<S: System<N>>(sys: &S, y0: &[f64; N], k1: &[f64; N], h: f64) -> Self {
+        super::dop853::step(sys, y0, k1, h)
+    }
+    fn start(&self) -> &[f64; N] {
+        &self.y0
+    }
+    fn end(&self) -> &[f64; N] {
+        &self.y1
+    }
+    fn size(&self) -> f64 {
+        self.h
+    }
+    fn last_derivative(&self) -> &[f64; N] {
+        &self.k[12]
+    }
+    /// HNW §II.10: ‖e5‖² / √(‖e5‖² + 0.01 ‖e3‖²), here with weighted max
+    /// norms; O(h⁸) as h → 0.
+    #[inline]
+    fn error_norm(&self, scale: &[f64; N], tolerance: f64) -> f64 {
+        let e5 = weighted_max(&self.err5, &self.y0, &self.y1, scale);
+        let e3 = weighted_max(&self.err3, &self.y0, &self.y1, scale);
+        if !(e5.is_finite() && e3.is_finite()) {
+            return f64::INFINITY;
+        }
+        let den = (e5 * e5 + 0.01 * e3 * e3).sqrt();
+        if den > 0.0 {
+            e5 * e5 / (den * tolerance)
+        } else {
+            e5 / tolerance
+        }
+    }
+    /// norm^{−1/8} by three square roots.
+    #[inline]
+    fn step_factor(norm: f64) -> f64 {
+        1.0 / norm.sqrt().sqrt().sqrt()
+    }
+    fn dense_output<S: System<N>>(&self, sys: &S) -> Self::Dense {
+        super::dop853::Dop853Step::dense_output(self, sys)
     }
 }

@@ -1,6 +1,8 @@
-//! The driver: adaptive Dormand–Prince integration from first contact to the
-//! end of contact, with friction-mode switches as located events.
+//! The driver: adaptive embedded Runge–Kutta integration (DOP853 by default,
+//! Dormand–Prince 5(4) on request) from first contact to the end of contact,
+//! with friction-mode switches as located events.
 
+use super::dop853::Dop853Step;
 use super::dynamics::{
     Dynamics, Formulation, Kernel, Mode, N, PHI, PHI_DOT, SMOOTH, SPIN1, SPIN2, TIME,
     TangentialKernel, XI, XI_DOT, ZETA,
@@ -9,7 +11,7 @@ use super::events::{self, END, END_DAMPED, REPARAMETRIZE, SWITCH};
 use super::law::{Friction, FrictionCap, NormalLaw, SolverOptions, hertz_constant};
 use super::outcome::{EndState, Outcome, free_flight};
 use super::pair::{Pair, positive};
-use super::rk::{self, System};
+use super::rk::{Embedded, Integrator, Step, System};
 use crate::theory::collision::hertz_time_constant;
 use crate::{Error, Result};
 use std::f64::consts::PI;
@@ -27,13 +29,32 @@ const LOCAL_SAFETY: f64 = 0.25;
 /// formulation takes fewer steps.
 const HYBRID_SWITCH: f64 = 0.05;
 
+/// The same switch for DOP853: its higher order feels the √ξ singularity of
+/// the time formulation at larger overlaps (every step on the way down to
+/// the release was rejected once with 0.05); over e in [0, 0.999] at
+/// tolerance 1e-10, 0.2 took the fewest evaluations of 0.05, 0.1, 0.2, 0.4
+/// (443, 418, 407, 435) and kept the largest error below the tolerance
+/// (BENCHMARKS.md, "Contact solver").
+const HYBRID_SWITCH_DOP853: f64 = 0.2;
+
+/// With friction, no step is longer than this fraction of the contact time
+/// scale: an event function that dips below zero and back within one step
+/// is not seen at the step ends, and DOP853's long steps missed a brief
+/// spring → cap → spring episode of the paper's cap (tests/contact_reference.rs,
+/// "dashpot paper μ=0.3 e=0.6": 15 steps, one switch pair missed; 1/16 was
+/// the largest power-of-two fraction that caught it, 1/32 leaves a factor 2
+/// of margin and still takes 3× fewer steps than Dormand–Prince there).
+/// A heuristic guard, not a guarantee, for either integrator.
+const MAX_STEP_FRICTION: f64 = 1.0 / 32.0;
+
 /// Solve one collision of the pair `pair` under the normal law `law` and the
 /// optional friction law, at impact speed `speed` v (m/s, > 0) and
 /// eccentricity `eccentricity` e = d/l in [0, 1).
 ///
 /// Integrates Eq. 6 (smooth) or Eq. 28 (friction) from first contact
 /// (r = l, ṙ = −v√(1−e²), φ̇ = e v/l; Eq. 13, 29) to the end of contact
-/// (Eq. 8), then the free flight back to r = l. Allocation-free.
+/// (Eq. 8), then the free flight back to r = l. Allocation-free. Uses the
+/// default integrator ([`Integrator::default`], DOP853).
 pub fn solve(
     pair: &Pair,
     law: &NormalLaw,
@@ -41,6 +62,27 @@ pub fn solve(
     speed: f64,
     eccentricity: f64,
     options: &SolverOptions,
+) -> Result<Outcome> {
+    solve_with(
+        pair,
+        law,
+        friction,
+        speed,
+        eccentricity,
+        options,
+        Integrator::default(),
+    )
+}
+
+/// [`solve`] with an explicit choice of the embedded Runge–Kutta pair.
+pub fn solve_with(
+    pair: &Pair,
+    law: &NormalLaw,
+    friction: Option<&Friction>,
+    speed: f64,
+    eccentricity: f64,
+    options: &SolverOptions,
+    integrator: Integrator,
 ) -> Result<Outcome> {
     law.validate()?;
     options.validate()?;
@@ -112,7 +154,10 @@ pub fn solve(
         tangential,
         mode,
         xi_switch: match kernel {
-            Kernel::Hertz { .. } => HYBRID_SWITCH * xi_scale,
+            Kernel::Hertz { .. } => match integrator {
+                Integrator::DormandPrince54 => HYBRID_SWITCH * xi_scale,
+                Integrator::Dop853 => HYBRID_SWITCH_DOP853 * xi_scale,
+            },
             Kernel::Dashpot { .. } => 0.0,
         },
     };
@@ -142,16 +187,31 @@ pub fn solve(
         time_scale,
         l,
         v,
+        max_step_fraction: if dy.tangential.is_some() {
+            MAX_STEP_FRICTION
+        } else {
+            f64::INFINITY
+        },
     };
     let (end, work) = if dy.tangential.is_some() {
-        integrate::<N>(&mut dy, y, scale, &run)?
+        match integrator {
+            Integrator::DormandPrince54 => integrate::<N, Step<N>>(&mut dy, y, scale, &run)?,
+            Integrator::Dop853 => integrate::<N, Dop853Step<N>>(&mut dy, y, scale, &run)?,
+        }
     } else {
         // Smooth spheres: only ξ, ξ̇, t, φ are integrated.
         let mut small = [0.0; SMOOTH];
         let mut small_scale = [0.0; SMOOTH];
         small.copy_from_slice(&y[..SMOOTH]);
         small_scale.copy_from_slice(&scale[..SMOOTH]);
-        let (end, work) = integrate::<SMOOTH>(&mut dy, small, small_scale, &run)?;
+        let (end, work) = match integrator {
+            Integrator::DormandPrince54 => {
+                integrate::<SMOOTH, Step<SMOOTH>>(&mut dy, small, small_scale, &run)?
+            }
+            Integrator::Dop853 => {
+                integrate::<SMOOTH, Dop853Step<SMOOTH>>(&mut dy, small, small_scale, &run)?
+            }
+        };
         y[..SMOOTH].copy_from_slice(&end);
         (y, work)
     };
@@ -167,11 +227,14 @@ struct Run {
     time_scale: f64,
     l: f64,
     v: f64,
+    /// Largest step as a fraction of the contact time scale (in the current
+    /// independent variable).
+    max_step_fraction: f64,
 }
 
 /// The adaptive loop from first contact to the end of contact; returns the
 /// end state and the work counters [steps, rejected, rhs evaluations, switches].
-fn integrate<const M: usize>(
+fn integrate<const M: usize, P: Embedded<M>>(
     dy: &mut Dynamics,
     mut y: [f64; M],
     mut scale: [f64; M],
@@ -186,6 +249,8 @@ where
     let mut steps: u64 = 0;
     let mut rejected: u64 = 0;
     let mut switches: u64 = 0;
+    // After a rejection the next accepted step may not grow (HNW I, §II.4).
+    let mut just_rejected = false;
     let mut g0 = events::values(dy, &y);
     let mut h = 0.02 * run.u_scale;
     let mut h_min = 1e-13 * run.u_scale;
@@ -203,13 +268,20 @@ where
                 dy.overlap(&y)
             )));
         }
-        let step = rk::step(dy, &y, &k1, h);
-        rhs_evaluations += 6;
-        let norm = error_norm(&step.err, &step.y0, &step.y1, &scale, run.tolerance);
+        let h_max = run.max_step_fraction
+            * match dy.formulation {
+                Formulation::Time => run.time_scale,
+                Formulation::Sundman => run.u_scale,
+            };
+        h = h.min(h_max);
+        let step = P::take(dy, &y, &k1, h);
+        rhs_evaluations += P::EVALUATIONS;
+        let norm = step.error_norm(&scale, run.tolerance);
         if !norm.is_finite() || norm > 1.0 {
             rejected += 1;
+            just_rejected = true;
             let factor = if norm.is_finite() {
-                (0.9 * step_factor(norm)).clamp(0.1, 0.9)
+                (0.9 * P::step_factor(norm)).clamp(0.1, 0.9)
             } else {
                 0.1
             };
@@ -224,15 +296,16 @@ where
             continue;
         }
         steps += 1;
-        if dy.overlap(&step.y1) >= 0.999 * l {
+        let y1 = *step.end();
+        if dy.overlap(&y1) >= 0.999 * l {
             return Err(Error::input(format!(
                 "the overlap reached {:.4e} m, the whole separation l = {l:.4e} m: the force law \
                  is far too soft for speed {} m/s (no physical collision)",
-                dy.overlap(&step.y1),
+                dy.overlap(&y1),
                 run.v
             )));
         }
-        let g1 = events::values(dy, &step.y1);
+        let g1 = events::values(dy, &y1);
         if let Some(hit) = events::locate(dy, &step, &k1, &g0, &g1) {
             rhs_evaluations += hit.rhs_evaluations;
             y = hit.state;
@@ -294,10 +367,12 @@ where
             }
             continue;
         }
-        y = step.y1;
-        k1 = step.k[6];
+        y = y1;
+        k1 = *step.last_derivative();
         g0 = g1;
-        h *= (0.9 * step_factor(norm.max(1e-10))).clamp(0.2, 5.0);
+        let growth = if just_rejected { 1.0 } else { 5.0 };
+        just_rejected = false;
+        h *= (0.9 * P::step_factor(norm.max(1e-10))).clamp(0.2, growth);
     }
 }
 
@@ -306,51 +381,6 @@ where
 /// sign change that happened exactly there.
 fn ended<const M: usize>(g: &[f64; events::EVENTS], y: &[f64; M]) -> bool {
     y[XI_DOT] < 0.0 && (g[END] <= 0.0 || g[END_DAMPED] <= 0.0)
-}
-
-/// norm^{−1/5}, the step-size ratio of a 5(4) pair, via exp/ln-free
-/// arithmetic: x^{−1/5} = 1/√(√(x^{4/5})) is no cheaper, so one Newton
-/// refinement of a bit-level initial guess is used (relative error < 1e-3,
-/// ample for a step-size factor that is clamped anyway).
-#[inline]
-fn step_factor(norm: f64) -> f64 {
-    // Initial guess from the exponent: bits(x^p) ≈ (1−p)·bits(1) + p·bits(x).
-    let one = 1.0_f64.to_bits() as f64;
-    let guess = f64::from_bits((one * 1.2 - 0.2 * norm.to_bits() as f64) as u64);
-    // Newton for f(g) = g^{−5} − x: g ← g (6 − x g⁵)/5.
-    let mut g = guess;
-    for _ in 0..2 {
-        let g5 = g * g * g * g * g;
-        g *= (6.0 - norm * g5) * 0.2;
-    }
-    g
-}
-
-/// Weighted max-norm of the local error: component i is measured against
-/// `tolerance × max(scale_i, |y0_i|, |y1_i|)`.
-#[inline]
-fn error_norm<const M: usize>(
-    err: &[f64; M],
-    y0: &[f64; M],
-    y1: &[f64; M],
-    scale: &[f64; M],
-    tolerance: f64,
-) -> f64 {
-    // max_i |err_i| / size_i by cross-multiplication: one division per step.
-    let (mut num, mut den) = (0.0_f64, 1.0_f64);
-    for i in 0..M {
-        let size = scale[i].max(y0[i].abs()).max(y1[i].abs());
-        let e = err[i].abs();
-        if size > 0.0 {
-            if e * den > num * size {
-                num = e;
-                den = size;
-            }
-        } else if e != 0.0 {
-            return f64::INFINITY;
-        }
-    }
-    num / (tolerance * den)
 }
 
 /// The friction branch at first contact (ζ = 0). Coulomb cap: sticking if
@@ -440,7 +470,7 @@ fn outcome(dy: &Dynamics, y: &[f64; N], v: f64, e: f64, pair: &Pair, work: [u64;
 
 #[cfg(test)]
 mod tests {
-    use super::step_factor;
+    use crate::contact::rk::inverse_fifth_root as step_factor;
 
     #[test]
     fn step_factor_is_the_minus_one_fifth_power() {
