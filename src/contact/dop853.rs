@@ -321,7 +321,7 @@ pub struct Dop853Step<const N: usize> {
     pub err3: [f64; N],
 }
 
-/// The 7th-order continuous extension of one step (HNW §II.10, Eq. 6.?).
+/// The 7th-order continuous extension of one step (HNW I, §II.10).
 #[derive(Clone, Copy, Debug)]
 pub struct Dop853Dense<const N: usize> {
     r: [[f64; N]; 8],
