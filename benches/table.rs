@@ -82,6 +82,24 @@ fn lookups(c: &mut Criterion) {
                 }
             })
         });
+        // The same lookups on the portable scalar path, for comparison in
+        // the same run (`lookup` takes the AVX2 + FMA path where available).
+        group.bench_function(format!("{name}_default_1024_lookups_portable"), |b| {
+            b.iter(|| {
+                for &(e, v) in &points {
+                    black_box(table.lookup_portable(black_box(e), black_box(v)));
+                }
+            })
+        });
+        // One point repeated: the compute-bound cost without cache misses.
+        let (e0, v0) = points[0];
+        group.bench_function(format!("{name}_default_1024_lookups_same_point"), |b| {
+            b.iter(|| {
+                for _ in 0..1024 {
+                    black_box(table.lookup(black_box(e0), black_box(v0)));
+                }
+            })
+        });
     }
     group.finish();
 }

@@ -57,19 +57,22 @@ impl LogLinearAxis {
     /// stencil is centred on the cell of u and stays inside its binade.
     #[inline(always)]
     pub fn locate<const P: usize>(&self, u: f64) -> (usize, f64) {
+        // Signed integers throughout: i64 ↔ f64 conversions are single
+        // instructions on x86-64, usize ↔ f64 ones are not.
         let bits = u.to_bits();
-        let mut k = ((bits >> 52) as i64 - 1023) as usize;
+        let mut k = (bits >> 52) as i64 - 1023;
         let mut frac = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000) - 1.0;
-        if k >= self.binades as usize {
+        let binades = self.binades as i64;
+        if k >= binades {
             // u = 2^K exactly: the last node of the last binade.
-            k = self.binades as usize - 1;
+            k = binades - 1;
             frac = 1.0;
         }
-        let m = self.per_binade;
+        let m = self.per_binade as i64;
         let s = frac * m as f64;
-        let cell = (s as usize).min(m - 1);
-        let start = cell.saturating_sub(P / 2 - 1).min(m + 1 - P);
-        (k * m + start, s - start as f64)
+        let cell = (s as i64).min(m - 1);
+        let start = (cell - (P as i64 / 2 - 1)).max(0).min(m + 1 - P as i64);
+        ((k * m + start) as usize, s - start as f64)
     }
 }
 
@@ -151,9 +154,11 @@ pub fn cubic_weights(a: f64) -> [f64; 4] {
 }
 
 /// t = c/(1 + e), the eccentricity variable, from e and c = √(1−e²).
+/// Written as c · (1/(1 + e)) so that the division does not wait for the
+/// square root of c (both run in parallel; t differs by at most an ulp).
 #[inline(always)]
 pub fn half_angle(e: f64, c: f64) -> f64 {
-    c / (1.0 + e)
+    c * (1.0 / (1.0 + e))
 }
 
 /// e from t = tan(ψ/2): e = cos ψ = (1 − t²)/(1 + t²).

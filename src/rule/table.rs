@@ -20,6 +20,18 @@ pub const QUANTITIES: [&str; 5] = [
     "eps_n",
 ];
 
+/// Whether this CPU runs the AVX2 + FMA lookup.
+fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// A force law with its parameters, as recorded in a table's provenance.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "model", rename_all = "kebab-case", deny_unknown_fields)]
@@ -228,6 +240,9 @@ pub struct RuleTable {
     // Derived, for the lookup.
     pub(crate) scales: LawScales,
     pub(crate) elastic: bool,
+    /// Whether [`RuleTable::lookup`] may take the AVX2 + FMA path (detected
+    /// once, at assembly).
+    simd: bool,
     inv_b: f64,
     inv_speed_base: f64,
     nx: usize,
@@ -290,6 +305,7 @@ impl RuleTable {
         Ok(RuleTable {
             scales: LawScales::new(&pair, &law),
             elastic: law.is_elastic(),
+            simd: simd_available(),
             inv_b: 1.0 / b,
             inv_speed_base: 1.0 / grid.speed.base,
             nx: grid.eccentricity.count(),
@@ -338,8 +354,35 @@ impl RuleTable {
 
     /// The geometric rule at eccentricity e ∈ [0, 1) and impact speed v (m/s).
     /// Above VMAX, or for e, v outside their domains: [`Lookup::OutOfRange`].
+    ///
+    /// On x86-64 CPUs with AVX2 and FMA the interpolation runs four
+    /// quantities per vector instruction; elsewhere it is
+    /// [`RuleTable::lookup_portable`]. The two agree to rounding (they sum
+    /// the same products in a different order).
     #[inline]
     pub fn lookup(&self, eccentricity: f64, speed: f64) -> Lookup {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is set only when the CPU has AVX2 and FMA.
+            return unsafe { self.lookup_avx2(eccentricity, speed) };
+        }
+        self.lookup_portable(eccentricity, speed)
+    }
+
+    /// [`RuleTable::lookup`] in portable scalar code (the reference the
+    /// vector path is tested against).
+    pub fn lookup_portable(&self, eccentricity: f64, speed: f64) -> Lookup {
+        self.lookup_with::<false>(eccentricity, speed)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn lookup_avx2(&self, eccentricity: f64, speed: f64) -> Lookup {
+        self.lookup_with::<true>(eccentricity, speed)
+    }
+
+    #[inline(always)]
+    fn lookup_with<const SIMD: bool>(&self, eccentricity: f64, speed: f64) -> Lookup {
         let e = eccentricity;
         if !(speed <= self.speed_max && speed > 0.0 && (0.0..1.0).contains(&e)) {
             return Lookup::OutOfRange;
@@ -349,8 +392,14 @@ impl RuleTable {
         if speed < self.speed_min {
             return Lookup::LowSpeedLimit(self.limit(e, c, speed));
         }
-        let acc = match self.grid.order {
-            4 => self.interpolate::<4>(e, c, speed),
+        let acc = match (self.grid.order, SIMD) {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: SIMD is true only inside `lookup_avx2` (AVX2 + FMA enabled).
+            (4, true) => unsafe { self.interpolate_avx2::<4>(e, c, speed) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            (_, true) => unsafe { self.interpolate_avx2::<6>(e, c, speed) },
+            (4, _) => self.interpolate::<4>(e, c, speed),
             _ => self.interpolate::<6>(e, c, speed),
         };
         let eps_star = if self.elastic { 1.0 } else { acc[2] };
@@ -383,6 +432,57 @@ impl RuleTable {
             }
         }
         acc
+    }
+
+    /// [`Self::interpolate`] with one node's four quantities per AVX2
+    /// register and fused multiply-adds: P² + P vector FMAs. Each row is
+    /// summed in two interleaved chains and the rows pairwise, so that the
+    /// dependency chains stay short.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn interpolate_avx2<const P: usize>(&self, e: f64, c: f64, speed: f64) -> [f64; 4] {
+        use std::arch::x86_64::{
+            __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_mul_pd,
+            _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
+        };
+        let (ix, wx, iy, wy) = self.stencils::<P>(e, c, speed);
+        let nx = self.nx;
+        // The slice bounds every load below: node (i, j) of the stencil is
+        // block[j nx + i], i, j < P.
+        let block = &self.values[iy * nx + ix..(iy + P - 1) * nx + ix + P];
+        let node = |j: usize, i: usize| -> __m256d {
+            let index = j * nx + i;
+            debug_assert!(index < block.len());
+            // SAFETY: index < block.len() (see above); [f64; 4] is 4 contiguous f64.
+            unsafe { _mm256_loadu_pd(block.as_ptr().add(index).cast::<f64>()) }
+        };
+        let mut rows = [_mm256_setzero_pd(); P];
+        for (j, row) in rows.iter_mut().enumerate() {
+            let mut even = _mm256_mul_pd(_mm256_set1_pd(wx[0]), node(j, 0));
+            let mut odd = _mm256_mul_pd(_mm256_set1_pd(wx[1]), node(j, 1));
+            let mut i = 2;
+            while i + 1 < P {
+                even = _mm256_fmadd_pd(_mm256_set1_pd(wx[i]), node(j, i), even);
+                odd = _mm256_fmadd_pd(_mm256_set1_pd(wx[i + 1]), node(j, i + 1), odd);
+                i += 2;
+            }
+            *row = _mm256_add_pd(even, odd);
+        }
+        let mut acc = _mm256_setzero_pd();
+        let mut j = 0;
+        while j + 1 < P {
+            let pair = _mm256_fmadd_pd(
+                _mm256_set1_pd(wy[j + 1]),
+                rows[j + 1],
+                _mm256_mul_pd(_mm256_set1_pd(wy[j]), rows[j]),
+            );
+            acc = _mm256_add_pd(acc, pair);
+            j += 2;
+        }
+        let mut out = [0.0; 4];
+        // SAFETY: `out` holds 4 f64.
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), acc) };
+        out
     }
 
     #[inline(always)]
