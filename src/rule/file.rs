@@ -127,9 +127,12 @@ pub fn load(path: &Path) -> Result<RuleTable> {
 
 /// Parse a table from the bytes of a file (errors without the file name).
 pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
-    let file: TableFile = match serde_json::from_slice(bytes) {
-        Ok(file) => file,
-        Err(parse) => return Err(explain(bytes, parse)),
+    let file: TableFile = match parse_canonical(bytes) {
+        Some(file) => file,
+        None => match serde_json::from_slice(bytes) {
+            Ok(file) => file,
+            Err(parse) => return Err(explain(bytes, parse)),
+        },
     };
     if file.format != FORMAT {
         return Err(Error::input(format!(
@@ -162,6 +165,83 @@ pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
         .map_err(|e| Error::input(format!("invalid table: {e}")))
 }
 
+/// The marker before the data rows in the layout [`to_json`] writes.
+const DATA_MARK: &str = "\n  \"data\": [\n";
+
+/// Fast path for a file in exactly the layout [`to_json`] writes: the data
+/// rows are parsed with the standard library's float parser (correctly
+/// rounded, like serde_json with `float_roundtrip`, hence the same bits but
+/// about twice as fast), the header with serde_json. Anything unexpected
+/// gives `None`, and the caller parses the whole file with serde_json, which
+/// also explains the errors. A raw newline cannot occur inside a JSON
+/// string, so the last `DATA_MARK` is the start of the data.
+fn parse_canonical(bytes: &[u8]) -> Option<TableFile> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    let at = text.rfind(DATA_MARK)?;
+    let body = text[at + DATA_MARK.len()..].strip_suffix("  ]\n}\n")?;
+    let mut data = Vec::with_capacity(body.len() / 96 + 1);
+    let mut lines = body.split_terminator('\n').peekable();
+    while let Some(line) = lines.next() {
+        let last = lines.peek().is_none();
+        let line = line.strip_prefix("    [")?;
+        let line = if last { line } else { line.strip_suffix(',')? };
+        let mut fields = line.strip_suffix(']')?.split(',');
+        let mut row = [0.0; 5];
+        for slot in &mut row {
+            *slot = float_token(fields.next()?)?;
+        }
+        if fields.next().is_some() {
+            return None;
+        }
+        data.push(row);
+    }
+    let header = format!("{}\n  \"data\": []\n}}", &text[..at]);
+    let mut file: TableFile = serde_json::from_str(&header).ok()?;
+    file.data = data;
+    Some(file)
+}
+
+/// A JSON number with a fraction or an exponent (integer tokens are left
+/// to serde_json, which reads `-0` as +0.0), as an f64.
+fn float_token(token: &str) -> Option<f64> {
+    let b = token.as_bytes();
+    let mut i = usize::from(b.first() == Some(&b'-'));
+    let digits = |i: &mut usize| {
+        let start = *i;
+        while *i < b.len() && b[*i].is_ascii_digit() {
+            *i += 1;
+        }
+        *i > start
+    };
+    if b.get(i) == Some(&b'0') {
+        i += 1;
+    } else if !digits(&mut i) {
+        return None;
+    }
+    let mut float = false;
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        if !digits(&mut i) {
+            return None;
+        }
+        float = true;
+    }
+    if matches!(b.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        if matches!(b.get(i), Some(b'+' | b'-')) {
+            i += 1;
+        }
+        if !digits(&mut i) {
+            return None;
+        }
+        float = true;
+    }
+    if i != b.len() || !float {
+        return None;
+    }
+    token.parse().ok()
+}
+
 fn explain(bytes: &[u8], parse: serde_json::Error) -> Error {
     use serde_json::error::Category;
     if let Ok(probe) = serde_json::from_slice::<Probe>(bytes) {
@@ -185,5 +265,58 @@ fn explain(bytes: &[u8], parse: serde_json::Error) -> Error {
         Category::Eof => Error::input(format!("the file is truncated ({parse})")),
         Category::Syntax => Error::input(format!("the file is corrupt: not valid JSON ({parse})")),
         _ => Error::input(format!("the file does not hold a valid table: {parse}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn float_tokens_follow_the_json_grammar() {
+        // Reference: the JSON number grammar (RFC 8259 §6); integer tokens
+        // are deliberately left to serde_json.
+        for (token, value) in [
+            ("1.5", Some(1.5)),
+            ("-0.0", Some(-0.0)),
+            ("2.5e-7", Some(2.5e-7)),
+            ("1E+3", Some(1e3)),
+            ("0.1", Some(0.1)),
+            ("1e300", Some(1e300)),
+        ] {
+            assert_eq!(float_token(token), value, "{token}");
+        }
+        for token in [
+            "", "-", "1", "-0", "+1.0", ".5", "1.", "01.0", "1.0e", "NaN", "inf", "1.0 ", "0x1p3",
+        ] {
+            assert_eq!(float_token(token), None, "{token:?}");
+        }
+    }
+
+    #[test]
+    fn fast_path_gives_the_bits_of_the_full_parser() {
+        // Reference: serde_json (float_roundtrip) on the whole file.
+        let pair = crate::contact::Pair::equal(0.1, 1140.0).unwrap();
+        let law = crate::contact::NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+        let mut options = crate::rule::BuildOptions::new(0.01, 10.0);
+        options.resolution = Some((8, 8));
+        options.random_checks = 10;
+        let table = crate::rule::build(&pair, &law, &options, None).unwrap();
+        let text = to_json(&table).unwrap();
+        let fast = parse_canonical(text.as_bytes()).expect("canonical layout");
+        let full: TableFile = serde_json::from_str(&text).unwrap();
+        assert_eq!(fast.data.len(), table.entries());
+        for (a, b) in fast.data.iter().zip(&full.data) {
+            for k in 0..5 {
+                assert_eq!(a[k].to_bits(), b[k].to_bits());
+            }
+        }
+        assert_eq!(fast.provenance, full.provenance);
+        assert_eq!(fast.grid, full.grid);
+        assert_eq!(fast.checksum, full.checksum);
+        // A layout it does not expect goes to the full parser.
+        let edited = text.replacen("    [", "    [ ", 1);
+        assert!(parse_canonical(edited.as_bytes()).is_none());
+        assert!(parse_canonical(&text.as_bytes()[..text.len() - 3]).is_none());
     }
 }
