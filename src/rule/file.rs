@@ -174,10 +174,11 @@ const DATA_MARK: &str = "\n  \"data\": [\n";
 /// about twice as fast), the header with serde_json. Anything unexpected
 /// gives `None`, and the caller parses the whole file with serde_json, which
 /// also explains the errors. A raw newline cannot occur inside a JSON
-/// string, so the last `DATA_MARK` is the start of the data.
+/// string, and the header has no other key `data` at this indentation, so
+/// the first `DATA_MARK` is the start of the data.
 fn parse_canonical(bytes: &[u8]) -> Option<TableFile> {
     let text = std::str::from_utf8(bytes).ok()?;
-    let at = text.rfind(DATA_MARK)?;
+    let at = text.find(DATA_MARK)?;
     let body = text[at + DATA_MARK.len()..].strip_suffix("  ]\n}\n")?;
     let mut data = Vec::with_capacity(body.len() / 96 + 1);
     let mut lines = body.split_terminator('\n').peekable();
@@ -185,7 +186,8 @@ fn parse_canonical(bytes: &[u8]) -> Option<TableFile> {
         let last = lines.peek().is_none();
         let line = line.strip_prefix("    [")?;
         let line = if last { line } else { line.strip_suffix(',')? };
-        let mut fields = line.strip_suffix(']')?.split(',');
+        // Byte-wise split: the fields are short, a memchr per field costs more.
+        let mut fields = line.strip_suffix(']')?.as_bytes().split(|&b| b == b',');
         let mut row = [0.0; 5];
         for slot in &mut row {
             *slot = float_token(fields.next()?)?;
@@ -203,8 +205,7 @@ fn parse_canonical(bytes: &[u8]) -> Option<TableFile> {
 
 /// A JSON number with a fraction or an exponent (integer tokens are left
 /// to serde_json, which reads `-0` as +0.0), as an f64.
-fn float_token(token: &str) -> Option<f64> {
-    let b = token.as_bytes();
+fn float_token(b: &[u8]) -> Option<f64> {
     let mut i = usize::from(b.first() == Some(&b'-'));
     let digits = |i: &mut usize| {
         let start = *i;
@@ -239,7 +240,7 @@ fn float_token(token: &str) -> Option<f64> {
     if i != b.len() || !float {
         return None;
     }
-    token.parse().ok()
+    std::str::from_utf8(b).ok()?.parse().ok()
 }
 
 fn explain(bytes: &[u8], parse: serde_json::Error) -> Error {
@@ -284,12 +285,12 @@ mod tests {
             ("0.1", Some(0.1)),
             ("1e300", Some(1e300)),
         ] {
-            assert_eq!(float_token(token), value, "{token}");
+            assert_eq!(float_token(token.as_bytes()), value, "{token}");
         }
         for token in [
             "", "-", "1", "-0", "+1.0", ".5", "1.", "01.0", "1.0e", "NaN", "inf", "1.0 ", "0x1p3",
         ] {
-            assert_eq!(float_token(token), None, "{token:?}");
+            assert_eq!(float_token(token.as_bytes()), None, "{token:?}");
         }
     }
 
