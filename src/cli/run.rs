@@ -2,15 +2,44 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use edgas::Result;
 use edgas::engine::StopReason;
-use edgas::scenario::{self, simulate::write_outputs};
+use edgas::scenario::{self, logging::RunLogging, simulate::write_outputs};
+use edgas::{Error, Result};
+use signal_hook::consts::{SIGINT, SIGTERM};
 
 /// Exit status of a run that a physical outcome stopped early (an event
 /// storm: inelastic collapse without the TC model). Outputs up to the storm
 /// are written. Distinct from 1 (internal failure) and 2 (bad input).
 pub const EXIT_EVENT_STORM: i32 = 3;
+
+/// Exit status of a run stopped by SIGINT or SIGTERM after writing its
+/// outputs and closing its log: 128 + the signal number (130, 143), as a
+/// shell reports a process killed by that signal.
+pub fn exit_interrupted(signal: i32) -> i32 {
+    128 + signal
+}
+
+/// SIGINT and SIGTERM raise `stop` (the engine's stop flag) and record the
+/// signal in `which`; a second one while `stop` is raised ends the process
+/// at once with 128 + the signal.
+fn catch_signals(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Result<()> {
+    for signal in [SIGINT, SIGTERM] {
+        let fail = |e: std::io::Error| Error::internal(format!("installing a signal handler: {e}"));
+        signal_hook::flag::register_conditional_shutdown(
+            signal,
+            exit_interrupted(signal),
+            Arc::clone(stop),
+        )
+        .map_err(fail)?;
+        signal_hook::flag::register_usize(signal, Arc::clone(which), signal as usize)
+            .map_err(fail)?;
+        signal_hook::flag::register(signal, Arc::clone(stop)).map_err(fail)?;
+    }
+    Ok(())
+}
 
 #[derive(clap::Args)]
 pub struct RunArgs {
@@ -31,6 +60,11 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
     scenario::check_output(&scenario)?;
+    // The constant rule uses no table: no provenance to attach.
+    let logging = RunLogging::open(&scenario, None)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let which = Arc::new(AtomicUsize::new(0));
+    catch_signals(&stop, &which)?;
 
     // Progress in collisions (or in milliseconds of simulated time).
     let (total, unit) = match scenario.length {
@@ -51,9 +85,18 @@ pub fn run(args: RunArgs) -> Result<()> {
             bar.set_position((fraction.clamp(0.0, 1.0) * total as f64) as u64);
         }
     };
-    let outcome = scenario::simulate(&scenario, None, &mut progress)?;
+    let (outcome, collisions) = scenario::simulate::simulate_logged(
+        &scenario,
+        logging.as_ref(),
+        Some(&stop),
+        &mut progress,
+    )?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
+    }
+    let interrupted = outcome.stop == StopReason::Interrupted;
+    if let Some(logging) = logging {
+        logging.finish(collisions, interrupted)?;
     }
     write_outputs(&scenario, &outcome)?;
 
@@ -74,6 +117,14 @@ pub fn run(args: RunArgs) -> Result<()> {
             s.temperature_initial, s.temperature_final, s.energy_dissipated, s.a2, s.pressure
         );
         println!("outputs in {}", scenario.output_dir.display());
+    }
+    if interrupted {
+        let signal = which.load(Ordering::Relaxed) as i32;
+        eprintln!(
+            "edgas: interrupted by signal {signal} at t = {:e} s; outputs (and the log) written up to then",
+            outcome.summary.simulated_time
+        );
+        std::process::exit(exit_interrupted(signal));
     }
     if let StopReason::EventStorm {
         particle,

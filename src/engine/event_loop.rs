@@ -7,7 +7,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::cells::{CellGrid, lists, unpack};
-use super::observer::{Counters, Observer, Snapshot};
+use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::EventQueue;
 use super::queue::Scheduler;
@@ -130,6 +130,7 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     counters: Counters,
     now: f64,
     collision_log: Option<Vec<(f64, u32, u32)>>,
+    collision_watcher: Option<Box<dyn CollisionWatcher>>,
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -225,6 +226,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             counters: Counters::default(),
             now: 0.0,
             collision_log: None,
+            collision_watcher: None,
         };
         for i in 0..n {
             engine.particles.items[i].cell =
@@ -251,6 +253,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// The recorded collisions, if recording was switched on.
     pub fn collision_log(&self) -> Option<&[(f64, u32, u32)]> {
         self.collision_log.as_deref()
+    }
+
+    /// Show every collision from now on to `watcher` (one branch per
+    /// collision when there is none).
+    pub fn watch_collisions(&mut self, watcher: Box<dyn CollisionWatcher>) {
+        self.collision_watcher = Some(watcher);
+    }
+
+    /// Take the collision watcher back (e.g. after the run).
+    pub fn take_collision_watcher(&mut self) -> Option<Box<dyn CollisionWatcher>> {
+        self.collision_watcher.take()
     }
 
     /// Positions at the current time, wrapped into `[0, L)³`, m.
@@ -309,13 +322,48 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         stop: Option<&AtomicBool>,
         progress: &mut dyn FnMut(f64),
     ) -> crate::Result<RunReport> {
+        self.run_with_frames(plan, 0, &mut [], observers, stop, progress)
+    }
+
+    /// [`Engine::run`] plus `frames` frame observations (0 = none, else at
+    /// least 2: the start and the end included) on a schedule of their own,
+    /// equally spaced like the samples (in collisions or in time). At a
+    /// frame the `frame_observers` see positions computed at the frame time
+    /// without touching the particle state, so frames do not change the run
+    /// (its samples are the same bits as without frames); the snapshot's
+    /// `min_separation` is NaN (not computed). A frame and a sample due at
+    /// the same time see the same positions.
+    pub fn run_with_frames(
+        &mut self,
+        plan: &RunPlan,
+        frames: usize,
+        frame_observers: &mut [&mut dyn Observer],
+        observers: &mut [&mut dyn Observer],
+        stop: Option<&AtomicBool>,
+        progress: &mut dyn FnMut(f64),
+    ) -> crate::Result<RunReport> {
+        let frames = if frames == 0 { 0 } else { frames.max(2) };
         let samples = plan.samples.max(2);
         let start_collisions = self.counters.collisions;
         let start_time = self.now;
         let mut sample_seconds = 0.0;
         let loop_start = Instant::now();
+        if frames > 0 {
+            sample_seconds += self.frame(self.now, frame_observers)?;
+        }
         sample_seconds += self.sample(self.now, observers)?;
         let mut next_sample = 1usize;
+        let mut next_frame = if frames > 0 { 1 } else { 0 };
+        let frame_collisions = |k: usize, total: u64| -> u64 {
+            start_collisions + (total as u128 * k as u128).div_ceil((frames - 1) as u128) as u64
+        };
+        let frame_time = |k: usize, total: f64| -> f64 {
+            if k == frames - 1 {
+                start_time + total
+            } else {
+                start_time + total * k as f64 / (frames - 1) as f64
+            }
+        };
         let sample_collisions = |k: usize, total: u64| -> u64 {
             start_collisions + (total as u128 * k as u128).div_ceil((samples - 1) as u128) as u64
         };
@@ -355,18 +403,36 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             match plan.stop {
                 StopAt::Time(total) => {
                     let (t_next, _) = self.queue.peek().unwrap_or((f64::INFINITY, 0));
-                    let mut due = sample_time(next_sample, total);
-                    while t_next >= due {
+                    loop {
+                        // Frames and samples in time order (a frame first
+                        // when both are due at once).
+                        let frame_due = if next_frame < frames {
+                            frame_time(next_frame, total)
+                        } else {
+                            f64::INFINITY
+                        };
+                        let due = sample_time(next_sample, total);
+                        if frame_due <= due && t_next >= frame_due {
+                            sample_seconds += self.frame(frame_due, frame_observers)?;
+                            next_frame += 1;
+                            continue;
+                        }
+                        if t_next < due {
+                            break;
+                        }
                         sample_seconds += self.sample(due, observers)?;
                         next_sample += 1;
                         if next_sample == samples {
                             break 'events;
                         }
-                        due = sample_time(next_sample, total);
                     }
                 }
                 StopAt::Collisions(total) => {
                     if total == 0 || self.queue.peek().is_none_or(|(t, _)| !t.is_finite()) {
+                        while next_frame < frames {
+                            sample_seconds += self.frame(self.now, frame_observers)?;
+                            next_frame += 1;
+                        }
                         while next_sample < samples {
                             sample_seconds += self.sample(self.now, observers)?;
                             next_sample += 1;
@@ -412,6 +478,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 break;
             }
             if let StopAt::Collisions(total) = plan.stop {
+                while next_frame < frames
+                    && self.counters.collisions >= frame_collisions(next_frame, total)
+                {
+                    sample_seconds += self.frame(t, frame_observers)?;
+                    next_frame += 1;
+                }
                 while next_sample < samples
                     && self.counters.collisions >= sample_collisions(next_sample, total)
                 {
@@ -460,6 +532,33 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             box_edge: self.geometry.box_edge,
             counters: &self.counters,
             min_separation,
+        };
+        for observer in observers.iter_mut() {
+            observer.observe(&snapshot)?;
+        }
+        Ok(start.elapsed().as_secs_f64())
+    }
+
+    /// Hand frame observers the positions at `t` (≥ every particle's own
+    /// time), computed without changing the particle state. Returns the
+    /// wall-clock seconds it took.
+    fn frame(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
+        let start = Instant::now();
+        if observers.is_empty() {
+            return Ok(start.elapsed().as_secs_f64());
+        }
+        let items = &self.particles.items;
+        let positions: Vec<DVec3> = items.iter().map(|p| p.position_at(t)).collect();
+        let velocities: Vec<DVec3> = items.iter().map(|p| p.velocity).collect();
+        let snapshot = Snapshot {
+            time: t,
+            positions: &positions,
+            velocities: &velocities,
+            mass: self.geometry.mass,
+            diameter: self.geometry.diameter,
+            box_edge: self.geometry.box_edge,
+            counters: &self.counters,
+            min_separation: f64::NAN,
         };
         for observer in observers.iter_mut() {
             observer.observe(&snapshot)?;
@@ -648,8 +747,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let mass = self.geometry.mass;
         let counters = &mut self.counters;
         counters.collisions += 1;
-        counters.energy_dissipated +=
+        let energy_lost =
             0.25 * mass * (1.0 - restitution * restitution) * normal_speed * normal_speed;
+        counters.energy_dissipated += energy_lost;
         counters.virial += mass * distance * 0.5 * (1.0 + restitution) * normal_speed;
         counters.tc_collisions += tc_elastic as u64;
         let g_sq = g.length_squared();
@@ -662,6 +762,18 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         counters.eccentricity_histogram[bin] += 1;
         if let Some(log) = self.collision_log.as_mut() {
             log.push((t, i as u32, j as u32));
+        }
+        if let Some(watcher) = self.collision_watcher.as_mut()
+            && watcher.offer()
+        {
+            watcher.record(&CollisionEvent {
+                time: t,
+                eccentricity: e_sq.sqrt(),
+                impact_speed: g_sq.sqrt(),
+                restitution,
+                tc_elastic,
+                energy_lost,
+            });
         }
         self.predictions[i].collisions = self.predictions[i].collisions.wrapping_add(1);
         self.predictions[j].collisions = self.predictions[j].collisions.wrapping_add(1);

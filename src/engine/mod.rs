@@ -23,6 +23,6 @@ pub use event_loop::{
     DefaultQueue, Engine, RunPlan, RunReport, StopAt, StopReason, StormCriterion, SystemGeometry,
     check_geometry,
 };
-pub use observer::{Counters, Observer, Snapshot};
+pub use observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 pub use rule::{CollisionRule, ConstantRestitution};
 pub use state::Particles;

@@ -49,3 +49,32 @@ pub trait Observer {
     /// Look at the system; an error ends the run.
     fn observe(&mut self, snapshot: &Snapshot) -> crate::Result<()>;
 }
+
+/// One executed pair collision, as a [`CollisionWatcher`] sees it. SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CollisionEvent {
+    /// s.
+    pub time: f64,
+    /// impact eccentricity e = |g_t| / |g| ∈ [0, 1] (seed paper, Eq. 13).
+    pub eccentricity: f64,
+    /// impact speed |g|, m/s.
+    pub impact_speed: f64,
+    /// normal restitution applied along the initial normal (Eq. 1).
+    pub restitution: f64,
+    /// whether the TC model made the collision elastic.
+    pub tc_elastic: bool,
+    /// kinetic energy lost, J: m (1 − ε²) v_n² / 4 for equal masses m.
+    pub energy_lost: f64,
+}
+
+/// Looks at collisions as they happen (e.g. to sample some into a log).
+/// [`CollisionWatcher::offer`] is called at every collision and must be
+/// cheap; [`CollisionWatcher::record`] only when `offer` said yes.
+pub trait CollisionWatcher {
+    /// Whether the collision about to be reported is wanted.
+    fn offer(&mut self) -> bool;
+    /// The collision `offer` accepted.
+    fn record(&mut self, event: &CollisionEvent);
+    /// The watcher as `Any`, to recover its concrete type after the run.
+    fn into_any(self: Box<Self>) -> Box<dyn std::any::Any>;
+}

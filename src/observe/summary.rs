@@ -74,8 +74,19 @@ pub fn pressure(
 }
 
 impl Summary {
-    /// Pretty JSON with every f64 digit.
+    /// Pretty JSON with every f64 digit, ending with `"interrupted"`: true
+    /// when a signal stopped the run (`stop_reason` = "interrupted").
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("a summary always serialises") + "\n"
+        #[derive(Serialize)]
+        struct Written<'a> {
+            #[serde(flatten)]
+            summary: &'a Summary,
+            interrupted: bool,
+        }
+        let written = Written {
+            summary: self,
+            interrupted: self.stop_reason == "interrupted",
+        };
+        serde_json::to_string_pretty(&written).expect("a summary always serialises") + "\n"
     }
 }

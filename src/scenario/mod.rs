@@ -8,6 +8,7 @@
 
 pub mod document;
 pub mod initial;
+pub mod logging;
 pub mod simulate;
 
 use std::path::{Path, PathBuf};
@@ -69,7 +70,32 @@ pub struct Scenario {
     pub samples: usize,
     pub output_dir: PathBuf,
     pub final_state: Option<PathBuf>,
+    /// the MCAP trajectory log, if `output.mcap` is given.
+    pub mcap: Option<McapOutput>,
+    /// the scenario as run: the file's text, or (after `--set`) the TOML of
+    /// the file with every override applied.
+    pub text_as_run: String,
 }
+
+/// The `[output]` keys of the MCAP log (README, "MCAP trajectory logs").
+#[derive(Clone, Debug, PartialEq)]
+pub struct McapOutput {
+    /// `output.dir` / `output.mcap`.
+    pub path: PathBuf,
+    /// `/spheres` frames over the run, start and end included (default 100).
+    pub frames: usize,
+    /// topics recorded (default: all).
+    pub topics: crate::observe::mcap_log::TopicSet,
+    /// collisions kept on `/collisions` (default 0).
+    pub collisions_sampled: usize,
+}
+
+/// Default `output.frames`.
+pub const DEFAULT_FRAMES: i64 = 100;
+/// Largest `output.frames`.
+pub const MAX_FRAMES: i64 = 1_000_000;
+/// Largest `output.collisions_sampled` (the records are held in memory).
+pub const MAX_COLLISIONS_SAMPLED: i64 = 10_000_000;
 
 impl Scenario {
     /// σ = 2R, m.
@@ -104,9 +130,18 @@ const SECTION_KEYS: &[(&str, &[&str])] = &[
     ("initial", &["temperature", "state"]),
     ("rule", &["kind", "restitution", "tc"]),
     ("run", &["collisions_per_particle", "time", "samples"]),
-    ("output", &["dir", "final_state"]),
+    (
+        "output",
+        &[
+            "dir",
+            "final_state",
+            "mcap",
+            "frames",
+            "topics",
+            "collisions_sampled",
+        ],
+    ),
 ];
-const FUTURE_OUTPUT_KEYS: &[&str] = &["mcap", "frames", "topics", "collisions_sampled"];
 
 /// Read, override and validate a scenario file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
@@ -119,6 +154,12 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
     }
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut scenario = validate(&doc, &base)?;
+    scenario.text_as_run = if overrides.is_empty() {
+        text.clone()
+    } else {
+        toml::to_string(doc.root())
+            .map_err(|e| Error::internal(format!("{file}: writing the scenario as run: {e}")))?
+    };
     scenario.text = text;
     scenario.overrides = overrides.to_vec();
     Ok(scenario)
@@ -151,12 +192,6 @@ fn check_keys(doc: &Document) -> Result<()> {
             .map(|(_, k)| *k)
             .unwrap_or(&[]);
         for inner in table.keys() {
-            if key == "output" && FUTURE_OUTPUT_KEYS.contains(&inner.as_str()) {
-                return Err(doc.error(
-                    &[key, inner],
-                    "MCAP trajectory output is not yet supported by this version of edgas",
-                ));
-            }
             if !allowed.contains(&inner.as_str()) {
                 return Err(doc.error(
                     &[key, inner],
@@ -437,6 +472,7 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         }
     });
     let final_state = final_state.transpose()?;
+    let mcap = mcap_output(doc, &output_dir)?;
 
     Ok(Scenario {
         file: doc.file.clone(),
@@ -455,7 +491,64 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         samples,
         output_dir,
         final_state,
+        mcap,
+        text_as_run: String::new(),
     })
+}
+
+/// The MCAP log keys of `[output]`; `frames`, `topics` and
+/// `collisions_sampled` are refused without `mcap`.
+fn mcap_output(doc: &Document, output_dir: &Path) -> Result<Option<McapOutput>> {
+    let frames = doc.integer(&["output", "frames"], 2, MAX_FRAMES)?;
+    let sampled = doc.integer(&["output", "collisions_sampled"], 0, MAX_COLLISIONS_SAMPLED)?;
+    let topics = match doc.get(&["output", "topics"]) {
+        None => None,
+        Some(toml::Value::Array(items)) => {
+            let mut names = Vec::with_capacity(items.len());
+            for item in items {
+                let Some(name) = item.as_str() else {
+                    return Err(doc.error(
+                        &["output", "topics"],
+                        "expected an array of topic names; allowed: \"/spheres\", \"/box\", \"/stats\", \"/collisions\"",
+                    ));
+                };
+                names.push(name.to_string());
+            }
+            let set = crate::observe::mcap_log::TopicSet::parse(&names)
+                .map_err(|e| doc.error(&["output", "topics"], e))?;
+            Some(set)
+        }
+        Some(_) => {
+            return Err(doc.error(
+                &["output", "topics"],
+                "expected an array of topic names, e.g. [\"/spheres\", \"/stats\"]",
+            ));
+        }
+    };
+    let Some(name) = doc.string(&["output", "mcap"])? else {
+        for (key, given) in [
+            ("frames", frames.is_some()),
+            ("topics", topics.is_some()),
+            ("collisions_sampled", sampled.is_some()),
+        ] {
+            if given {
+                return Err(doc.error(
+                    &["output", key],
+                    "only with output.mcap (the log file name); add output.mcap or remove this key",
+                ));
+            }
+        }
+        return Ok(None);
+    };
+    if name.trim().is_empty() {
+        return Err(doc.error(&["output", "mcap"], "must not be empty"));
+    }
+    Ok(Some(McapOutput {
+        path: output_dir.join(name),
+        frames: frames.unwrap_or(DEFAULT_FRAMES) as usize,
+        topics: topics.unwrap_or_default(),
+        collisions_sampled: sampled.unwrap_or(0) as usize,
+    }))
 }
 
 /// Check that the output folder can be created and written (and the final
@@ -463,6 +556,9 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
 pub fn check_output(scenario: &Scenario) -> Result<()> {
     let mut folders = vec![scenario.output_dir.clone()];
     if let Some(parent) = scenario.final_state.as_ref().and_then(|p| p.parent()) {
+        folders.push(parent.to_path_buf());
+    }
+    if let Some(parent) = scenario.mcap.as_ref().and_then(|m| m.path.parent()) {
         folders.push(parent.to_path_buf());
     }
     for folder in folders {

@@ -62,6 +62,21 @@ pub fn simulate(
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome> {
+    simulate_logged(scenario, None, stop, progress).map(|(outcome, _)| outcome)
+}
+
+/// [`simulate`] writing an MCAP log as it goes (see
+/// [`super::logging::RunLogging`]); returns the sampled collisions too
+/// (empty without a log), for [`crate::observe::mcap_run::RunLog::finish`].
+pub fn simulate_logged(
+    scenario: &Scenario,
+    logging: Option<&super::logging::RunLogging>,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(
+    RunOutcome,
+    Vec<crate::observe::mcap_records::CollisionRecord>,
+)> {
     let wall = Instant::now();
     let (positions, velocities) = initial_state(scenario);
     let n = positions.len();
@@ -94,7 +109,24 @@ pub fn simulate(
         samples: scenario.samples,
     };
     let mut series = TimeSeries::default();
-    let report = engine.run(&plan, &mut [&mut series], stop, progress)?;
+    let report = match logging {
+        None => engine.run(&plan, &mut [&mut series], stop, progress)?,
+        Some(logging) => {
+            if let Some(sampling) = logging.collision_sampling(scenario) {
+                engine.watch_collisions(Box::new(sampling));
+            }
+            let (mut frames, mut stats) = (logging.log.frames(), logging.log.stats());
+            engine.run_with_frames(
+                &plan,
+                logging.frames,
+                &mut [&mut frames],
+                &mut [&mut series, &mut stats],
+                stop,
+                progress,
+            )?
+        }
+    };
+    let collisions = super::logging::sampled_collisions(engine.take_collision_watcher());
     let wall_seconds = wall.elapsed().as_secs_f64();
 
     let first = *series
@@ -149,14 +181,17 @@ pub fn simulate(
         bytes_per_particle: engine.bytes_per_particle(),
     };
     let positions = engine.positions();
-    Ok(RunOutcome {
-        summary,
-        series,
-        positions,
-        velocities: engine.velocities(),
-        stop: report.stop,
-        mean_free_time,
-    })
+    Ok((
+        RunOutcome {
+            summary,
+            series,
+            positions,
+            velocities: engine.velocities(),
+            stop: report.stop,
+            mean_free_time,
+        },
+        collisions,
+    ))
 }
 
 /// Write `timeseries.csv`, `summary.json` and (if asked) the final state,

@@ -58,6 +58,25 @@ pub fn haff_temperature(t: f64, temperature_initial: f64, haff_time: f64) -> f64
     temperature_initial / (1.0 + t / haff_time).powi(2)
 }
 
+/// Simulated time (s) at which a cooling gas reaches `collisions_per_particle`
+/// collisions per particle by Haff's law per collision (d ln T / dC = −λ,
+/// λ from [`log_temperature_per_collision`]) with ν = ν0 √(T/T0):
+/// t(C) = 2 (e^{λC/2} − 1) / (λ ν0), and C/ν0 for λ = 0 (elastic).
+/// `collision_frequency` = ν0 (1/s) at the start. An estimate of a run's
+/// duration: the TC model and clustering make the real run longer.
+pub fn haff_time_of_collisions(
+    collisions_per_particle: f64,
+    restitution: f64,
+    a2: f64,
+    collision_frequency: f64,
+) -> f64 {
+    let lambda = -log_temperature_per_collision(restitution, a2);
+    if lambda * collisions_per_particle < 1e-12 {
+        return collisions_per_particle / collision_frequency;
+    }
+    2.0 * (0.5 * lambda * collisions_per_particle).exp_m1() / (lambda * collision_frequency)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -74,5 +93,24 @@ mod tests {
         assert!((van_noije_ernst_a2(0.0) - 16.0 / 81.0).abs() < 1e-15);
         // φ of one sphere of diameter 1 in a unit cube: π/6.
         assert!((packing_fraction(1, 1.0, 1.0) - PI / 6.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn haff_time_inverts_the_collision_count() {
+        // Elastic: C = ν0 t exactly.
+        assert_eq!(haff_time_of_collisions(10.0, 1.0, 0.0, 2.0), 5.0);
+        // Inelastic: integrate dC/dt = ν0 √(T/T0) = ν0 e^{−λC/2} by the
+        // midpoint rule in C (dt = e^{λC/2} dC / ν0), independent of the
+        // closed form; 10^5 steps give a relative error ~1e-10.
+        let (c_end, eps, nu0) = (50.0, 0.9, 3.0);
+        let a2 = van_noije_ernst_a2(eps);
+        let lambda = -log_temperature_per_collision(eps, a2);
+        let steps = 100_000;
+        let h = c_end / steps as f64;
+        let t: f64 = (0..steps)
+            .map(|k| (0.5 * lambda * (k as f64 + 0.5) * h).exp() * h / nu0)
+            .sum();
+        let estimate = haff_time_of_collisions(c_end, eps, a2, nu0);
+        assert!((estimate - t).abs() < 1e-8 * t, "{estimate} vs {t}");
     }
 }
