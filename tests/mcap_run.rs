@@ -346,3 +346,25 @@ fn an_unwritable_log_path_fails_before_the_run() {
     assert!(!dir.join("out/summary.json").exists());
     assert!(!dir.join("out/timeseries.csv").exists());
 }
+
+#[test]
+fn stats_carry_the_tc_counter_when_the_rule_has_a_tc_model() {
+    // With rule.tc > 0 every /stats record has tc_collisions; the last one
+    // equals the summary's count (the engine's report, another path), and
+    // the counter never decreases.
+    let dir = scratch("tc_counter");
+    let file = scenario(
+        &dir,
+        500,
+        "collisions_per_particle = 3.0\nsamples = 5",
+        "mcap = \"run.mcap\"\nframes = 2",
+    );
+    run_ok(&file, &["--set", "rule.tc=1e-3"]);
+    let log = read_log(&dir.join("out/run.mcap")).unwrap();
+    let counts: Vec<u64> = log.stats.iter().map(|r| r.tc_collisions.unwrap()).collect();
+    assert!(counts.windows(2).all(|w| w[0] <= w[1]));
+    assert_eq!(
+        *counts.last().unwrap(),
+        summary(&dir)["tc_collisions"].as_u64().unwrap()
+    );
+}
