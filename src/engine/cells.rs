@@ -20,6 +20,13 @@ pub struct CellGrid {
     /// cell edge L / per_axis, m.
     pub width: f64,
     head: Vec<u32>,
+    /// slot offsets of the 27 neighbours of a cell away from the faces of
+    /// the box, in the order of [`CellGrid::for_neighbourhood`].
+    interior_offsets: [isize; 27],
+    /// slot offsets of the 9 new neighbours after entering a cell away from
+    /// the faces along axis `a` in direction ±1 (index `2a` for −1, `2a + 1`
+    /// for +1), in the order of [`CellGrid::for_new_layer`].
+    interior_layers: [[isize; 9]; 6],
 }
 
 impl CellGrid {
@@ -49,11 +56,39 @@ impl CellGrid {
 
     /// An empty grid with `per_axis`³ cells.
     pub fn new(box_edge: f64, per_axis: usize) -> Self {
+        let n = per_axis as isize;
+        let mut interior_offsets = [0isize; 27];
+        let mut k = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    interior_offsets[k] = dx + n * (dy + n * dz);
+                    k += 1;
+                }
+            }
+        }
+        let stride = [1, n, n * n];
+        let mut interior_layers = [[0isize; 9]; 6];
+        for axis in 0..3 {
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            for (s, sign) in [-1isize, 1].into_iter().enumerate() {
+                let mut k = 0;
+                for da in -1..=1 {
+                    for db in -1..=1 {
+                        interior_layers[2 * axis + s][k] =
+                            sign * stride[axis] + da * stride[a] + db * stride[b];
+                        k += 1;
+                    }
+                }
+            }
+        }
         CellGrid {
             per_axis,
             box_edge,
             width: box_edge / per_axis as f64,
             head: vec![NONE; per_axis * per_axis * per_axis],
+            interior_offsets,
+            interior_layers,
         }
     }
 
@@ -150,6 +185,16 @@ impl CellGrid {
     pub fn for_neighbourhood(&self, cell: u32, mut visit: impl FnMut(usize, DVec3)) {
         let [cx, cy, cz] = unpack(cell);
         let n = self.per_axis;
+        // Away from the faces (most cells) no neighbour wraps: fixed slot
+        // offsets, no image shift, same order as the general path below.
+        let inner = |c: usize| c.wrapping_sub(1) < n - 2;
+        if inner(cx) && inner(cy) && inner(cz) {
+            let centre = (cx + n * (cy + n * cz)) as isize;
+            for &offset in &self.interior_offsets {
+                visit((centre + offset) as usize, DVec3::ZERO);
+            }
+            return;
+        }
         let xs = self.axis_neighbours(cx);
         let ys = self.axis_neighbours(cy);
         let zs = self.axis_neighbours(cz);
@@ -175,6 +220,15 @@ impl CellGrid {
     ) {
         let c = unpack(cell);
         let n = self.per_axis;
+        let inner = |c: usize| c.wrapping_sub(1) < n - 2;
+        if inner(c[0]) && inner(c[1]) && inner(c[2]) {
+            let centre = (c[0] + n * (c[1] + n * c[2])) as isize;
+            let layer = &self.interior_layers[2 * axis + (sign > 0) as usize];
+            for &offset in layer {
+                visit((centre + offset) as usize, DVec3::ZERO);
+            }
+            return;
+        }
         let stride = [1, n, n * n];
         let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
         let (front, s_front) = self.axis_neighbour(c[axis], sign);
@@ -261,6 +315,103 @@ pub mod lists {
         }
         if n != NONE {
             particles.prev[n as usize] = p;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 27 neighbours of every cell, in order, against a direct
+    /// modular-arithmetic construction (independent of the grid code):
+    /// neighbour (dx, dy, dz) of c is ((c + d) mod n) with image shift −L
+    /// where c + d wrapped below 0 and +L where it wrapped past n − 1.
+    #[test]
+    fn neighbourhood_matches_modular_construction() {
+        for n in [3usize, 4, 5, 7] {
+            let l = 2.0 * n as f64;
+            let grid = CellGrid::new(l, n);
+            for cz in 0..n {
+                for cy in 0..n {
+                    for cx in 0..n {
+                        let mut expected = Vec::new();
+                        for dz in -1isize..=1 {
+                            for dy in -1isize..=1 {
+                                for dx in -1isize..=1 {
+                                    let mut slot = [0usize; 3];
+                                    let mut shift = [0.0; 3];
+                                    for (k, (c, d)) in
+                                        [(cx, dx), (cy, dy), (cz, dz)].into_iter().enumerate()
+                                    {
+                                        let m = c as isize + d;
+                                        slot[k] = m.rem_euclid(n as isize) as usize;
+                                        shift[k] = if m < 0 {
+                                            -l
+                                        } else if m >= n as isize {
+                                            l
+                                        } else {
+                                            0.0
+                                        };
+                                    }
+                                    expected.push((
+                                        slot[0] + n * (slot[1] + n * slot[2]),
+                                        DVec3::from_array(shift),
+                                    ));
+                                }
+                            }
+                        }
+                        let mut seen = Vec::new();
+                        grid.for_neighbourhood(pack([cx, cy, cz]), |slot, shift| {
+                            seen.push((slot, shift))
+                        });
+                        assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The 9 new neighbours after a crossing, against the 27-neighbourhood
+    /// difference (independent construction): entering cell c along `axis`
+    /// in direction `sign`, the new neighbours are those of c whose offset
+    /// along `axis` equals `sign`, in neighbourhood order.
+    #[test]
+    fn new_layer_is_the_front_face_of_the_neighbourhood() {
+        for n in [3usize, 4, 6] {
+            let grid = CellGrid::new(1.5 * n as f64, n);
+            for cz in 0..n {
+                for cy in 0..n {
+                    for cx in 0..n {
+                        let cell = pack([cx, cy, cz]);
+                        let mut all = Vec::new();
+                        grid.for_neighbourhood(cell, |slot, shift| all.push((slot, shift)));
+                        for axis in 0..3 {
+                            for sign in [-1isize, 1] {
+                                // neighbourhood index k = (dx+1) + 3(dy+1) + 9(dz+1)
+                                let mut expected: Vec<(usize, DVec3)> = (0..27)
+                                    .filter(|k| {
+                                        let d = [k % 3, (k / 3) % 3, k / 9];
+                                        d[axis] as isize - 1 == sign
+                                    })
+                                    .map(|k| all[k])
+                                    .collect();
+                                let mut seen = Vec::new();
+                                grid.for_new_layer(cell, axis, sign, |slot, shift| {
+                                    seen.push((slot, shift))
+                                });
+                                let key =
+                                    |e: &(usize, DVec3)| (e.0, e.1.to_array().map(f64::to_bits));
+                                expected.sort_by_key(key);
+                                let mut sorted = seen.clone();
+                                sorted.sort_by_key(key);
+                                assert_eq!(sorted, expected, "n = {n}, axis {axis}, sign {sign}");
+                                assert_eq!(seen.len(), 9);
+                            }
+                        }
+                    }
+                }
+            }
         }
     }
 }
