@@ -571,9 +571,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let (r, v) = (p.position, p.velocity);
         let mut axis = 0;
         let mut dt_min = f64::INFINITY;
+        let mut exits = [f64::INFINITY; 3];
         for a in 0..3 {
             let (lower, upper) = self.cells.bounds(c[a]);
             let dt = interval_exit_time(r[a], v[a], lower, upper);
+            exits[a] = dt;
             if dt < dt_min {
                 dt_min = dt;
                 axis = a;
@@ -622,7 +624,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.predictions[i].partner_collisions =
                     self.predictions[partner as usize].collisions;
             }
-            self.predictions[i].crossing_time = self.crossing_time(i, t);
+            // Only the crossed axis has new bounds; the other two exit
+            // times are unchanged (same position, velocity and bounds), so
+            // this equals `self.crossing_time(i, t)` bit for bit.
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            exits[axis] = interval_exit_time(position[axis], v[axis], lower, upper);
+            self.predictions[i].crossing_time = t + exits[0].min(exits[1]).min(exits[2]);
         } else {
             self.predict(i, t);
         }
