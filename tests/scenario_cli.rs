@@ -92,7 +92,11 @@ bad_scenarios!(
     box_too_small,
     central_rule,
     geometric_rule,
+    material_friction,
+    material_out_of_range,
     material_section,
+    max_error_with_file,
+    normal_only_engine,
     mcap_output,
     missing_radius,
     missing_state_file,
@@ -103,8 +107,12 @@ bad_scenarios!(
     packing_unreachable,
     restitution_above_one,
     restitution_negative,
+    restitution_central_no_material,
+    restitution_word,
     state_outside_box,
     syntax_error,
+    table_mismatch,
+    table_missing,
     unknown_key,
     wrong_type,
     zero_particles,
@@ -128,7 +136,7 @@ fn set_out_of_range_names_the_argument() {
     assert_eq!(output.status.code(), Some(2));
     assert_eq!(
         stderr(&output).trim_end(),
-        "edgas: --set rule.restitution=2: rule.restitution: 2 is out of range: allowed [0, 1]"
+        "edgas: --set rule.restitution=2: rule.restitution: 2 is out of range: allowed [0, 1] or \"central\""
     );
     assert!(!dir.join("out").exists());
 }
@@ -141,7 +149,7 @@ fn set_unknown_key_names_the_argument() {
     assert_eq!(output.status.code(), Some(2));
     assert_eq!(
         stderr(&output).trim_end(),
-        "edgas: --set rule.elasticity=1: rule.elasticity: unknown key; allowed: kind, restitution, tc"
+        "edgas: --set rule.elasticity=1: rule.elasticity: unknown key; allowed: kind, restitution, tc, table, max_error"
     );
 }
 

@@ -30,6 +30,9 @@ pub struct RunArgs {
 
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
+    // Tables and curves before the output folder: a table that does not
+    // match is bad input, reported before anything is written.
+    let rule = scenario::resolve_rule(&scenario, !args.quiet)?;
     scenario::check_output(&scenario)?;
 
     // Progress in collisions (or in milliseconds of simulated time).
@@ -51,7 +54,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             bar.set_position((fraction.clamp(0.0, 1.0) * total as f64) as u64);
         }
     };
-    let outcome = scenario::simulate(&scenario, None, &mut progress)?;
+    let outcome = scenario::simulate::simulate_with_rule(&scenario, &rule, None, &mut progress)?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }

@@ -19,6 +19,11 @@ pub trait CollisionRule {
     fn bytes_per_particle(&self) -> usize {
         0
     }
+
+    /// The first internal failure of the rule during a run, if any.
+    fn failure(&self) -> Option<&crate::Error> {
+        None
+    }
 }
 
 /// The classic rule: constant ε with the optional TC model (Luding &
@@ -64,5 +69,54 @@ impl CollisionRule for ConstantRestitution {
 
     fn bytes_per_particle(&self) -> usize {
         if self.last_collision.is_empty() { 0 } else { 8 }
+    }
+}
+
+/// The central rule: ε(v_n) of a central collision at each collision's own
+/// normal impact speed (issue 6, item 2), with the optional TC model.
+pub struct CentralRule {
+    curve: std::sync::Arc<crate::rule::central::CentralRestitution>,
+    clock: ConstantRestitution,
+    /// the first failure of a direct solver call above the curve's grid.
+    error: Option<crate::Error>,
+}
+
+impl CentralRule {
+    /// ε(v_n) from `curve`, TC time `tc` ≥ 0 s (0 = off) for `particles` particles.
+    pub fn new(
+        curve: std::sync::Arc<crate::rule::central::CentralRestitution>,
+        tc: f64,
+        particles: usize,
+    ) -> Self {
+        CentralRule {
+            curve,
+            clock: ConstantRestitution::new(0.0, tc, particles),
+            error: None,
+        }
+    }
+}
+
+impl CollisionRule for CentralRule {
+    #[inline]
+    fn restitution(&mut self, i: usize, j: usize, t: f64, normal_speed: f64) -> (f64, bool) {
+        // The TC bookkeeping of the constant rule with ε = 0 (< 1): elastic if recent.
+        if self.clock.restitution(i, j, t, normal_speed).1 {
+            return (1.0, true);
+        }
+        match self.curve.at(normal_speed) {
+            Ok(eps) => (eps, false),
+            Err(e) => {
+                self.error.get_or_insert(e);
+                (1.0, false)
+            }
+        }
+    }
+
+    fn bytes_per_particle(&self) -> usize {
+        self.clock.bytes_per_particle()
+    }
+
+    fn failure(&self) -> Option<&crate::Error> {
+        self.error.as_ref()
     }
 }

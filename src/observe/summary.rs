@@ -51,6 +51,11 @@ pub struct Summary {
     pub eccentricity_histogram: Vec<u64>,
     /// engine memory per particle, bytes.
     pub bytes_per_particle: f64,
+    /// the effective collision rule: kind and resolved values (issue 6).
+    pub rule: serde_json::Value,
+    /// the effective material (preset values made explicit), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub material: Option<serde_json::Value>,
 }
 
 /// The pressure of a hard-sphere system over a run, Pa:

@@ -14,14 +14,21 @@
 //! - [`check`]: comparison with fresh solver runs, timings.
 //! - [`file`]: the versioned JSON file.
 //! - [`material_spec`]: the `[material]`/`[species]` sections of scenario files.
+//! - [`central`]: ε(v_n) of a central collision (the `central` rule).
+//! - [`cache`]: tables built for runs, cached by a hash of their inputs.
+//! - [`resolved`]: run-ready rules and the per-collision map shared by the
+//!   engine and DSMC.
 
 pub mod build;
+pub mod cache;
+pub mod central;
 pub mod check;
 pub mod file;
 pub mod grid;
 pub mod limit;
 pub mod material_spec;
 pub mod rebuild;
+pub mod resolved;
 pub mod table;
 
 pub use build::{BuildOptions, build, eccentricity_of};

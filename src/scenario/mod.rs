@@ -8,12 +8,16 @@
 
 pub mod document;
 pub mod initial;
+pub mod rule_section;
 pub mod simulate;
 
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
+use crate::rule::cache::TableCache;
+use crate::rule::material_spec::ResolvedModel;
+use crate::rule::resolved::{self, ResolvedRule, RuleContext, RuleSpec};
 use crate::theory::gas;
 use crate::{Error, Result};
 use document::Document;
@@ -61,9 +65,10 @@ pub struct Scenario {
     /// kg/m³.
     pub density: f64,
     pub initial: InitialState,
-    pub restitution: f64,
-    /// TC-model time, s (0 = off).
-    pub tc: f64,
+    /// `[material]` resolved with `[species]` (None without the section).
+    pub material: Option<ResolvedModel>,
+    /// `[rule]`, validated; [`resolve_rule`] makes it run-ready.
+    pub rule: RuleSpec,
     pub length: RunLength,
     /// statistics samples including t = 0 and the end.
     pub samples: usize,
@@ -86,15 +91,61 @@ impl Scenario {
     pub fn number_density(&self) -> f64 {
         self.particles as f64 / self.box_edge.powi(3)
     }
+
+    /// Initial temperature T0 (J): as given, or measured from the state file.
+    pub fn initial_temperature(&self) -> f64 {
+        match &self.initial {
+            InitialState::Generated { temperature } => *temperature,
+            InitialState::File { velocities, .. } => {
+                crate::observe::measure(velocities, self.mass()).temperature
+            }
+        }
+    }
+}
+
+/// Make the scenario's rule run-ready: load or build its table (the cache
+/// of [`TableCache::from_env`]), tabulate ε(v_n). Bad input (a table that
+/// does not match the material) is [`Error::Input`].
+pub fn resolve_rule(scenario: &Scenario, progress: bool) -> Result<ResolvedRule> {
+    let cache = match scenario.rule {
+        RuleSpec::Geometric { .. } | RuleSpec::NormalOnly { .. } => TableCache::from_env()?,
+        _ => TableCache::at(Path::new(".")),
+    };
+    resolve_rule_with_cache(scenario, &cache, progress)
+}
+
+/// [`resolve_rule`] with an explicit table cache.
+pub fn resolve_rule_with_cache(
+    scenario: &Scenario,
+    cache: &TableCache,
+    progress: bool,
+) -> Result<ResolvedRule> {
+    let ctx = RuleContext {
+        model: scenario.material.as_ref(),
+        temperature: scenario.initial_temperature(),
+        mass: scenario.mass(),
+        cache,
+        progress,
+    };
+    resolved::resolve(&scenario.rule, &ctx)
+        .map_err(|e| prefix_input(e, &format!("{}: rule", scenario.file)))
+}
+
+/// Prefix an input error's message (internal errors unchanged).
+fn prefix_input(error: Error, prefix: &str) -> Error {
+    match error {
+        Error::Input(message) => Error::input(format!("{prefix}: {message}")),
+        other => other,
+    }
 }
 
 /// Largest number of particles a scene may have.
 pub const MAX_PARTICLES: i64 = 100_000_000;
 
 const TOP_KEYS: &[&str] = &[
-    "version", "scene", "species", "initial", "rule", "run", "output",
+    "version", "scene", "material", "species", "initial", "rule", "run", "output",
 ];
-const FUTURE_SECTIONS: &[&str] = &["material", "compare"];
+const FUTURE_SECTIONS: &[&str] = &["compare"];
 const SECTION_KEYS: &[(&str, &[&str])] = &[
     (
         "scene",
@@ -102,7 +153,7 @@ const SECTION_KEYS: &[(&str, &[&str])] = &[
     ),
     ("species", &["radius", "density"]),
     ("initial", &["temperature", "state"]),
-    ("rule", &["kind", "restitution", "tc"]),
+    ("rule", rule_section::RULE_KEYS),
     ("run", &["collisions_per_particle", "time", "samples"]),
     ("output", &["dir", "final_state"]),
 ];
@@ -141,6 +192,9 @@ fn check_keys(doc: &Document) -> Result<()> {
         }
         if key == "version" {
             continue;
+        }
+        if key == "material" {
+            continue; // checked with its friction message by rule_section::material
         }
         let Some(table) = value.as_table() else {
             return Err(doc.error(&[key], "expected a section (table)"));
@@ -205,49 +259,23 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
     let radius = doc.number(&["species", "radius"], |x| x > 0.0, "(0, ∞) m")?;
     let radius = required(doc, &["species", "radius"], radius, "sphere radius, m, > 0")?;
     let density = doc.number(&["species", "density"], |x| x > 0.0, "(0, ∞) kg/m³")?;
-    let density = required(
-        doc,
-        &["species", "density"],
-        density,
-        "material density, kg/m³, > 0",
-    )?;
+    let material = rule_section::material(doc, radius, density)?;
+    // With [material] the density may come from its preset.
+    let density = match &material {
+        Some(model) => model.pair.density1,
+        None => required(
+            doc,
+            &["species", "density"],
+            density,
+            "material density, kg/m³, > 0",
+        )?,
+    };
     let diameter = 2.0 * radius;
 
-    let rule_kind = required(
-        doc,
-        &["rule", "kind"],
-        doc.string(&["rule", "kind"])?,
-        "\"constant\"",
-    )?;
-    match rule_kind.as_str() {
-        "constant" => {}
-        "geometric" | "central" => {
-            return Err(doc.error(
-                &["rule", "kind"],
-                format!("\"{rule_kind}\" is not yet supported by this version of edgas; allowed: \"constant\""),
-            ));
-        }
-        other => {
-            return Err(doc.error(
-                &["rule", "kind"],
-                format!("unknown rule \"{other}\"; allowed: \"constant\""),
-            ));
-        }
+    let rule = rule_section::rule(doc, base, material.is_some())?;
+    if matches!(rule, RuleSpec::NormalOnly { .. }) && kind == "event-driven" {
+        return Err(doc.error(&["rule", "kind"], rule_section::NORMAL_ONLY_IN_ENGINE));
     }
-    let restitution = doc.number(
-        &["rule", "restitution"],
-        |x| (0.0..=1.0).contains(&x),
-        "[0, 1]",
-    )?;
-    let restitution = required(
-        doc,
-        &["rule", "restitution"],
-        restitution,
-        "coefficient of restitution in [0, 1]",
-    )?;
-    let tc = doc
-        .number(&["rule", "tc"], |x| x >= 0.0, "[0, ∞) s (0 = TC model off)")?
-        .unwrap_or(0.0);
 
     // Initial state and particle number.
     let temperature = doc.number(&["initial", "temperature"], |x| x > 0.0, "(0, ∞) J")?;
@@ -449,8 +477,8 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         radius,
         density,
         initial,
-        restitution,
-        tc,
+        material,
+        rule,
         length,
         samples,
         output_dir,

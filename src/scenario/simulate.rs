@@ -9,9 +9,11 @@ use rand_pcg::Pcg64;
 
 use super::{InitialState, RunLength, Scenario, initial};
 use crate::engine::{
-    ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion, SystemGeometry,
+    CentralRule, CollisionRule, ConstantRestitution, Engine, RunPlan, StopAt, StopReason,
+    StormCriterion, SystemGeometry,
 };
 use crate::observe::{self, Summary, TimeSeries, summary::pressure};
+use crate::rule::resolved::{self, ResolvedRule};
 use crate::theory::gas;
 use crate::{Error, Result};
 
@@ -55,10 +57,57 @@ pub fn initial_state(scenario: &Scenario) -> (Vec<DVec3>, Vec<DVec3>) {
     }
 }
 
-/// Run a validated scenario. `stop` ends the run cleanly when raised;
+/// Run a validated scenario (its rule resolved first, see
+/// [`super::resolve_rule`]). `stop` ends the run cleanly when raised;
 /// `progress` receives the fraction done.
 pub fn simulate(
     scenario: &Scenario,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome> {
+    let rule = super::resolve_rule(scenario, false)?;
+    simulate_with_rule(scenario, &rule, stop, progress)
+}
+
+/// Run a validated scenario with its resolved `rule`.
+pub fn simulate_with_rule(
+    scenario: &Scenario,
+    rule: &ResolvedRule,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome> {
+    let n = scenario.particles;
+    match rule {
+        ResolvedRule::Constant { restitution, tc } => run_engine(
+            scenario,
+            rule,
+            ConstantRestitution::new(*restitution, *tc, n),
+            stop,
+            progress,
+        ),
+        ResolvedRule::Central { curve, tc } => run_engine(
+            scenario,
+            rule,
+            CentralRule::new(curve.clone(), *tc, n),
+            stop,
+            progress,
+        ),
+        ResolvedRule::Geometric { .. } => Err(Error::input(format!(
+            "{}: rule.kind: \"geometric\" is not yet supported by the event engine of this version of edgas",
+            scenario.file
+        ))),
+        ResolvedRule::NormalOnly { .. } => Err(Error::input(format!(
+            "{}: rule.kind: {}",
+            scenario.file,
+            super::rule_section::NORMAL_ONLY_IN_ENGINE
+        ))),
+    }
+}
+
+fn run_engine<R: CollisionRule>(
+    scenario: &Scenario,
+    resolved_rule: &ResolvedRule,
+    rule: R,
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome> {
@@ -76,7 +125,6 @@ pub fn simulate(
         diameter: sigma,
         mass,
     };
-    let rule = ConstantRestitution::new(scenario.restitution, scenario.tc, n);
     let storm = StormCriterion {
         window: mean_free_time,
         collisions: STORM_COLLISIONS,
@@ -95,6 +143,9 @@ pub fn simulate(
     };
     let mut series = TimeSeries::default();
     let report = engine.run(&plan, &mut [&mut series], stop, progress)?;
+    if let Some(e) = engine.rule().failure() {
+        return Err(Error::internal(format!("collision rule: {e}")));
+    }
     let wall_seconds = wall.elapsed().as_secs_f64();
 
     let first = *series
@@ -147,6 +198,8 @@ pub fn simulate(
         tc_collisions: counters.tc_collisions,
         eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
         bytes_per_particle: engine.bytes_per_particle(),
+        rule: resolved::rule_echo(resolved_rule),
+        material: scenario.material.as_ref().map(resolved::material_echo),
     };
     let positions = engine.positions();
     Ok(RunOutcome {
