@@ -198,7 +198,7 @@ mod tests {
             .eps_n;
         assert!((s - exact).abs() < 5.0 * vs.powi(5), "{s} {exact} {vstar}");
         // Above the top: the solver itself.
-        let v = 300.0;
+        let v = 60.0;
         let exact = solve(&pair, &law, None, v, 0.0, &options).unwrap().eps_n;
         assert_eq!(curve.at(v).unwrap(), exact);
     }
