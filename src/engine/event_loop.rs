@@ -115,6 +115,60 @@ struct Prediction {
     storm_start: f64,
 }
 
+/// A pair in contact under a delayed (geometric) rule, as seen by one
+/// member (DESIGN.md §3). Both members keep a copy; `sign` is −1 for the
+/// first (i) and +1 for the second (j), with n0 from i to j.
+#[derive(Clone, Copy)]
+struct Contact {
+    /// the other member, NONE when not in contact.
+    partner: u32,
+    sign: f64,
+    /// contact start t0 and release t0 + τ*, s.
+    start: f64,
+    release: f64,
+    /// composite centre minus own position (own image), m.
+    offset: DVec3,
+    /// own velocity before the contact (for energy at sampling), m/s.
+    incoming: DVec3,
+    /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
+    g_in: DVec3,
+    g_out: DVec3,
+    /// collision frame and φ* (rad).
+    n0: DVec3,
+    t0: DVec3,
+    rotation: f64,
+}
+
+const NO_CONTACT: Contact = Contact {
+    partner: NONE,
+    sign: 0.0,
+    start: 0.0,
+    release: 0.0,
+    offset: DVec3::ZERO,
+    incoming: DVec3::ZERO,
+    g_in: DVec3::ZERO,
+    g_out: DVec3::ZERO,
+    n0: DVec3::ZERO,
+    t0: DVec3::ZERO,
+    rotation: 0.0,
+};
+
+/// Time until centre distance `d` (`d_sq` = d²) with a composite (a pair
+/// in contact): already inside = now, else [`pair_collision_time`].
+#[inline]
+fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
+    if r.length_squared() <= d_sq {
+        0.0
+    } else {
+        pair_collision_time(r, g, d_sq)
+    }
+}
+
+/// Cell edge over σ that a delayed rule needs: a composite (radius σ for
+/// equal masses) touches a third sphere at 1.5σ from its centre, and two
+/// composites touch at 2σ with their nearest members up to √5 σ apart.
+pub const DELAYED_CELL_EDGE: f64 = 2.25;
+
 /// Event-driven engine for equal hard spheres in a periodic cube, generic
 /// over the collision rule (monomorphised, no per-collision dispatch).
 pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
@@ -130,6 +184,8 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     counters: Counters,
     now: f64,
     collision_log: Option<Vec<(f64, u32, u32)>>,
+    /// pairs in contact (delayed rules only; empty otherwise).
+    contacts: Vec<Contact>,
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -160,7 +216,17 @@ impl<R: CollisionRule> Engine<R, DefaultQueue> {
         storm: StormCriterion,
     ) -> Result<Self, String> {
         let n = positions.len();
-        let per_axis = check_geometry(&geometry, n)?;
+        let per_axis = if R::DELAYED {
+            check_geometry(
+                &SystemGeometry {
+                    diameter: DELAYED_CELL_EDGE * geometry.diameter,
+                    ..geometry
+                },
+                n,
+            )?
+        } else {
+            check_geometry(&geometry, n)?
+        };
         Self::with_cells(positions, velocities, geometry, rule, storm, per_axis)
     }
 
@@ -225,7 +291,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             counters: Counters::default(),
             now: 0.0,
             collision_log: None,
+            contacts: if R::DELAYED {
+                vec![NO_CONTACT; n]
+            } else {
+                Vec::new()
+            },
         };
+        if R::DELAYED && engine.cells.width < DELAYED_CELL_EDGE * geometry.diameter {
+            return Err(format!(
+                "{per_axis} cells per axis: the geometric rule needs cells of edge ≥ {DELAYED_CELL_EDGE} σ"
+            ));
+        }
         for i in 0..n {
             engine.particles.items[i].cell =
                 engine.cells.cell_of(engine.particles.items[i].position);
@@ -296,6 +372,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             + self.queue.bytes_per_particle()
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64
+            + (std::mem::size_of::<Contact>() * self.contacts.capacity()) as f64 / n
     }
 
     /// Run to the end of `plan`, handing a snapshot to every observer at each
@@ -445,10 +522,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let n = self.particles.len();
         let (mut positions, mut velocities) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for p in self.particles.items.iter_mut() {
+        for (i, p) in self.particles.items.iter_mut().enumerate() {
             p.advance(t);
             positions.push(p.position);
-            velocities.push(p.velocity);
+            // Energy is booked at release: a pair in contact counts with its
+            // incoming velocities (DESIGN.md §3).
+            if R::DELAYED && self.contacts[i].partner != NONE {
+                velocities.push(self.contacts[i].incoming);
+            } else {
+                velocities.push(p.velocity);
+            }
         }
         let min_separation = self.min_separation();
         let snapshot = Snapshot {
@@ -539,14 +622,70 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
+    /// [`Self::scan_cell`] for delayed rules: a pair in contact is a
+    /// composite sphere of radius σ around its centre (DESIGN.md §3).
+    #[inline(always)]
+    fn scan_cell_delayed(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        let mine = &self.contacts[i];
+        let me_in = mine.partner != NONE;
+        let origin = me.position - shift + if me_in { mine.offset } else { DVec3::ZERO };
+        let vi = me.velocity;
+        let sigma = self.geometry.diameter;
+        let mut k = self.cells.head(slot);
+        while k != NONE {
+            let q = &items[k as usize];
+            if k as usize != i && !(me_in && k == mine.partner) {
+                let theirs = &self.contacts[k as usize];
+                let q_in = theirs.partner != NONE;
+                let mut r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = if me_in || q_in {
+                    if q_in {
+                        r += theirs.offset;
+                    }
+                    let d = sigma * (1.0 + 0.5 * (me_in as u8 as f64) + 0.5 * (q_in as u8 as f64));
+                    composite_time(r, q.velocity - vi, d * d)
+                } else {
+                    pair_collision_time(r, q.velocity - vi, self.sigma_sq)
+                };
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
     /// Full prediction for particle `i`, whose state is at `t`.
     fn predict(&mut self, i: usize, t: f64) {
         let mut best = f64::INFINITY;
         let mut partner = NO_PARTNER;
-        self.cells
-            .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
-                self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
-            });
+        if R::DELAYED {
+            self.cells
+                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                    self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
+                });
+            let c = &self.contacts[i];
+            if c.partner != NONE && c.release - t <= best {
+                best = (c.release - t).max(0.0);
+                partner = c.partner;
+            }
+        } else {
+            self.cells
+                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                    self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                });
+        }
         let partner_collisions = if partner == NO_PARTNER {
             0
         } else {
@@ -612,10 +751,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // of 9 cells can offer an earlier collision.
             let mut best = f64::INFINITY;
             let mut partner = NO_PARTNER;
-            self.cells
-                .for_new_layer(new_cell, axis, sign, |slot, shift| {
-                    self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
-                });
+            if R::DELAYED {
+                self.cells
+                    .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                        self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
+                    });
+            } else {
+                self.cells
+                    .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                        self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                    });
+            }
             if t + best < old.collision_time {
                 self.predictions[i].collision_time = t + best;
                 self.predictions[i].partner = partner;
@@ -631,6 +777,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Particles `i` and `j` collide at `t`.
     fn collide(&mut self, i: usize, j: usize, t: f64) {
+        if R::DELAYED {
+            self.collide_delayed(i, j, t);
+            return;
+        }
         let items = &mut self.particles.items;
         items[i].advance(t);
         items[j].advance(t);
@@ -671,6 +821,177 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.predict(j, t);
         self.requeue(i);
         self.requeue(j);
+    }
+
+    /// A delayed-rule event between `i` and `j` at `t`: the release of a
+    /// pair in contact, a conflict (a third particle touches a composite),
+    /// or the start of a contact.
+    fn collide_delayed(&mut self, i: usize, j: usize, t: f64) {
+        let pi = self.contacts[i].partner;
+        let pj = self.contacts[j].partner;
+        if pi == j as u32 {
+            self.release(i, t, false);
+            for k in [i, j] {
+                self.predict(k, t);
+                self.requeue(k);
+            }
+            return;
+        }
+        if pi != NONE || pj != NONE {
+            // Conflict: release the composite(s) at once; the third particle
+            // goes on unchanged.
+            self.counters.conflicts += 1;
+            let mut touched = [i, j, usize::MAX, usize::MAX];
+            if pi != NONE {
+                self.release(i, t, true);
+                touched[2] = pi as usize;
+            }
+            if pj != NONE {
+                self.release(j, t, true);
+                touched[3] = pj as usize;
+            }
+            for k in touched {
+                if k != usize::MAX {
+                    self.particles.items[k].advance(t);
+                    self.predict(k, t);
+                    self.requeue(k);
+                }
+            }
+            return;
+        }
+        self.start_contact(i, j, t);
+    }
+
+    /// Free particles `i` and `j` touch at `t`: they become a composite
+    /// moving with the centre-of-mass velocity until t + τ*.
+    fn start_contact(&mut self, i: usize, j: usize, t: f64) {
+        let items = &mut self.particles.items;
+        items[i].advance(t);
+        items[j].advance(t);
+        let shift = self.cells.adjacent_shift(items[i].cell, items[j].cell);
+        let r = items[j].position + shift - items[i].position;
+        let distance = r.length();
+        let n0 = r / distance;
+        let (vi, vj) = (items[i].velocity, items[j].velocity);
+        let g = vj - vi;
+        let v = g.length();
+        let gt = g - n0 * g.dot(n0);
+        let gt_len = gt.length();
+        let e = if v > 0.0 {
+            (gt_len / v).min(1.0 - f64::EPSILON)
+        } else {
+            0.0
+        };
+        let t0 = if gt_len > 0.0 {
+            gt / gt_len
+        } else {
+            n0.any_orthonormal_vector()
+        };
+        let out = self.rule.contact(e, v);
+        let g_out = (n0 * out.velocity[0] + t0 * out.velocity[1]) * v;
+        let centre_velocity = 0.5 * (vi + vj);
+        let common = Contact {
+            partner: NONE,
+            sign: 0.0,
+            start: t,
+            release: t + out.release_time,
+            offset: DVec3::ZERO,
+            incoming: DVec3::ZERO,
+            g_in: g,
+            g_out,
+            n0,
+            t0,
+            rotation: out.release_normal[1].atan2(out.release_normal[0]),
+        };
+        self.contacts[i] = Contact {
+            partner: j as u32,
+            sign: -1.0,
+            offset: 0.5 * distance * n0,
+            incoming: vi,
+            ..common
+        };
+        self.contacts[j] = Contact {
+            partner: i as u32,
+            sign: 1.0,
+            offset: -0.5 * distance * n0,
+            incoming: vj,
+            ..common
+        };
+        items[i].velocity = centre_velocity;
+        items[j].velocity = centre_velocity;
+        let counters = &mut self.counters;
+        counters.collisions += 1;
+        counters.contacts += 1;
+        counters.table_misses += out.table_miss as u64;
+        let bin = ((e * 20.0) as usize).min(19);
+        counters.eccentricity_histogram[bin] += 1;
+        if let Some(log) = self.collision_log.as_mut() {
+            log.push((t, i as u32, j as u32));
+        }
+        self.predictions[i].collisions = self.predictions[i].collisions.wrapping_add(1);
+        self.predictions[j].collisions = self.predictions[j].collisions.wrapping_add(1);
+        self.watch_storm(i, t);
+        self.watch_storm(j, t);
+        self.predict(i, t);
+        self.predict(j, t);
+        self.requeue(i);
+        self.requeue(j);
+    }
+
+    /// Release the pair of member `i` at `t`: at separation σ along n*
+    /// (or, after a conflict, along the axis turned by the elapsed fraction
+    /// of φ*, with the normal part of g* mirrored if it would approach along
+    /// that axis: |g*|, momentum and pair angular momentum unchanged) around
+    /// the untouched centre of mass, with g*. Books the energy change.
+    /// The caller re-predicts.
+    fn release(&mut self, i: usize, t: f64, conflict: bool) {
+        let p = self.contacts[i].partner as usize;
+        let (first, second) = if self.contacts[i].sign < 0.0 {
+            (i, p)
+        } else {
+            (p, i)
+        };
+        let c = self.contacts[first];
+        let fraction = if conflict && c.release > c.start {
+            ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let (sin, cos) = (c.rotation * fraction).sin_cos();
+        let n = c.n0 * cos + c.t0 * sin;
+        let mut g = c.g_out;
+        if conflict {
+            let gn = g.dot(n);
+            if gn < 0.0 {
+                g -= 2.0 * gn * n;
+            }
+        }
+        let half = 0.5 * self.geometry.diameter;
+        let box_edge = self.geometry.box_edge;
+        for (k, sign) in [(first, -1.0), (second, 1.0)] {
+            let offset = self.contacts[k].offset;
+            let item = &mut self.particles.items[k];
+            item.advance(t);
+            let centre_velocity = item.velocity;
+            let r = item.position + offset + sign * half * n;
+            item.velocity = centre_velocity + sign * 0.5 * g;
+            lists::remove(&mut self.cells, &mut self.particles, k);
+            let wrapped = DVec3::new(
+                wrap(r.x, box_edge),
+                wrap(r.y, box_edge),
+                wrap(r.z, box_edge),
+            );
+            let item = &mut self.particles.items[k];
+            item.position = wrapped;
+            item.cell = self.cells.cell_of(wrapped);
+            lists::insert(&mut self.cells, &mut self.particles, k);
+            self.contacts[k] = NO_CONTACT;
+            self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
+        }
+        let mass = self.geometry.mass;
+        let counters = &mut self.counters;
+        counters.energy_dissipated += 0.25 * mass * (c.g_in.length_squared() - g.length_squared());
+        counters.virial += 0.5 * mass * self.geometry.diameter * c.n0.dot(g - c.g_in);
     }
 
     /// Count particle `i`'s collisions within the storm window.

@@ -24,5 +24,5 @@ pub use event_loop::{
     check_geometry,
 };
 pub use observer::{Counters, Observer, Snapshot};
-pub use rule::{CentralRule, CollisionRule, ConstantRestitution};
+pub use rule::{CentralRule, CollisionRule, ConstantRestitution, GeometricRule};
 pub use state::Particles;

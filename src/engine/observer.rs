@@ -42,6 +42,11 @@ pub struct Counters {
     pub tc_collisions: u64,
     /// collisions by eccentricity e = |g_t|/|g|, 20 equal bins on [0, 1).
     pub eccentricity_histogram: [u64; 20],
+    /// geometric rule: contacts begun (= collisions), conflicts with a
+    /// third particle, direct solver calls outside the table.
+    pub contacts: u64,
+    pub conflicts: u64,
+    pub table_misses: u64,
 }
 
 /// Receives a snapshot at every statistics sample (t = 0, …, final).

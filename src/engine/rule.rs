@@ -24,6 +24,71 @@ pub trait CollisionRule {
     fn failure(&self) -> Option<&crate::Error> {
         None
     }
+
+    /// True for rules that keep the pair in contact for τ* and release it
+    /// later (the geometric rule); the engine then calls [`Self::contact`]
+    /// instead of [`Self::restitution`]. A constant, so the instantaneous
+    /// rules compile to the classic loop.
+    const DELAYED: bool = false;
+
+    /// The delayed rule at eccentricity e and impact speed v (m/s).
+    fn contact(&mut self, _e: f64, _v: f64) -> RuleOutcome {
+        RuleOutcome::instantaneous(1.0, 0.0, 1.0)
+    }
+}
+
+use crate::rule::RuleTable;
+use crate::rule::resolved::{Fallback, RuleOutcome, geometric};
+use std::sync::Arc;
+
+/// The geometric rule (DESIGN.md §3): the table's isolated-collision map,
+/// the solver outside it (counted).
+pub struct GeometricRule {
+    table: Arc<RuleTable>,
+    fallback: Fallback,
+    /// direct solver calls.
+    pub misses: u64,
+    error: Option<crate::Error>,
+}
+
+impl GeometricRule {
+    pub fn new(table: Arc<RuleTable>, fallback: Fallback) -> Self {
+        GeometricRule {
+            table,
+            fallback,
+            misses: 0,
+            error: None,
+        }
+    }
+}
+
+impl CollisionRule for GeometricRule {
+    fn restitution(&mut self, _i: usize, _j: usize, _t: f64, _v: f64) -> (f64, bool) {
+        (1.0, false)
+    }
+
+    fn failure(&self) -> Option<&crate::Error> {
+        self.error.as_ref()
+    }
+
+    const DELAYED: bool = true;
+
+    #[inline]
+    fn contact(&mut self, e: f64, v: f64) -> RuleOutcome {
+        match geometric(&self.table, &self.fallback, e, v) {
+            Ok(o) => {
+                self.misses += o.table_miss as u64;
+                o
+            }
+            Err(err) => {
+                // Keep the run consistent (an elastic specular rule) and
+                // report the failure after the run.
+                self.error.get_or_insert(err);
+                let c = (1.0 - e * e).sqrt();
+                RuleOutcome::instantaneous(1.0, e, c)
+            }
+        }
+    }
 }
 
 /// The classic rule: constant ε with the optional TC model (Luding &

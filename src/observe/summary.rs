@@ -53,6 +53,16 @@ pub struct Summary {
     pub bytes_per_particle: f64,
     /// the effective collision rule: kind and resolved values (issue 6).
     pub rule: serde_json::Value,
+    /// geometric rule only: contacts begun, conflicts with a third particle
+    /// (DESIGN.md §3), their ratio, direct solver calls outside the table.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contacts: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub conflicts: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub conflict_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table_misses: Option<u64>,
     /// the effective material (preset values made explicit), if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub material: Option<serde_json::Value>,

@@ -9,8 +9,8 @@ use rand_pcg::Pcg64;
 
 use super::{InitialState, RunLength, Scenario, initial};
 use crate::engine::{
-    CentralRule, CollisionRule, ConstantRestitution, Engine, RunPlan, StopAt, StopReason,
-    StormCriterion, SystemGeometry,
+    CentralRule, CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt,
+    StopReason, StormCriterion, SystemGeometry,
 };
 use crate::observe::{self, Summary, TimeSeries, summary::pressure};
 use crate::rule::resolved::{self, ResolvedRule};
@@ -92,10 +92,13 @@ pub fn simulate_with_rule(
             stop,
             progress,
         ),
-        ResolvedRule::Geometric { .. } => Err(Error::input(format!(
-            "{}: rule.kind: \"geometric\" is not yet supported by the event engine of this version of edgas",
-            scenario.file
-        ))),
+        ResolvedRule::Geometric { table, fallback } => run_engine(
+            scenario,
+            rule,
+            GeometricRule::new(table.clone(), fallback.clone()),
+            stop,
+            progress,
+        ),
         ResolvedRule::NormalOnly { .. } => Err(Error::input(format!(
             "{}: rule.kind: {}",
             scenario.file,
@@ -198,6 +201,16 @@ fn run_engine<R: CollisionRule>(
         tc_collisions: counters.tc_collisions,
         eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
         bytes_per_particle: engine.bytes_per_particle(),
+        contacts: R::DELAYED.then_some(counters.contacts),
+        conflicts: R::DELAYED.then_some(counters.conflicts),
+        conflict_fraction: R::DELAYED.then(|| {
+            if counters.contacts > 0 {
+                counters.conflicts as f64 / counters.contacts as f64
+            } else {
+                0.0
+            }
+        }),
+        table_misses: R::DELAYED.then_some(counters.table_misses),
         rule: resolved::rule_echo(resolved_rule),
         material: scenario.material.as_ref().map(resolved::material_echo),
     };
