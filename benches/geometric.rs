@@ -1,0 +1,101 @@
+//! Geometric against constant rule: collisions per second of the event loop
+//! in the same scene (elastic gas of unit spheres, m = 1, T = 1; elastic
+//! dashpot with τ ≈ 1e-2 of a unit time for the geometric rule).
+//!
+//! `cargo bench --bench geometric`
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use edgas::contact::{NormalLaw, Pair, SolverOptions};
+use edgas::engine::{
+    CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt, StormCriterion,
+    SystemGeometry,
+};
+use edgas::rule::cache::{TableCache, required_speeds};
+use edgas::rule::material_spec::ResolvedModel;
+use edgas::rule::resolved::Fallback;
+use rand::SeedableRng;
+
+fn gas<R: CollisionRule>(n: usize, phi: f64, rule: R) -> Engine<R> {
+    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let (positions, velocities) =
+        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: 1.0,
+        mass: 1.0,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: u32::MAX,
+    };
+    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
+    let plan = RunPlan {
+        stop: StopAt::Collisions(5 * n as u64 / 2),
+        samples: 2,
+    };
+    engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+    engine
+}
+
+fn measure<R: CollisionRule>(c: &mut Criterion, name: &str, mut engine: Engine<R>, n: usize) {
+    let mut group = c.benchmark_group("rule_cost");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(6));
+    let collisions = 2 * n as u64;
+    group.throughput(Throughput::Elements(collisions));
+    group.bench_function(name, |b| {
+        b.iter_custom(|iterations| {
+            let mut seconds = 0.0;
+            for _ in 0..iterations {
+                let plan = RunPlan {
+                    stop: StopAt::Collisions(collisions),
+                    samples: 2,
+                };
+                seconds += engine
+                    .run(&plan, &mut [], None, &mut |_| {})
+                    .unwrap()
+                    .loop_seconds;
+            }
+            Duration::from_secs_f64(seconds)
+        })
+    });
+    group.finish();
+}
+
+fn rule_cost(c: &mut Criterion) {
+    // Unit spheres: R = 0.5, ρ = 1/(π/6) so m = 1; k = 5e4 gives
+    // τ = π √(m_eff/k) ≈ 1e-2.
+    let model = ResolvedModel {
+        pair: Pair::equal(0.5, 6.0 / std::f64::consts::PI).unwrap(),
+        law: NormalLaw::linear_dashpot(5e4, 0.0).unwrap(),
+        preset: None,
+    };
+    let cache = TableCache::at(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-tables"));
+    // The run's speed range from required_speeds would start at 2^-10; the
+    // table builder cannot resolve grazing impacts that slow for this law
+    // (e rounds to 1), so the bench table starts at 1/32 (a fraction ~1e-8
+    // of collisions is slower and goes to the solver, counted).
+    let speeds = (1.0 / 32.0, required_speeds(1.0, 1.0).unwrap().1);
+    let (table, _) = cache.table_for(&model, speeds, 1e-8, false).unwrap();
+    let fallback = Fallback {
+        pair: model.pair,
+        law: model.law,
+        options: SolverOptions::default(),
+        use_low_speed_limit: true,
+    };
+    for (n, phi) in [(10_000usize, 0.01), (10_000, 0.1)] {
+        let constant = gas(n, phi, ConstantRestitution::new(1.0, 0.0, n));
+        measure(c, &format!("constant/N={n}/phi={phi}"), constant, n);
+        let geometric = gas(n, phi, GeometricRule::new(Arc::clone(&table), fallback.clone()));
+        measure(c, &format!("geometric/N={n}/phi={phi}"), geometric, n);
+    }
+}
+
+criterion_group!(benches, rule_cost);
+criterion_main!(benches);
