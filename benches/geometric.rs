@@ -76,7 +76,9 @@ fn rule_cost(c: &mut Criterion) {
         law: NormalLaw::linear_dashpot(5e4, 0.0).unwrap(),
         preset: None,
     };
-    let cache = TableCache::at(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-tables"));
+    let cache = TableCache::at(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-tables"),
+    );
     // The run's speed range from required_speeds would start at 2^-10; the
     // table builder cannot resolve grazing impacts that slow for this law
     // (e rounds to 1), so the bench table starts at 1/32 (a fraction ~1e-8
@@ -92,7 +94,11 @@ fn rule_cost(c: &mut Criterion) {
     for (n, phi) in [(10_000usize, 0.01), (10_000, 0.1)] {
         let constant = gas(n, phi, ConstantRestitution::new(1.0, 0.0, n));
         measure(c, &format!("constant/N={n}/phi={phi}"), constant, n);
-        let geometric = gas(n, phi, GeometricRule::new(Arc::clone(&table), fallback.clone()));
+        let geometric = gas(
+            n,
+            phi,
+            GeometricRule::new(Arc::clone(&table), fallback.clone()),
+        );
         measure(c, &format!("geometric/N={n}/phi={phi}"), geometric, n);
     }
 }

@@ -82,6 +82,24 @@ fn lookups(c: &mut Criterion) {
                 }
             })
         });
+        // The same lookups on the portable scalar path, for comparison in
+        // the same run (`lookup` takes the AVX2 + FMA path where available).
+        group.bench_function(format!("{name}_default_1024_lookups_portable"), |b| {
+            b.iter(|| {
+                for &(e, v) in &points {
+                    black_box(table.lookup_portable(black_box(e), black_box(v)));
+                }
+            })
+        });
+        // One point repeated: the compute-bound cost without cache misses.
+        let (e0, v0) = points[0];
+        group.bench_function(format!("{name}_default_1024_lookups_same_point"), |b| {
+            b.iter(|| {
+                for _ in 0..1024 {
+                    black_box(table.lookup(black_box(e0), black_box(v0)));
+                }
+            })
+        });
     }
     group.finish();
 }
@@ -99,13 +117,28 @@ fn loading(c: &mut Criterion) {
         table.entries(),
         std::fs::metadata(&path).unwrap().len()
     );
+    // The same table with one space added inside the first data row: still
+    // a valid file with the same checksum, but not in the canonical layout,
+    // so it takes the full serde_json parse (the path before the fast one).
+    let text = std::fs::read_to_string(&path).unwrap();
+    let edited = std::env::temp_dir().join(format!(
+        "edgas-bench-table-{}-edited.json",
+        std::process::id()
+    ));
+    std::fs::write(&edited, text.replacen("\n    [", "\n    [ ", 1)).unwrap();
+    assert_eq!(file::load(&edited).unwrap(), table);
     let mut group = c.benchmark_group("table_file");
     group.sample_size(20);
     group.bench_function(format!("load_{}_entries", table.entries()), |b| {
         b.iter(|| black_box(file::load(&path).unwrap()))
     });
+    group.bench_function(
+        format!("load_{}_entries_full_serde_parse", table.entries()),
+        |b| b.iter(|| black_box(file::load(&edited).unwrap())),
+    );
     group.finish();
     let _ = std::fs::remove_file(&path);
+    let _ = std::fs::remove_file(&edited);
 }
 
 criterion_group!(benches, lookups, loading);

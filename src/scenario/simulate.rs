@@ -76,12 +76,29 @@ pub fn simulate_with_rule(
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome> {
+    simulate_logged(scenario, rule, None, stop, progress).map(|(outcome, _)| outcome)
+}
+
+/// [`simulate_with_rule`] writing an MCAP log as it goes (see
+/// [`super::logging::RunLogging`]); returns the sampled collisions too
+/// (empty without a log), for [`crate::observe::mcap_run::RunLog::finish`].
+pub fn simulate_logged(
+    scenario: &Scenario,
+    rule: &ResolvedRule,
+    logging: Option<&super::logging::RunLogging>,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(
+    RunOutcome,
+    Vec<crate::observe::mcap_records::CollisionRecord>,
+)> {
     let n = scenario.particles;
     match rule {
         ResolvedRule::Constant { restitution, tc } => run_engine(
             scenario,
             rule,
             ConstantRestitution::new(*restitution, *tc, n),
+            logging,
             stop,
             progress,
         ),
@@ -89,6 +106,7 @@ pub fn simulate_with_rule(
             scenario,
             rule,
             CentralRule::new(curve.clone(), *tc, n),
+            logging,
             stop,
             progress,
         ),
@@ -96,6 +114,7 @@ pub fn simulate_with_rule(
             scenario,
             rule,
             GeometricRule::new(table.clone(), fallback.clone()),
+            logging,
             stop,
             progress,
         ),
@@ -111,9 +130,13 @@ fn run_engine<R: CollisionRule>(
     scenario: &Scenario,
     resolved_rule: &ResolvedRule,
     rule: R,
+    logging: Option<&super::logging::RunLogging>,
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
-) -> Result<RunOutcome> {
+) -> Result<(
+    RunOutcome,
+    Vec<crate::observe::mcap_records::CollisionRecord>,
+)> {
     let wall = Instant::now();
     let (positions, velocities) = initial_state(scenario);
     let n = positions.len();
@@ -145,7 +168,24 @@ fn run_engine<R: CollisionRule>(
         samples: scenario.samples,
     };
     let mut series = TimeSeries::default();
-    let report = engine.run(&plan, &mut [&mut series], stop, progress)?;
+    let report = match logging {
+        None => engine.run(&plan, &mut [&mut series], stop, progress)?,
+        Some(logging) => {
+            if let Some(sampling) = logging.collision_sampling(scenario) {
+                engine.watch_collisions(Box::new(sampling));
+            }
+            let (mut frames, mut stats) = (logging.log.frames(), logging.log.stats());
+            engine.run_with_frames(
+                &plan,
+                logging.frames,
+                &mut [&mut frames],
+                &mut [&mut series, &mut stats],
+                stop,
+                progress,
+            )?
+        }
+    };
+    let collisions = super::logging::sampled_collisions(engine.take_collision_watcher());
     if let Some(e) = engine.rule().failure() {
         return Err(Error::internal(format!("collision rule: {e}")));
     }
@@ -215,14 +255,17 @@ fn run_engine<R: CollisionRule>(
         material: scenario.material.as_ref().map(resolved::material_echo),
     };
     let positions = engine.positions();
-    Ok(RunOutcome {
-        summary,
-        series,
-        positions,
-        velocities: engine.velocities(),
-        stop: report.stop,
-        mean_free_time,
-    })
+    Ok((
+        RunOutcome {
+            summary,
+            series,
+            positions,
+            velocities: engine.velocities(),
+            stop: report.stop,
+            mean_free_time,
+        },
+        collisions,
+    ))
 }
 
 /// Write `timeseries.csv`, `summary.json` and (if asked) the final state,
