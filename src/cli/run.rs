@@ -59,6 +59,9 @@ pub struct RunArgs {
 
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
+    // Tables and curves before the output folder: a table that does not
+    // match is bad input, reported before anything is written.
+    let rule = scenario::resolve_rule(&scenario, !args.quiet)?;
     scenario::check_output(&scenario)?;
     // The constant rule uses no table: no provenance to attach.
     let logging = RunLogging::open(&scenario, None)?;
@@ -87,6 +90,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     let (outcome, collisions) = scenario::simulate::simulate_logged(
         &scenario,
+        &rule,
         logging.as_ref(),
         Some(&stop),
         &mut progress,

@@ -19,6 +19,76 @@ pub trait CollisionRule {
     fn bytes_per_particle(&self) -> usize {
         0
     }
+
+    /// The first internal failure of the rule during a run, if any.
+    fn failure(&self) -> Option<&crate::Error> {
+        None
+    }
+
+    /// True for rules that keep the pair in contact for τ* and release it
+    /// later (the geometric rule); the engine then calls [`Self::contact`]
+    /// instead of [`Self::restitution`]. A constant, so the instantaneous
+    /// rules compile to the classic loop.
+    const DELAYED: bool = false;
+
+    /// The delayed rule at eccentricity e and impact speed v (m/s).
+    fn contact(&mut self, _e: f64, _v: f64) -> RuleOutcome {
+        RuleOutcome::instantaneous(1.0, 0.0, 1.0)
+    }
+}
+
+use crate::rule::RuleTable;
+use crate::rule::resolved::{Fallback, RuleOutcome, geometric};
+use std::sync::Arc;
+
+/// The geometric rule (DESIGN.md §3): the table's isolated-collision map,
+/// the solver outside it (counted).
+pub struct GeometricRule {
+    table: Arc<RuleTable>,
+    fallback: Fallback,
+    /// direct solver calls.
+    pub misses: u64,
+    error: Option<crate::Error>,
+}
+
+impl GeometricRule {
+    pub fn new(table: Arc<RuleTable>, fallback: Fallback) -> Self {
+        GeometricRule {
+            table,
+            fallback,
+            misses: 0,
+            error: None,
+        }
+    }
+}
+
+impl CollisionRule for GeometricRule {
+    fn restitution(&mut self, _i: usize, _j: usize, _t: f64, _v: f64) -> (f64, bool) {
+        (1.0, false)
+    }
+
+    fn failure(&self) -> Option<&crate::Error> {
+        self.error.as_ref()
+    }
+
+    const DELAYED: bool = true;
+
+    #[inline]
+    fn contact(&mut self, e: f64, v: f64) -> RuleOutcome {
+        match geometric(&self.table, &self.fallback, e, v) {
+            Ok(o) => {
+                self.misses += o.table_miss as u64;
+                o
+            }
+            Err(err) => {
+                // Keep the run consistent (an elastic specular rule) and
+                // report the failure after the run.
+                self.error.get_or_insert(err);
+                let c = (1.0 - e * e).sqrt();
+                RuleOutcome::instantaneous(1.0, e, c)
+            }
+        }
+    }
 }
 
 /// The classic rule: constant ε with the optional TC model (Luding &
@@ -64,5 +134,54 @@ impl CollisionRule for ConstantRestitution {
 
     fn bytes_per_particle(&self) -> usize {
         if self.last_collision.is_empty() { 0 } else { 8 }
+    }
+}
+
+/// The central rule: ε(v_n) of a central collision at each collision's own
+/// normal impact speed (issue 6, item 2), with the optional TC model.
+pub struct CentralRule {
+    curve: std::sync::Arc<crate::rule::central::CentralRestitution>,
+    clock: ConstantRestitution,
+    /// the first failure of a direct solver call above the curve's grid.
+    error: Option<crate::Error>,
+}
+
+impl CentralRule {
+    /// ε(v_n) from `curve`, TC time `tc` ≥ 0 s (0 = off) for `particles` particles.
+    pub fn new(
+        curve: std::sync::Arc<crate::rule::central::CentralRestitution>,
+        tc: f64,
+        particles: usize,
+    ) -> Self {
+        CentralRule {
+            curve,
+            clock: ConstantRestitution::new(0.0, tc, particles),
+            error: None,
+        }
+    }
+}
+
+impl CollisionRule for CentralRule {
+    #[inline]
+    fn restitution(&mut self, i: usize, j: usize, t: f64, normal_speed: f64) -> (f64, bool) {
+        // The TC bookkeeping of the constant rule with ε = 0 (< 1): elastic if recent.
+        if self.clock.restitution(i, j, t, normal_speed).1 {
+            return (1.0, true);
+        }
+        match self.curve.at(normal_speed) {
+            Ok(eps) => (eps, false),
+            Err(e) => {
+                self.error.get_or_insert(e);
+                (1.0, false)
+            }
+        }
+    }
+
+    fn bytes_per_particle(&self) -> usize {
+        self.clock.bytes_per_particle()
+    }
+
+    fn failure(&self) -> Option<&crate::Error> {
+        self.error.as_ref()
     }
 }

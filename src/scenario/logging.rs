@@ -18,6 +18,7 @@ use crate::engine::CollisionWatcher;
 use crate::observe::mcap_log::{LogOptions, McapLog, RunMetadata, Topic};
 use crate::observe::mcap_records::CollisionRecord;
 use crate::observe::mcap_run::{CollisionSampling, RunLog, fnv1a_hex};
+use crate::rule::resolved::RuleSpec;
 use crate::theory::gas;
 use crate::{Result, observe};
 
@@ -56,7 +57,7 @@ impl RunLogging {
             output.topics
         };
         let log = McapLog::create(&output.path, &options)?;
-        let log = RunLog::new(log, scenario.radius, scenario.tc > 0.0);
+        let log = RunLog::new(log, scenario.radius, scenario.tc() > 0.0);
         let rule = rule_description(scenario);
         let material = format!(
             "radius={:?} m density={:?} kg/m^3 (no [material] section)",
@@ -114,10 +115,14 @@ pub fn sampled_collisions(watcher: Option<Box<dyn CollisionWatcher>>) -> Vec<Col
 
 /// The rule as the metadata names it, e.g. `constant eps=0.9 tc=0`.
 pub fn rule_description(scenario: &Scenario) -> String {
-    format!(
-        "constant eps={:?} tc={:?}",
-        scenario.restitution, scenario.tc
-    )
+    match scenario.rule {
+        RuleSpec::Constant {
+            restitution,
+            tc,
+            from_central: false,
+        } => format!("constant eps={restitution:?} tc={tc:?}"),
+        _ => format!("{} tc={:?}", scenario.rule.kind(), scenario.tc()),
+    }
 }
 
 /// The run's duration (s): `run.time`, or for a run on
@@ -144,9 +149,9 @@ pub fn planned_duration(scenario: &Scenario) -> f64 {
     if !(nu0.is_finite() && nu0 > 0.0) {
         return 1.0;
     }
-    let a2 = gas::van_noije_ernst_a2(scenario.restitution);
+    let a2 = gas::van_noije_ernst_a2(scenario.nominal_restitution());
     let estimate = if c > 0.0 {
-        gas::haff_time_of_collisions(c, scenario.restitution, a2, nu0)
+        gas::haff_time_of_collisions(c, scenario.nominal_restitution(), a2, nu0)
     } else {
         1.0 / nu0
     };

@@ -9,9 +9,11 @@ use rand_pcg::Pcg64;
 
 use super::{InitialState, RunLength, Scenario, initial};
 use crate::engine::{
-    ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion, SystemGeometry,
+    CentralRule, CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt,
+    StopReason, StormCriterion, SystemGeometry,
 };
 use crate::observe::{self, Summary, TimeSeries, summary::pressure};
+use crate::rule::resolved::{self, ResolvedRule};
 use crate::theory::gas;
 use crate::{Error, Result};
 
@@ -55,21 +57,79 @@ pub fn initial_state(scenario: &Scenario) -> (Vec<DVec3>, Vec<DVec3>) {
     }
 }
 
-/// Run a validated scenario. `stop` ends the run cleanly when raised;
+/// Run a validated scenario (its rule resolved first, see
+/// [`super::resolve_rule`]). `stop` ends the run cleanly when raised;
 /// `progress` receives the fraction done.
 pub fn simulate(
     scenario: &Scenario,
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome> {
-    simulate_logged(scenario, None, stop, progress).map(|(outcome, _)| outcome)
+    let rule = super::resolve_rule(scenario, false)?;
+    simulate_with_rule(scenario, &rule, stop, progress)
 }
 
-/// [`simulate`] writing an MCAP log as it goes (see
+/// Run a validated scenario with its resolved `rule`.
+pub fn simulate_with_rule(
+    scenario: &Scenario,
+    rule: &ResolvedRule,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome> {
+    simulate_logged(scenario, rule, None, stop, progress).map(|(outcome, _)| outcome)
+}
+
+/// [`simulate_with_rule`] writing an MCAP log as it goes (see
 /// [`super::logging::RunLogging`]); returns the sampled collisions too
 /// (empty without a log), for [`crate::observe::mcap_run::RunLog::finish`].
 pub fn simulate_logged(
     scenario: &Scenario,
+    rule: &ResolvedRule,
+    logging: Option<&super::logging::RunLogging>,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(
+    RunOutcome,
+    Vec<crate::observe::mcap_records::CollisionRecord>,
+)> {
+    let n = scenario.particles;
+    match rule {
+        ResolvedRule::Constant { restitution, tc } => run_engine(
+            scenario,
+            rule,
+            ConstantRestitution::new(*restitution, *tc, n),
+            logging,
+            stop,
+            progress,
+        ),
+        ResolvedRule::Central { curve, tc } => run_engine(
+            scenario,
+            rule,
+            CentralRule::new(curve.clone(), *tc, n),
+            logging,
+            stop,
+            progress,
+        ),
+        ResolvedRule::Geometric { table, fallback } => run_engine(
+            scenario,
+            rule,
+            GeometricRule::new(table.clone(), fallback.clone()),
+            logging,
+            stop,
+            progress,
+        ),
+        ResolvedRule::NormalOnly { .. } => Err(Error::input(format!(
+            "{}: rule.kind: {}",
+            scenario.file,
+            super::rule_section::NORMAL_ONLY_IN_ENGINE
+        ))),
+    }
+}
+
+fn run_engine<R: CollisionRule>(
+    scenario: &Scenario,
+    resolved_rule: &ResolvedRule,
+    rule: R,
     logging: Option<&super::logging::RunLogging>,
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
@@ -91,7 +151,6 @@ pub fn simulate_logged(
         diameter: sigma,
         mass,
     };
-    let rule = ConstantRestitution::new(scenario.restitution, scenario.tc, n);
     let storm = StormCriterion {
         window: mean_free_time,
         collisions: STORM_COLLISIONS,
@@ -127,6 +186,9 @@ pub fn simulate_logged(
         }
     };
     let collisions = super::logging::sampled_collisions(engine.take_collision_watcher());
+    if let Some(e) = engine.rule().failure() {
+        return Err(Error::internal(format!("collision rule: {e}")));
+    }
     let wall_seconds = wall.elapsed().as_secs_f64();
 
     let first = *series
@@ -179,6 +241,18 @@ pub fn simulate_logged(
         tc_collisions: counters.tc_collisions,
         eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
         bytes_per_particle: engine.bytes_per_particle(),
+        contacts: R::DELAYED.then_some(counters.contacts),
+        conflicts: R::DELAYED.then_some(counters.conflicts),
+        conflict_fraction: R::DELAYED.then(|| {
+            if counters.contacts > 0 {
+                counters.conflicts as f64 / counters.contacts as f64
+            } else {
+                0.0
+            }
+        }),
+        table_misses: R::DELAYED.then_some(counters.table_misses),
+        rule: resolved::rule_echo(resolved_rule),
+        material: scenario.material.as_ref().map(resolved::material_echo),
     };
     let positions = engine.positions();
     Ok((
