@@ -51,6 +51,9 @@ pub fn run(args: RunArgs) -> Result<()> {
             bar.set_position((fraction.clamp(0.0, 1.0) * total as f64) as u64);
         }
     };
+    if scenario.method == scenario::Method::Dsmc {
+        return run_dsmc(&scenario, &args, &mut progress, bar.as_ref());
+    }
     let outcome = scenario::simulate(&scenario, None, &mut progress)?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
@@ -86,6 +89,42 @@ pub fn run(args: RunArgs) -> Result<()> {
             outcome.mean_free_time
         );
         std::process::exit(EXIT_EVENT_STORM);
+    }
+    Ok(())
+}
+
+/// `edgas run` of a DSMC scene: same outputs, summary without the keys a
+/// homogeneous sampler cannot measure.
+fn run_dsmc(
+    scenario: &scenario::Scenario,
+    args: &RunArgs,
+    progress: &mut dyn FnMut(f64),
+    bar: Option<&indicatif::ProgressBar>,
+) -> Result<()> {
+    let restitution = scenario.restitution;
+    let mut rule = |e: f64, _v: f64| edgas::dsmc::kernel::constant_outgoing(restitution, e);
+    let outcome = scenario::simulate_dsmc::simulate_dsmc(scenario, &mut rule, progress)?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    scenario::simulate_dsmc::write_dsmc_outputs(scenario, &outcome)?;
+    let s = &outcome.summary;
+    if args.json {
+        print!("{}", outcome.summary_json());
+    } else if !args.quiet {
+        println!(
+            "DSMC: {} collisions (C = {:.3}) in {:.4} s simulated, {:.3} s wall, {:.3e} collisions/s",
+            s.collisions,
+            s.collisions_per_particle,
+            s.simulated_time,
+            s.wall_seconds,
+            s.collisions_per_second
+        );
+        println!(
+            "T: {:.6e} J -> {:.6e} J; energy dissipated {:.6e} J; a2 = {:.4}",
+            s.temperature_initial, s.temperature_final, s.energy_dissipated, s.a2
+        );
+        println!("outputs in {}", scenario.output_dir.display());
     }
     Ok(())
 }

@@ -9,6 +9,7 @@
 pub mod document;
 pub mod initial;
 pub mod simulate;
+pub mod simulate_dsmc;
 
 use std::path::{Path, PathBuf};
 
@@ -43,9 +44,30 @@ pub enum RunLength {
     Time(f64),
 }
 
+/// How a scene is simulated (`scene.kind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// hard spheres in a periodic box, event by event.
+    EventDriven,
+    /// homogeneous Monte Carlo (velocities only, molecular chaos).
+    Dsmc,
+}
+
+impl Method {
+    /// The name used in scenario files and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::EventDriven => "event-driven",
+            Method::Dsmc => "dsmc",
+        }
+    }
+}
+
 /// A validated scenario: every number checked, SI units.
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// `scene.kind`.
+    pub method: Method,
     /// the scenario file as named by the user.
     pub file: String,
     /// the scenario text (with overrides listed in `overrides`).
@@ -191,15 +213,16 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         doc.string(&["scene", "kind"])?,
         "\"event-driven\"",
     )?;
-    if kind != "event-driven" {
-        let why = if kind == "dsmc" {
-            "\"dsmc\" is not yet supported by this version of edgas; allowed: \"event-driven\""
-                .to_string()
-        } else {
-            format!("unknown scene kind \"{kind}\"; allowed: \"event-driven\"")
-        };
-        return Err(doc.error(&["scene", "kind"], why));
-    }
+    let method = match kind.as_str() {
+        "event-driven" => Method::EventDriven,
+        "dsmc" => Method::Dsmc,
+        _ => {
+            return Err(doc.error(
+                &["scene", "kind"],
+                format!("unknown scene kind \"{kind}\"; allowed: \"event-driven\", \"dsmc\""),
+            ));
+        }
+    };
     let seed = doc.integer(&["scene", "seed"], 0, i64::MAX)?.unwrap_or(1) as u64;
 
     let radius = doc.number(&["species", "radius"], |x| x > 0.0, "(0, ∞) m")?;
@@ -350,30 +373,24 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
             ),
         ));
     }
-    crate::engine::check_geometry(
-        &crate::engine::SystemGeometry {
-            box_edge,
-            diameter,
-            mass: 1.0,
-        },
-        particles,
-    )
-    .map_err(|why| doc.error(&where_geometry, why))?;
-
-    match &initial {
-        InitialState::Generated { .. } => {
-            initial::check_lattice(particles, diameter, box_edge, packing_fraction)
-                .map_err(|why| doc.error(&where_geometry, why))?;
-        }
-        InitialState::File {
-            path,
-            positions,
-            velocities: _,
-        } => {
-            initial::check_state(positions, diameter, box_edge).map_err(|why| {
-                doc.error(&["initial", "state"], format!("{}: {why}", path.display()))
+    if method == Method::EventDriven {
+        check_event_driven_geometry(&initial, particles, diameter, box_edge, packing_fraction)
+            .map_err(|(key, why)| {
+                doc.error(
+                    if key == "state" {
+                        &["initial", "state"]
+                    } else {
+                        &where_geometry
+                    },
+                    why,
+                )
             })?;
-        }
+    }
+    if method == Method::Dsmc && tc > 0.0 {
+        return Err(doc.error(
+            &["rule", "tc"],
+            "the TC model is for the event-driven engine (inelastic collapse); DSMC has no collapse: allowed 0 here",
+        ));
     }
 
     let cpp = doc.number(
@@ -437,8 +454,15 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         }
     });
     let final_state = final_state.transpose()?;
+    if method == Method::Dsmc && final_state.is_some() {
+        return Err(doc.error(
+            &["output", "final_state"],
+            "a DSMC scene has no positions, so no state file can be written; leave it out",
+        ));
+    }
 
     Ok(Scenario {
+        method,
         file: doc.file.clone(),
         text: String::new(),
         overrides: Vec::new(),
@@ -456,6 +480,40 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         output_dir,
         final_state,
     })
+}
+
+/// The event engine's placement checks: the box holds the cell grid and the
+/// initial positions fit without overlap. Errors name the key they concern
+/// ("state" for the state file, "geometry" otherwise).
+fn check_event_driven_geometry(
+    initial: &InitialState,
+    particles: usize,
+    diameter: f64,
+    box_edge: f64,
+    packing_fraction: f64,
+) -> std::result::Result<(), (&'static str, String)> {
+    crate::engine::check_geometry(
+        &crate::engine::SystemGeometry {
+            box_edge,
+            diameter,
+            mass: 1.0,
+        },
+        particles,
+    )
+    .map_err(|why| ("geometry", why))?;
+    match initial {
+        InitialState::Generated { .. } => {
+            initial::check_lattice(particles, diameter, box_edge, packing_fraction)
+                .map_err(|why| ("geometry", why))?;
+        }
+        InitialState::File {
+            path, positions, ..
+        } => {
+            initial::check_state(positions, diameter, box_edge)
+                .map_err(|why| ("state", format!("{}: {why}", path.display())))?;
+        }
+    }
+    Ok(())
 }
 
 /// Check that the output folder can be created and written (and the final

@@ -6,4 +6,5 @@
 //! Carnahan–Starling g2, Haff's law, Sonine a2).
 
 pub mod collision;
+pub mod cooling;
 pub mod gas;

@@ -1,0 +1,12 @@
+//! Direct simulation Monte Carlo of a homogeneous granular gas
+//! (DESIGN.md §1): the Boltzmann–Enskog equation solved by random pair
+//! collisions, each with eccentricity drawn from dp/de = 2e and a uniform
+//! azimuth, outgoing relative velocity from any collision rule.
+//!
+//! - [`kernel`]: one collision from plain numbers.
+//! - [`sampler`]: pair selection, time, counters.
+
+pub mod kernel;
+pub mod sampler;
+
+pub use sampler::{Dsmc, DsmcCounters, DsmcGeometry, DsmcRule};

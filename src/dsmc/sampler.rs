@@ -1,0 +1,239 @@
+//! The DSMC sampler: N equal smooth spheres, velocities only (struct of
+//! arrays), homogeneous, molecular chaos (DESIGN.md §1).
+//!
+//! Pair selection: candidate pairs are drawn uniformly and accepted with
+//! probability |g|/g_max (Bird's no-time-counter scheme with a strict
+//! majorant). g_max = 2 max_k |v_k − V| (V the conserved centre-of-mass
+//! velocity) bounds every |v_i − v_j| by the triangle inequality, and is
+//! raised at once when a collision makes a particle faster than the
+//! bound, so the acceptance is exact and the selection unbiased. The
+//! bound is recomputed from all particles every N collisions (a cooling
+//! gas slows down; a stale, too large bound costs only rejections).
+//!
+//! Time: each candidate advances time by 1/Λ with
+//! Λ = (N(N−1)/2) π σ² g2 g_max / V, so that the collision rate per pair is
+//! π σ² g2 |g| / V: the Enskog collision frequency per particle
+//! ν = 4√π g2 n σ² √(T/m) at a Maxwellian (theory::gas), with n = (N−1)/V
+//! partners per particle as in a periodic box of N spheres.
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::kernel::velocity_change;
+
+/// A collision rule as DSMC sees it: the outgoing relative velocity
+/// (g'·n0/v, g'·t0/v) for eccentricity `e` and impact speed `v` (m/s).
+pub trait DsmcRule {
+    fn outgoing(&mut self, e: f64, v: f64) -> [f64; 2];
+}
+
+impl<F: FnMut(f64, f64) -> [f64; 2]> DsmcRule for F {
+    #[inline(always)]
+    fn outgoing(&mut self, e: f64, v: f64) -> [f64; 2] {
+        self(e, v)
+    }
+}
+
+/// What fixes the collision rate: sphere diameter σ (m), mass m (kg),
+/// volume V (m³) and pair correlation at contact g2 (1 = Boltzmann).
+#[derive(Clone, Copy, Debug)]
+pub struct DsmcGeometry {
+    pub sigma: f64,
+    pub mass: f64,
+    pub volume: f64,
+    pub g2: f64,
+}
+
+/// Counters of a DSMC run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DsmcCounters {
+    /// accepted collisions.
+    pub collisions: u64,
+    /// candidate pairs drawn.
+    pub candidates: u64,
+    /// kinetic energy dissipated, summed over collisions, J.
+    pub energy_dissipated: f64,
+    /// collisions by eccentricity, 20 equal bins on [0, 1).
+    pub eccentricity_histogram: [u64; 20],
+}
+
+/// The DSMC state.
+pub struct Dsmc {
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    vz: Vec<f64>,
+    mass: f64,
+    /// centre-of-mass velocity (conserved), m/s.
+    centre: [f64; 3],
+    /// (N(N−1)/2) π σ² g2 / V, m²/s... per unit g_max: candidates per s per (m/s).
+    rate_per_speed: f64,
+    /// max_k |v_k − V|² (m²/s²), a strict bound.
+    max_peculiar_sq: f64,
+    /// 2 √max_peculiar_sq (1 + 1e-12), m/s.
+    g_max: f64,
+    /// simulated time, s.
+    pub time: f64,
+    pub counters: DsmcCounters,
+    rng: Pcg64Mcg,
+}
+
+#[inline(always)]
+fn uniform(rng: &mut Pcg64Mcg) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Uniform integer in [0, n) by a 64×64 → 128-bit multiply (Lemire); the
+/// bias is below n / 2⁶⁴.
+#[inline(always)]
+fn index_below(rng: &mut Pcg64Mcg, n: u64) -> usize {
+    ((rng.next_u64() as u128 * n as u128) >> 64) as usize
+}
+
+impl Dsmc {
+    /// A sampler for `velocities` (m/s, at least two particles), seeded.
+    pub fn new(velocities: &[DVec3], geometry: DsmcGeometry, seed: u64) -> Self {
+        let n = velocities.len();
+        let mut centre = DVec3::ZERO;
+        for v in velocities {
+            centre += *v;
+        }
+        centre /= n.max(1) as f64;
+        let pairs = n as f64 * (n as f64 - 1.0) / 2.0;
+        let mut dsmc = Dsmc {
+            vx: velocities.iter().map(|v| v.x).collect(),
+            vy: velocities.iter().map(|v| v.y).collect(),
+            vz: velocities.iter().map(|v| v.z).collect(),
+            mass: geometry.mass,
+            centre: centre.to_array(),
+            rate_per_speed: pairs
+                * std::f64::consts::PI
+                * geometry.sigma
+                * geometry.sigma
+                * geometry.g2
+                / geometry.volume,
+            max_peculiar_sq: 0.0,
+            g_max: 0.0,
+            time: 0.0,
+            counters: DsmcCounters::default(),
+            rng: Pcg64Mcg::seed_from_u64(seed),
+        };
+        dsmc.rescan_bound();
+        dsmc
+    }
+
+    pub fn len(&self) -> usize {
+        self.vx.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vx.is_empty()
+    }
+
+    /// Velocities, m/s.
+    pub fn velocities(&self) -> Vec<DVec3> {
+        (0..self.len())
+            .map(|i| DVec3::new(self.vx[i], self.vy[i], self.vz[i]))
+            .collect()
+    }
+
+    /// Bytes kept per particle (three f64 velocity components).
+    pub fn bytes_per_particle(&self) -> f64 {
+        24.0
+    }
+
+    #[inline(always)]
+    fn peculiar_sq(&self, i: usize) -> f64 {
+        let c = [
+            self.vx[i] - self.centre[0],
+            self.vy[i] - self.centre[1],
+            self.vz[i] - self.centre[2],
+        ];
+        c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+    }
+
+    fn set_bound(&mut self, max_peculiar_sq: f64) {
+        self.max_peculiar_sq = max_peculiar_sq;
+        self.g_max = 2.0 * max_peculiar_sq.sqrt() * (1.0 + 1e-12);
+    }
+
+    /// Recompute the majorant from all particles.
+    fn rescan_bound(&mut self) {
+        let m = (0..self.len())
+            .map(|i| self.peculiar_sq(i))
+            .fold(0.0, f64::max);
+        self.set_bound(m);
+    }
+
+    /// Run until `collisions_target` collisions in total or simulated time
+    /// `time_limit` (s), whichever comes first. Returns at once if no
+    /// collision can happen (fewer than two particles or all at rest
+    /// relative to each other): then time jumps to `time_limit` if finite.
+    pub fn advance<R: DsmcRule>(&mut self, rule: &mut R, collisions_target: u64, time_limit: f64) {
+        let n = self.len() as u64;
+        if n < 2 || self.g_max <= 0.0 || self.rate_per_speed <= 0.0 {
+            if time_limit.is_finite() {
+                self.time = self.time.max(time_limit);
+            }
+            return;
+        }
+        let quarter_mass = 0.25 * self.mass;
+        let mut dt = 1.0 / (self.rate_per_speed * self.g_max);
+        while self.counters.collisions < collisions_target {
+            if self.time + dt > time_limit {
+                self.time = time_limit;
+                return;
+            }
+            self.time += dt;
+            self.counters.candidates += 1;
+            let i = index_below(&mut self.rng, n);
+            let mut j = index_below(&mut self.rng, n - 1);
+            if j >= i {
+                j += 1;
+            }
+            let g = [
+                self.vx[j] - self.vx[i],
+                self.vy[j] - self.vy[i],
+                self.vz[j] - self.vz[i],
+            ];
+            let g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+            let threshold = uniform(&mut self.rng) * self.g_max;
+            if threshold * threshold >= g_sq {
+                continue;
+            }
+            let speed = g_sq.sqrt();
+            // e = √U: dp/de = 2e (molecular chaos in 3-D).
+            let e = uniform(&mut self.rng).sqrt();
+            let azimuth = loop {
+                let x = 2.0 * uniform(&mut self.rng) - 1.0;
+                let y = 2.0 * uniform(&mut self.rng) - 1.0;
+                let r_sq = x * x + y * y;
+                if r_sq <= 1.0 && r_sq > 1e-200 {
+                    let inv = 1.0 / r_sq.sqrt();
+                    break (x * inv, y * inv);
+                }
+            };
+            let out = rule.outgoing(e, speed);
+            let dv = velocity_change(g, speed, e, azimuth, out);
+            self.vx[i] -= dv[0];
+            self.vy[i] -= dv[1];
+            self.vz[i] -= dv[2];
+            self.vx[j] += dv[0];
+            self.vy[j] += dv[1];
+            self.vz[j] += dv[2];
+            self.counters.energy_dissipated +=
+                quarter_mass * g_sq * (1.0 - out[0] * out[0] - out[1] * out[1]);
+            self.counters.eccentricity_histogram[((e * 20.0) as usize).min(19)] += 1;
+            self.counters.collisions += 1;
+            let fastest = self.peculiar_sq(i).max(self.peculiar_sq(j));
+            if fastest > self.max_peculiar_sq {
+                self.set_bound(fastest);
+                dt = 1.0 / (self.rate_per_speed * self.g_max);
+            }
+            if self.counters.collisions.is_multiple_of(n) {
+                self.rescan_bound();
+                dt = 1.0 / (self.rate_per_speed * self.g_max);
+            }
+        }
+    }
+}

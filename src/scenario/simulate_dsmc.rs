@@ -1,0 +1,205 @@
+//! Running a scenario with the DSMC sampler (`scene.kind = "dsmc"`) and
+//! writing its outputs: the same CSV as the engine, the same summary keys
+//! less those without meaning in a homogeneous gas of velocities only
+//! ([`ABSENT_KEYS`]).
+
+use std::time::Instant;
+
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+
+use super::{InitialState, RunLength, Scenario};
+use crate::dsmc::{Dsmc, DsmcGeometry, DsmcRule};
+use crate::observe::{self, Summary, TimeSeries};
+use crate::theory::gas;
+use crate::{Error, Result};
+
+/// Summary keys that a DSMC run does not report: there are no positions
+/// (`min_separation`), no events, cell crossings or stale predictions, and
+/// no TC model (refused for DSMC). `pressure` is left out too: DSMC
+/// samples collisions, not the collisional momentum transfer across
+/// distance σ, and a number computed from the Enskog formula would be
+/// theory, not a measurement.
+pub const ABSENT_KEYS: &[&str] = &[
+    "min_separation",
+    "pressure",
+    "events",
+    "cell_crossings",
+    "stale_events",
+    "tc_collisions",
+];
+
+/// A DSMC run's results.
+pub struct DsmcOutcome {
+    pub summary: Summary,
+    pub series: TimeSeries,
+    /// candidate pairs drawn (accepted ones are `summary.collisions`).
+    pub candidates: u64,
+}
+
+impl DsmcOutcome {
+    /// `summary.json` text: [`Summary`] without [`ABSENT_KEYS`], plus
+    /// `method` = "dsmc" and `candidate_pairs`.
+    pub fn summary_json(&self) -> String {
+        let mut value = serde_json::to_value(&self.summary).expect("a summary serialises");
+        let object = value.as_object_mut().expect("a summary is an object");
+        for key in ABSENT_KEYS {
+            object.remove(*key);
+        }
+        object.insert("method".into(), "dsmc".into());
+        object.insert("candidate_pairs".into(), self.candidates.into());
+        serde_json::to_string_pretty(&value).expect("JSON value serialises") + "\n"
+    }
+}
+
+/// Initial velocities of a DSMC scene: Maxwellian with zero momentum and
+/// exactly the scenario's temperature (from its seed), or the state file's.
+pub fn initial_velocities(scenario: &Scenario) -> Vec<DVec3> {
+    match &scenario.initial {
+        InitialState::Generated { temperature } => {
+            let mut rng = Pcg64::seed_from_u64(scenario.seed);
+            let n = scenario.particles;
+            let mut v: Vec<DVec3> = (0..n)
+                .map(|_| {
+                    DVec3::new(
+                        StandardNormal.sample(&mut rng),
+                        StandardNormal.sample(&mut rng),
+                        StandardNormal.sample(&mut rng),
+                    )
+                })
+                .collect();
+            let mean = v.iter().copied().sum::<DVec3>() / n as f64;
+            let mut c2 = 0.0;
+            for x in &mut v {
+                *x -= mean;
+                c2 += x.length_squared();
+            }
+            if n > 1 && c2 > 0.0 {
+                let scale = (3.0 * temperature * n as f64 / (scenario.mass() * c2)).sqrt();
+                for x in &mut v {
+                    *x *= scale;
+                }
+            }
+            v
+        }
+        InitialState::File { velocities, .. } => velocities.clone(),
+    }
+}
+
+/// The rate geometry of a scenario: σ, m, V and the Carnahan–Starling g2
+/// at its packing fraction (Enskog time scale, theory::gas).
+pub fn geometry(scenario: &Scenario) -> DsmcGeometry {
+    DsmcGeometry {
+        sigma: scenario.diameter(),
+        mass: scenario.mass(),
+        volume: scenario.box_edge.powi(3),
+        g2: gas::carnahan_starling_g2(scenario.packing_fraction),
+    }
+}
+
+/// Run a validated DSMC scenario under `rule`; the sampler's seed is
+/// derived from the scenario seed (the initial velocities use the seed
+/// itself). `progress` receives the fraction done.
+pub fn simulate_dsmc<R: DsmcRule>(
+    scenario: &Scenario,
+    rule: &mut R,
+    progress: &mut dyn FnMut(f64),
+) -> Result<DsmcOutcome> {
+    let wall = Instant::now();
+    let velocities = initial_velocities(scenario);
+    let n = velocities.len();
+    let mass = scenario.mass();
+    let mut dsmc = Dsmc::new(
+        &velocities,
+        geometry(scenario),
+        scenario.seed ^ 0x9e37_79b9_7f4a_7c15,
+    );
+    drop(velocities);
+    let samples = scenario.samples.max(2);
+    let mut series = TimeSeries::default();
+    let mut sample_seconds = 0.0;
+    let take = |dsmc: &Dsmc, series: &mut TimeSeries| {
+        let start = Instant::now();
+        let moments = observe::measure(&dsmc.velocities(), mass);
+        series.push(dsmc.time, moments, dsmc.counters.collisions, n, f64::NAN);
+        start.elapsed().as_secs_f64()
+    };
+    sample_seconds += take(&dsmc, &mut series);
+    let loop_start = Instant::now();
+    for k in 1..samples {
+        match scenario.length {
+            RunLength::CollisionsPerParticle(c) => {
+                let total = (c * n as f64 / 2.0).round() as u64;
+                let target = (total as u128 * k as u128).div_ceil((samples - 1) as u128) as u64;
+                dsmc.advance(rule, target, f64::INFINITY);
+            }
+            RunLength::Time(t) => {
+                let due = if k == samples - 1 {
+                    t
+                } else {
+                    t * k as f64 / (samples - 1) as f64
+                };
+                dsmc.advance(rule, u64::MAX, due);
+            }
+        }
+        sample_seconds += take(&dsmc, &mut series);
+        progress(k as f64 / (samples - 1) as f64);
+    }
+    let loop_seconds = (loop_start.elapsed().as_secs_f64() - sample_seconds).max(0.0);
+    let wall_seconds = wall.elapsed().as_secs_f64();
+    let first = *series
+        .rows
+        .first()
+        .ok_or_else(|| Error::internal("DSMC run produced no samples"))?;
+    let last = *series.rows.last().expect("non-empty");
+    let counters = dsmc.counters;
+    let summary = Summary {
+        edgas_version: env!("CARGO_PKG_VERSION").to_string(),
+        stop_reason: "completed".to_string(),
+        particles: n,
+        box_edge: scenario.box_edge,
+        packing_fraction: scenario.packing_fraction,
+        seed: scenario.seed,
+        collisions: counters.collisions,
+        collisions_per_particle: 2.0 * counters.collisions as f64 / n as f64,
+        events: 0,
+        cell_crossings: 0,
+        stale_events: 0,
+        simulated_time: dsmc.time,
+        wall_seconds,
+        collisions_per_second: if loop_seconds > 0.0 {
+            counters.collisions as f64 / loop_seconds
+        } else {
+            0.0
+        },
+        temperature_initial: first.temperature,
+        temperature_final: last.temperature,
+        kinetic_energy_initial: first.kinetic_energy,
+        kinetic_energy_final: last.kinetic_energy,
+        energy_dissipated: counters.energy_dissipated,
+        momentum_error: last.momentum_error,
+        min_separation: f64::NAN,
+        pressure: f64::NAN,
+        a2: last.a2,
+        tc_collisions: 0,
+        eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
+        bytes_per_particle: dsmc.bytes_per_particle(),
+    };
+    Ok(DsmcOutcome {
+        summary,
+        series,
+        candidates: counters.candidates,
+    })
+}
+
+/// Write `timeseries.csv` and `summary.json`, each atomically.
+pub fn write_dsmc_outputs(scenario: &Scenario, outcome: &DsmcOutcome) -> Result<()> {
+    let dir = &scenario.output_dir;
+    observe::write_atomically(
+        &dir.join("timeseries.csv"),
+        outcome.series.to_csv().as_bytes(),
+    )?;
+    observe::write_atomically(&dir.join("summary.json"), outcome.summary_json().as_bytes())
+}
