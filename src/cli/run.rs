@@ -30,6 +30,9 @@ pub struct RunArgs {
 
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
+    // Tables and curves before the output folder: a table that does not
+    // match is bad input, reported before anything is written.
+    let rule = scenario::resolve_rule(&scenario, !args.quiet)?;
     scenario::check_output(&scenario)?;
 
     // Progress in collisions (or in milliseconds of simulated time).
@@ -52,9 +55,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
     };
     if scenario.method == scenario::Method::Dsmc {
-        return run_dsmc(&scenario, &args, &mut progress, bar.as_ref());
+        return run_dsmc(&scenario, &rule, &args, &mut progress, bar.as_ref());
     }
-    let outcome = scenario::simulate(&scenario, None, &mut progress)?;
+    let outcome = scenario::simulate::simulate_with_rule(&scenario, &rule, None, &mut progress)?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
@@ -97,13 +100,12 @@ pub fn run(args: RunArgs) -> Result<()> {
 /// homogeneous sampler cannot measure.
 fn run_dsmc(
     scenario: &scenario::Scenario,
+    rule: &edgas::rule::resolved::ResolvedRule,
     args: &RunArgs,
     progress: &mut dyn FnMut(f64),
     bar: Option<&indicatif::ProgressBar>,
 ) -> Result<()> {
-    let restitution = scenario.restitution;
-    let mut rule = |e: f64, _v: f64| edgas::dsmc::kernel::constant_outgoing(restitution, e);
-    let outcome = scenario::simulate_dsmc::simulate_dsmc(scenario, &mut rule, progress)?;
+    let outcome = scenario::simulate_dsmc::simulate_dsmc_with_rule(scenario, rule, progress)?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }

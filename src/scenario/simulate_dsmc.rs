@@ -11,8 +11,10 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 
 use super::{InitialState, RunLength, Scenario};
+use crate::dsmc::kernel::constant_outgoing;
 use crate::dsmc::{Dsmc, DsmcGeometry, DsmcRule};
 use crate::observe::{self, Summary, TimeSeries};
+use crate::rule::resolved::{ResolvedRule, rule_echo};
 use crate::theory::gas;
 use crate::{Error, Result};
 
@@ -37,11 +39,69 @@ pub struct DsmcOutcome {
     pub series: TimeSeries,
     /// candidate pairs drawn (accepted ones are `summary.collisions`).
     pub candidates: u64,
+    /// collisions outside the rule table (direct solver calls).
+    pub table_misses: u64,
+}
+
+/// A [`ResolvedRule`] as a [`DsmcRule`]: counts table misses and keeps the
+/// first failure of a fallback solver call (the collision is then left
+/// unchanged and the run reports the error when the current stretch ends).
+pub struct ResolvedDsmcRule<'a> {
+    pub rule: &'a ResolvedRule,
+    pub table_misses: u64,
+    pub error: Option<Error>,
+}
+
+impl DsmcRule for ResolvedDsmcRule<'_> {
+    #[inline]
+    fn outgoing(&mut self, e: f64, v: f64) -> [f64; 2] {
+        match self.rule.outgoing(e, v) {
+            Ok(o) => {
+                self.table_misses += u64::from(o.table_miss);
+                o.velocity
+            }
+            Err(err) => {
+                if self.error.is_none() {
+                    self.error = Some(err);
+                }
+                [-(1.0 - e * e).max(0.0).sqrt(), e]
+            }
+        }
+    }
+}
+
+/// Run a validated DSMC scenario with its resolved `rule` (the constant
+/// rule gets a specialised inner loop).
+pub fn simulate_dsmc_with_rule(
+    scenario: &Scenario,
+    rule: &ResolvedRule,
+    progress: &mut dyn FnMut(f64),
+) -> Result<DsmcOutcome> {
+    let mut outcome = if let ResolvedRule::Constant { restitution, .. } = rule {
+        let eps = *restitution;
+        let mut map = |e: f64, _v: f64| constant_outgoing(eps, e);
+        simulate_dsmc(scenario, &mut map, &mut |_| None, progress)?
+    } else {
+        let mut map = ResolvedDsmcRule {
+            rule,
+            table_misses: 0,
+            error: None,
+        };
+        let mut outcome = simulate_dsmc(scenario, &mut map, &mut |m| m.error.take(), progress)?;
+        outcome.table_misses = map.table_misses;
+        outcome
+    };
+    outcome.summary.rule = rule_echo(rule);
+    outcome.summary.material = scenario
+        .material
+        .as_ref()
+        .map(crate::rule::resolved::material_echo);
+    Ok(outcome)
 }
 
 impl DsmcOutcome {
     /// `summary.json` text: [`Summary`] without [`ABSENT_KEYS`], plus
-    /// `method` = "dsmc" and `candidate_pairs`.
+    /// `method` = "dsmc", `candidate_pairs` and `table_misses`.
     pub fn summary_json(&self) -> String {
         let mut value = serde_json::to_value(&self.summary).expect("a summary serialises");
         let object = value.as_object_mut().expect("a summary is an object");
@@ -50,6 +110,7 @@ impl DsmcOutcome {
         }
         object.insert("method".into(), "dsmc".into());
         object.insert("candidate_pairs".into(), self.candidates.into());
+        object.insert("table_misses".into(), self.table_misses.into());
         serde_json::to_string_pretty(&value).expect("JSON value serialises") + "\n"
     }
 }
@@ -101,10 +162,13 @@ pub fn geometry(scenario: &Scenario) -> DsmcGeometry {
 
 /// Run a validated DSMC scenario under `rule`; the sampler's seed is
 /// derived from the scenario seed (the initial velocities use the seed
-/// itself). `progress` receives the fraction done.
+/// itself). `failure` is asked after each stretch between samples whether
+/// the rule failed (then the run ends with that error). `progress`
+/// receives the fraction done.
 pub fn simulate_dsmc<R: DsmcRule>(
     scenario: &Scenario,
     rule: &mut R,
+    failure: &mut dyn FnMut(&mut R) -> Option<Error>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<DsmcOutcome> {
     let wall = Instant::now();
@@ -143,6 +207,9 @@ pub fn simulate_dsmc<R: DsmcRule>(
                 };
                 dsmc.advance(rule, u64::MAX, due);
             }
+        }
+        if let Some(err) = failure(rule) {
+            return Err(err);
         }
         sample_seconds += take(&dsmc, &mut series);
         progress(k as f64 / (samples - 1) as f64);
@@ -186,11 +253,14 @@ pub fn simulate_dsmc<R: DsmcRule>(
         tc_collisions: 0,
         eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
         bytes_per_particle: dsmc.bytes_per_particle(),
+        rule: serde_json::Value::Null,
+        material: None,
     };
     Ok(DsmcOutcome {
         summary,
         series,
         candidates: counters.candidates,
+        table_misses: 0,
     })
 }
 
