@@ -1,0 +1,118 @@
+//! DSMC under the geometric and normal-only rules (tables built by the
+//! rule layer, cached under target/dsmc-test-tables): energy conservation
+//! of elastic laws and cooling per collision against the quadrature of
+//! theory::cooling.
+
+use std::path::PathBuf;
+
+use edgas::rule::cache::TableCache;
+use edgas::rule::resolved::ResolvedRule;
+use edgas::scenario::{self, simulate_dsmc::simulate_dsmc_with_rule};
+use edgas::theory::cooling::{Resolution, cooling_per_collision};
+
+const DASHPOT: &str = r#"
+[species]
+radius = 0.1
+density = 1140.0
+[material]
+model = "linear-dashpot"
+stiffness = 1.5e5
+damping = DAMPING
+[initial]
+temperature = 60.0
+"#;
+
+const RUBBER: &str = r#"
+[species]
+radius = 0.01
+density = 1140.0
+[material]
+model = "viscoelastic"
+preset = "soft-silicon-rubber"
+dissipation = DAMPING
+[initial]
+temperature = 1e-3
+"#;
+
+fn scene(material: &str, damping: f64, rule: &str, particles: usize, c: f64) -> scenario::Scenario {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dsmc-geometric");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = format!(
+        "version = 1\n[scene]\nkind = \"dsmc\"\nparticles = {particles}\npacking_fraction = 0.001\nseed = 7\n{}\n[rule]\nkind = \"{rule}\"\nmax_error = 1e-7\n[run]\ncollisions_per_particle = {c}\nsamples = 2\n[output]\ndir = \"{}\"\n",
+        material.replace("DAMPING", &format!("{damping:e}")),
+        dir.join("out").display()
+    );
+    let path = dir.join(format!("{rule}-{damping}-{particles}.toml"));
+    std::fs::write(&path, text).unwrap();
+    scenario::load(&path, &[]).unwrap()
+}
+
+fn resolve(s: &scenario::Scenario) -> ResolvedRule {
+    let cache =
+        TableCache::at(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/dsmc-test-tables"));
+    scenario::resolve_rule_with_cache(s, &cache, false).unwrap()
+}
+
+#[test]
+fn elastic_geometric_rule_conserves_energy_over_a_million_collisions() {
+    // Reference: an elastic law conserves energy, and the geometric rule
+    // rebuilds ε* ≡ 1 by law (DESIGN.md §4), although ε_n^HS ≠ 1. Rounding
+    // over 10⁶ collisions: a random walk of ≈ 1e-16·√10⁶ = 1e-13 ≪ 1e-10.
+    for (material, damping) in [(DASHPOT, 0.0), (RUBBER, 0.0)] {
+        let s = scene(material, damping, "geometric", 10_000, 200.0);
+        let rule = resolve(&s);
+        let out = simulate_dsmc_with_rule(&s, &rule, &mut |_| {}).unwrap();
+        let e0 = out.summary.kinetic_energy_initial;
+        let e1 = out.summary.kinetic_energy_final;
+        assert_eq!(out.summary.collisions, 1_000_000);
+        assert!((e1 / e0 - 1.0).abs() < 1e-10, "{e0} → {e1}");
+    }
+}
+
+/// Cooling per collision measured as −ln(E_K/E_0)/C_K over the first K
+/// collisions of a large Maxwellian gas, against the quadrature at T0.
+///
+/// Noise: each collision removes (m/4)v²L; for the constant rule the CV of
+/// v²(1−e²) over collisions is exactly 1 (s ~ Γ(2): ⟨s²⟩/⟨s⟩² = 3/2;
+/// u = e² uniform: ⟨(1−u)²⟩/⟨1−u⟩² = 4/3; product 2 → CV 1); the rules
+/// here stay below CV ≈ 1.3, so with K = 2·10⁵ collisions the relative σ
+/// is ≤ 1.3/√K = 0.29%, and the 1% tolerance of issue 6 is ≥ 3.4σ. Using
+/// ln E removes the first-order drift of T over the window (a loss ∝ T
+/// gives ln T linear in C); the remaining drift, from v-dependence and the
+/// a2 that builds up within C = 0.1, is below 0.1%.
+fn check_cooling(material: &str, damping: f64, rule_kind: &str) {
+    let n = 4_000_000;
+    let s = scene(material, damping, rule_kind, n, 0.1);
+    let rule = resolve(&s);
+    let out = simulate_dsmc_with_rule(&s, &rule, &mut |_| {}).unwrap();
+    let c = out.summary.collisions_per_particle;
+    let measured =
+        -(out.summary.kinetic_energy_final / out.summary.kinetic_energy_initial).ln() / c;
+    let t0 = out.summary.temperature_initial;
+    let theory = cooling_per_collision(
+        |e, v| rule.outgoing(e, v).unwrap().velocity,
+        t0,
+        s.mass(),
+        Resolution::default(),
+    );
+    assert!(
+        (measured / theory - 1.0).abs() < 0.01,
+        "{rule_kind}, damping {damping}: measured {measured}, quadrature {theory}"
+    );
+}
+
+#[test]
+fn geometric_dashpot_cools_at_the_quadrature_rate() {
+    check_cooling(DASHPOT, 1000.0, "geometric");
+}
+
+#[test]
+fn geometric_viscoelastic_cools_at_the_quadrature_rate() {
+    check_cooling(RUBBER, 1e-4, "geometric");
+}
+
+#[test]
+fn normal_only_elastic_cools_at_the_quadrature_rate() {
+    // The naive rule removes energy although the law is elastic.
+    check_cooling(DASHPOT, 0.0, "normal-only");
+}
