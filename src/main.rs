@@ -23,6 +23,8 @@ enum Command {
     Table(cli::table::TableArgs),
     /// Run a scenario file with the event-driven engine.
     Run(cli::run::RunArgs),
+    /// Run a scenario once per rule and method of its [compare] section.
+    Compare(cli::compare::CompareArgs),
     /// Summarise an MCAP log: topics, schemas, counts, time range, metadata.
     Inspect(cli::inspect::InspectArgs),
 }
@@ -35,6 +37,7 @@ fn main() {
         Command::Table(args) => cli::table::table(args),
         Command::Run(args) => cli::run::run(args),
         Command::Inspect(args) => cli::inspect::inspect(args),
+        Command::Compare(args) => cli::compare::compare(args),
     };
     if let Err(error) = result {
         eprintln!("edgas: {error}");

@@ -6,6 +6,8 @@
 //! column (or the `--set` argument), the key path and the allowed range.
 //! The README documents every key.
 
+pub mod compare;
+pub mod compare_measure;
 pub mod document;
 pub mod initial;
 pub mod rule_section;

@@ -1,0 +1,171 @@
+//! `[compare]` (issue 6 item 6): one scenario run once per rule and per
+//! method. This module parses the section and makes one validated
+//! [`Scenario`] per (rule, method) variant; measuring and reporting live
+//! in `crate::compare_report`.
+//!
+//! `[compare] rules = [{kind = ...}, ...]`: each entry has the keys of
+//! `[rule]` and replaces it; `methods = ["dsmc", "event-driven"]` (default
+//! both) replaces `scene.kind`. Each variant writes into
+//! `<output.dir>/<index>-<rule kind>-<method>/`.
+
+use std::path::Path;
+
+use super::{Scenario, load};
+use crate::{Error, Result};
+
+/// One run of a comparison.
+pub struct Variant {
+    /// index of the rule in `[compare] rules`.
+    pub rule_index: usize,
+    /// `[rule] kind` of the entry.
+    pub rule_kind: String,
+    pub method: String,
+    pub scenario: Scenario,
+}
+
+const METHODS: &[&str] = &["dsmc", "event-driven"];
+
+fn bad(file: &str, what: impl std::fmt::Display) -> Error {
+    Error::input(format!("{file}: compare: {what}"))
+}
+
+/// Read `path`, apply `overrides`, and build every variant's scenario
+/// (each validated as a scenario file would be). Bad `[compare]` or a
+/// variant that is not a valid scenario (e.g. `normal-only` with the
+/// event-driven engine) is [`Error::Input`] naming the variant.
+pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input(format!("{file}: cannot read the scenario file: {e}")))?;
+    let mut root: toml::Table = text
+        .parse()
+        .map_err(|e| Error::input(format!("{file}: {e}")))?;
+    let Some(compare) = root.remove("compare") else {
+        return Err(bad(
+            &file,
+            "missing section [compare] (rules = [{kind = ...}, ...], methods = [\"dsmc\", \"event-driven\"])",
+        ));
+    };
+    let Some(compare) = compare.as_table() else {
+        return Err(bad(&file, "expected a section (table)"));
+    };
+    for key in compare.keys() {
+        if key != "rules" && key != "methods" {
+            return Err(bad(
+                &file,
+                format!("{key}: unknown key; allowed: rules, methods"),
+            ));
+        }
+    }
+    let rules = match compare.get("rules") {
+        Some(toml::Value::Array(a)) if !a.is_empty() => a.clone(),
+        Some(_) => {
+            return Err(bad(
+                &file,
+                "rules: expected a non-empty array of tables with the keys of [rule]",
+            ));
+        }
+        None => return Err(bad(&file, "rules: missing key (an array of [rule] tables)")),
+    };
+    let methods: Vec<String> = match compare.get("methods") {
+        None => METHODS.iter().map(|m| m.to_string()).collect(),
+        Some(toml::Value::Array(a)) if !a.is_empty() => {
+            let mut out = Vec::new();
+            for (i, m) in a.iter().enumerate() {
+                match m.as_str() {
+                    Some(name) if METHODS.contains(&name) => out.push(name.to_string()),
+                    _ => {
+                        return Err(bad(
+                            &file,
+                            format!("methods[{i}] = {m}: allowed \"dsmc\", \"event-driven\""),
+                        ));
+                    }
+                }
+            }
+            out
+        }
+        Some(_) => {
+            return Err(bad(
+                &file,
+                "methods: expected a non-empty array of \"dsmc\" / \"event-driven\"",
+            ));
+        }
+    };
+    let base_dir = root
+        .get("output")
+        .and_then(|o| o.get("dir"))
+        .and_then(|d| d.as_str())
+        .unwrap_or("out/compare")
+        .to_string();
+    let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let stem = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let mut out = Vec::new();
+    for (r, rule) in rules.iter().enumerate() {
+        let Some(rule_table) = rule.as_table() else {
+            return Err(bad(
+                &file,
+                format!(
+                    "rules[{r}]: expected a table like {{kind = \"constant\", restitution = 0.9}}"
+                ),
+            ));
+        };
+        let kind = rule_table
+            .get("kind")
+            .and_then(|k| k.as_str())
+            .ok_or_else(|| bad(&file, format!("rules[{r}]: missing key kind")))?
+            .to_string();
+        for method in &methods {
+            let mut doc = root.clone();
+            doc.insert("rule".into(), rule.clone());
+            let scene = doc
+                .entry("scene")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let Some(scene) = scene.as_table_mut() {
+                scene.insert("kind".into(), method.clone().into());
+            }
+            let output = doc
+                .entry("output")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let Some(output) = output.as_table_mut() {
+                output.insert(
+                    "dir".into(),
+                    format!("{base_dir}/{r}-{kind}-{method}").into(),
+                );
+            }
+            // Written next to the file (relative paths keep their meaning),
+            // read back, removed.
+            let temp = folder.join(format!(
+                ".{stem}.compare-{}-{r}-{method}.toml",
+                std::process::id()
+            ));
+            let body = toml::to_string(&doc)
+                .map_err(|e| Error::internal(format!("compare: cannot write a variant: {e}")))?;
+            std::fs::write(&temp, body).map_err(|e| {
+                Error::input(format!(
+                    "{file}: compare: cannot write {}: {e}",
+                    temp.display()
+                ))
+            })?;
+            let loaded = load(&temp, overrides);
+            let _ = std::fs::remove_file(&temp);
+            let mut scenario = loaded.map_err(|e| {
+                let message = e.to_string().replace(&temp.display().to_string(), &file);
+                Error::input(format!(
+                    "compare rules[{r}] (kind \"{kind}\") with method \"{method}\": {message}"
+                ))
+            })?;
+            scenario.file = file.clone();
+            scenario.text = text.clone();
+            out.push(Variant {
+                rule_index: r,
+                rule_kind: kind.clone(),
+                method: method.clone(),
+                scenario,
+            });
+        }
+    }
+    Ok(out)
+}
