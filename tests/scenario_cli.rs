@@ -88,6 +88,8 @@ macro_rules! bad_scenarios {
 
 bad_scenarios!(
     bad_version,
+    dsmc_final_state,
+    dsmc_tc,
     both_run_lengths,
     box_too_small,
     central_rule,
