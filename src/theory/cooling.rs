@@ -10,9 +10,14 @@
 //! ⟨ΔE⟩ = T ⟨s L⟩, so
 //!   −d ln T / dC = (1/3) ∫₀^∞ s² e^{−s} ds ∫₀^{π/2} sin 2θ L(sin θ, v(s)) dθ,
 //! with θ = asin e (the grazing-resolving variable of DESIGN.md §4; 2e de =
-//! sin 2θ dθ). Generalised Gauss–Laguerre (α = 2) in s and Gauss–Legendre
-//! in θ. For the constant rule L = (1 − e²)(1 − ε²) and the result is
-//! (1 − ε²)/3 exactly.
+//! sin 2θ dθ). The rule depends smoothly on v ∝ √s, not on s, so
+//! Gauss–Laguerre in s converges only algebraically (measured: 5·10⁻⁷
+//! between 32 and 64 nodes for a rule analytic in v). The speed variable is
+//! therefore y = √s = v √(m/4T): s² e^{−s} ds = 2 y⁵ e^{−y²} dy, integrated
+//! by Gauss–Legendre on [0, 12] (the tail beyond is below 1e-55), which
+//! converges exponentially for rules analytic in v; θ by Gauss–Legendre.
+//! For the constant rule L = (1 − e²)(1 − ε²) and the result is
+//! (1 − ε²)/3.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -97,7 +102,7 @@ pub fn gauss_laguerre_alpha2(n: usize) -> (Vec<f64>, Vec<f64>) {
 /// Quadrature resolution of [`cooling_per_collision`].
 #[derive(Clone, Copy, Debug)]
 pub struct Resolution {
-    /// Gauss–Laguerre nodes in s = m v²/(4T).
+    /// Gauss–Legendre nodes in y = v √(m/4T) on [0, 12].
     pub speed_nodes: usize,
     /// Gauss–Legendre nodes in θ = asin e.
     pub angle_nodes: usize,
@@ -106,7 +111,7 @@ pub struct Resolution {
 impl Default for Resolution {
     fn default() -> Self {
         Resolution {
-            speed_nodes: 48,
+            speed_nodes: 64,
             angle_nodes: 48,
         }
     }
@@ -121,11 +126,14 @@ pub fn cooling_per_collision<F: FnMut(f64, f64) -> [f64; 2]>(
     mass: f64,
     resolution: Resolution,
 ) -> f64 {
-    let (s_nodes, s_weights) = gauss_laguerre_alpha2(resolution.speed_nodes);
+    const Y_MAX: f64 = 12.0;
+    let (yn, wy) = gauss_legendre(resolution.speed_nodes);
     let (x, wx) = gauss_legendre(resolution.angle_nodes);
     let mut total = 0.0;
-    for (s, ws) in s_nodes.iter().zip(&s_weights) {
-        let v = (4.0 * temperature * s / mass).sqrt();
+    for (yi, wyi) in yn.iter().zip(&wy) {
+        let y = 0.5 * Y_MAX * (yi + 1.0);
+        let ws = wyi * 0.5 * Y_MAX * 2.0 * y.powi(5) * (-y * y).exp();
+        let v = y * (4.0 * temperature / mass).sqrt();
         let mut inner = 0.0;
         for (xi, wi) in x.iter().zip(&wx) {
             let theta = FRAC_PI_2 * 0.5 * (xi + 1.0);
