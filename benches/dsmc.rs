@@ -1,0 +1,45 @@
+//! DSMC collisions per second on one core (issue 6 benchmark): N = 10⁵
+//! Maxwellian particles, constant ε = 0.9; one iteration = 10⁵ collisions.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use edgas::dsmc::kernel::constant_outgoing;
+use edgas::dsmc::{Dsmc, DsmcGeometry};
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+
+fn bench(c: &mut Criterion) {
+    let n = 100_000;
+    let mut rng = Pcg64::seed_from_u64(1);
+    let v: Vec<DVec3> = (0..n)
+        .map(|_| {
+            DVec3::new(
+                StandardNormal.sample(&mut rng),
+                StandardNormal.sample(&mut rng),
+                StandardNormal.sample(&mut rng),
+            )
+        })
+        .collect();
+    let geometry = DsmcGeometry {
+        sigma: 1.0,
+        mass: 1.0,
+        volume: 1e9,
+        g2: 1.0,
+    };
+    let mut group = c.benchmark_group("dsmc");
+    let batch = 100_000u64;
+    group.throughput(Throughput::Elements(batch));
+    group.bench_function("constant_0.9_N1e5", |b| {
+        let mut dsmc = Dsmc::new(&v, geometry, 2);
+        let mut rule = |e: f64, _v: f64| constant_outgoing(0.9, e);
+        b.iter(|| {
+            let target = dsmc.counters.collisions + batch;
+            dsmc.advance(&mut rule, target, f64::INFINITY);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
