@@ -85,17 +85,36 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_constant_rule() {
 }
 
 #[test]
-#[ignore = "needs the geometric rule in the engine (branch geo)"]
 fn engine_and_dsmc_cool_alike_at_low_density_under_the_geometric_rule() {
-    // Same reference and noise budget as the constant-rule test.
+    // Reference: at φ = 0.001 the engine and DSMC solve the same kinetic
+    // equation, so their cooling per collision must agree. Measured as
+    // −ln(E_end/E_0)/C over C ∈ [0, 2] from each run's timeseries.csv, not
+    // over the first N/10 collisions: the engine starts from a lattice, and
+    // its first collisions are biased to fast pairs (measured: +4.7% against
+    // DSMC over the first N/10 collisions at ε ≈ 0.17). Noise: K = N C/2 =
+    // 10⁵ collisions per run, loss CV ≤ 1.3 (1 for the constant rule,
+    // exact) → σ ≤ 0.41% per run, ≤ 0.58% for the ratio; 3% is ≥ 5σ.
+    // Conflicts: probability ≈ 2 ν τ* per contact (DESIGN.md §3); the soft
+    // Fig. 4 dashpot (τ* ≈ 0.02 s) gave 2.7% at φ = 0.001 (measured), so the
+    // test runs at φ = 10⁻⁴ where 2ντ* is ten times smaller, and checks the
+    // issue's premise (below 0.5%).
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli_geometric");
     let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
         .args([
             "compare",
             "scenarios/compare-dashpot.toml",
             "--json",
             "--set",
+            "scene.particles=100000",
+            "--set",
+            "scene.packing_fraction=0.0001",
+            "--set",
             "run.collisions_per_particle=2.0",
+            "--set",
+            "run.samples=3",
+            "--set",
+            &format!("output.dir=\"{}\"", dir.display()),
         ])
         .current_dir(root)
         .output()
@@ -106,15 +125,37 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_geometric_rule() {
         String::from_utf8_lossy(&out.stderr)
     );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let find = |method: &str| {
+    let find = |rule: &str, method: &str| {
         report["runs"]
             .as_array()
             .unwrap()
             .iter()
-            .find(|r| r["rule"] == "geometric" && r["method"] == method)
-            .and_then(|r| r["cooling_per_collision"].as_f64())
+            .find(|r| r["rule"] == rule && r["method"] == method)
+            .cloned()
             .unwrap()
     };
-    let (a, b) = (find("event-driven"), find("dsmc"));
-    assert!((a / b - 1.0).abs() < 0.03, "engine {a}, DSMC {b}");
+    for rule in ["constant", "geometric"] {
+        let engine = find(rule, "event-driven");
+        let dsmc = find(rule, "dsmc");
+        let (a, b) = (csv_log_cooling(&engine), csv_log_cooling(&dsmc));
+        assert!((a / b - 1.0).abs() < 0.03, "{rule}: engine {a}, DSMC {b}");
+        if rule == "geometric" {
+            let conflicts = engine["conflict_fraction"].as_f64().unwrap();
+            assert!(conflicts < 0.005, "conflict fraction {conflicts}");
+        }
+    }
+}
+
+/// −ln(E_end/E_0)/C from a compare run's timeseries.csv
+/// (time,temperature,kinetic_energy,collisions,collisions_per_particle).
+fn csv_log_cooling(run: &serde_json::Value) -> f64 {
+    let dir = Path::new(run["output_dir"].as_str().unwrap());
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let (a, b) = (rows.first().unwrap(), rows.last().unwrap());
+    -(b[2] / a[2]).ln() / (b[4] - a[4])
 }

@@ -89,6 +89,7 @@ pub fn simulate_dsmc_with_rule(
         };
         let mut outcome = simulate_dsmc(scenario, &mut map, &mut |m| m.error.take(), progress)?;
         outcome.table_misses = map.table_misses;
+        outcome.summary.table_misses = Some(map.table_misses);
         outcome
     };
     outcome.summary.rule = rule_echo(rule);
@@ -255,6 +256,11 @@ pub fn simulate_dsmc<R: DsmcRule>(
         bytes_per_particle: dsmc.bytes_per_particle(),
         rule: serde_json::Value::Null,
         material: None,
+        // DSMC collisions are instantaneous: no contacts, no conflicts.
+        contacts: None,
+        conflicts: None,
+        conflict_fraction: None,
+        table_misses: None,
     };
     Ok(DsmcOutcome {
         summary,
