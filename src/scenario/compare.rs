@@ -91,12 +91,32 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
             ));
         }
     };
-    let base_dir = root
+    let mut base_dir = root
         .get("output")
         .and_then(|o| o.get("dir"))
         .and_then(|d| d.as_str())
         .unwrap_or("out/compare")
         .to_string();
+    // `--set output.dir=...` names the comparison's folder; each variant
+    // still gets its own subfolder.
+    let mut passed = Vec::new();
+    for o in overrides {
+        if let Some(value) = o.trim().strip_prefix("output.dir").map(str::trim_start)
+            && let Some(value) = value.strip_prefix('=')
+        {
+            let parsed: toml::Table = format!("v = {}", value.trim())
+                .parse()
+                .map_err(|e| Error::input(format!("--set {o}: not a TOML value: {e}")))?;
+            base_dir = parsed
+                .get("v")
+                .and_then(|v| v.as_str())
+                .ok_or_else(|| Error::input(format!("--set {o}: output.dir must be a string")))?
+                .to_string();
+        } else {
+            passed.push(o.clone());
+        }
+    }
+    let overrides = &passed[..];
     let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let stem = path
         .file_name()
