@@ -63,8 +63,16 @@ pub fn run(args: RunArgs) -> Result<()> {
     // match is bad input, reported before anything is written.
     let rule = scenario::resolve_rule(&scenario, !args.quiet)?;
     scenario::check_output(&scenario)?;
-    // The constant rule uses no table: no provenance to attach.
-    let logging = RunLogging::open(&scenario, None)?;
+    // A rule that reads a table attaches the table's provenance to the log.
+    let provenance = match &rule {
+        edgas::rule::resolved::ResolvedRule::Geometric { table, .. }
+        | edgas::rule::resolved::ResolvedRule::NormalOnly { table, .. } => Some(
+            serde_json::to_string_pretty(&table.provenance)
+                .map_err(|e| edgas::Error::internal(format!("rule table provenance: {e}")))?,
+        ),
+        _ => None,
+    };
+    let logging = RunLogging::open(&scenario, provenance.as_deref())?;
     let stop = Arc::new(AtomicBool::new(false));
     let which = Arc::new(AtomicUsize::new(0));
     catch_signals(&stop, &which)?;
@@ -88,6 +96,9 @@ pub fn run(args: RunArgs) -> Result<()> {
             bar.set_position((fraction.clamp(0.0, 1.0) * total as f64) as u64);
         }
     };
+    if scenario.method == scenario::Method::Dsmc {
+        return run_dsmc(&scenario, &rule, &args, &mut progress, bar.as_ref());
+    }
     let (outcome, collisions) = scenario::simulate::simulate_logged(
         &scenario,
         &rule,
@@ -141,6 +152,41 @@ pub fn run(args: RunArgs) -> Result<()> {
             outcome.mean_free_time
         );
         std::process::exit(EXIT_EVENT_STORM);
+    }
+    Ok(())
+}
+
+/// `edgas run` of a DSMC scene: same outputs, summary without the keys a
+/// homogeneous sampler cannot measure.
+fn run_dsmc(
+    scenario: &scenario::Scenario,
+    rule: &edgas::rule::resolved::ResolvedRule,
+    args: &RunArgs,
+    progress: &mut dyn FnMut(f64),
+    bar: Option<&indicatif::ProgressBar>,
+) -> Result<()> {
+    let outcome = scenario::simulate_dsmc::simulate_dsmc_with_rule(scenario, rule, progress)?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    scenario::simulate_dsmc::write_dsmc_outputs(scenario, &outcome)?;
+    let s = &outcome.summary;
+    if args.json {
+        print!("{}", outcome.summary_json());
+    } else if !args.quiet {
+        println!(
+            "DSMC: {} collisions (C = {:.3}) in {:.4} s simulated, {:.3} s wall, {:.3e} collisions/s",
+            s.collisions,
+            s.collisions_per_particle,
+            s.simulated_time,
+            s.wall_seconds,
+            s.collisions_per_second
+        );
+        println!(
+            "T: {:.6e} J -> {:.6e} J; energy dissipated {:.6e} J; a2 = {:.4}",
+            s.temperature_initial, s.temperature_final, s.energy_dissipated, s.a2
+        );
+        println!("outputs in {}", scenario.output_dir.display());
     }
     Ok(())
 }
