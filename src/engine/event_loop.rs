@@ -932,8 +932,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 energy_lost,
             });
         }
-        self.predictions[i].collisions = self.predictions[i].collisions.wrapping_add(1);
-        self.predictions[j].collisions = self.predictions[j].collisions.wrapping_add(1);
+        self.after_pair_event(i, j, t);
+    }
+
+    /// After a collision or a contact start of `i` and `j` at `t`: their
+    /// collision counters move on (so queued events of theirs go stale), the
+    /// event-storm window counts them, and both are re-predicted and queued.
+    #[inline(always)]
+    fn after_pair_event(&mut self, i: usize, j: usize, t: f64) {
+        for k in [i, j] {
+            self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
+        }
         self.watch_storm(i, t);
         self.watch_storm(j, t);
         self.predict(i, t);
@@ -1047,14 +1056,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if let Some(log) = self.collision_log.as_mut() {
             log.push((t, i as u32, j as u32));
         }
-        self.predictions[i].collisions = self.predictions[i].collisions.wrapping_add(1);
-        self.predictions[j].collisions = self.predictions[j].collisions.wrapping_add(1);
-        self.watch_storm(i, t);
-        self.watch_storm(j, t);
-        self.predict(i, t);
-        self.predict(j, t);
-        self.requeue(i);
-        self.requeue(j);
+        self.after_pair_event(i, j, t);
     }
 
     /// Release the pair of member `i` at `t`: at separation σ along n*
