@@ -12,6 +12,12 @@
 //! `dashpot`|`hertz`, integrator `dp54`|`dop853`) instead runs the 200-e
 //! grid `repeats` times and exits, for `valgrind --tool=callgrind`
 //! instruction counts.
+//!
+//! `EDGAS_BENCH_ERRORS=<law>:<integrator>:<tol>[,<tol>…]` instead prints, per
+//! tolerance, the largest error over the 200-e grid against the DOP853 run
+//! at 1e-13 and against the Dormand–Prince 5(4) run at 1e-13 (a second,
+//! independent integrator), and the mean steps, rejected steps and rhs
+//! evaluations, then exits (no timings).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use edgas::contact::{Integrator, NormalLaw, Outcome, Pair, SolverOptions, solve_with};
@@ -194,8 +200,64 @@ fn workload() -> bool {
     true
 }
 
+/// The error-only mode (see the module docs); false if not asked for.
+fn errors() -> bool {
+    let Ok(spec) = std::env::var("EDGAS_BENCH_ERRORS") else {
+        return false;
+    };
+    let parts: Vec<&str> = spec.split(':').collect();
+    let [law, integrator, tols] = parts[..] else {
+        panic!("EDGAS_BENCH_ERRORS={spec}: expected law:integrator:tol[,tol...]");
+    };
+    let (_, pair, law) = models()
+        .into_iter()
+        .find(|(n, _, _)| *n == law)
+        .expect("law: dashpot or hertz");
+    let integrator = INTEGRATORS
+        .iter()
+        .find(|(n, _)| *n == integrator)
+        .expect("integrator: dp54 or dop853")
+        .1;
+    let grid = grid();
+    let exact: Vec<Outcome> = grid.iter().map(|&e| reference(&pair, &law, e)).collect();
+    let other: Vec<Outcome> = grid
+        .iter()
+        .map(|&e| run(&pair, &law, e, 1e-13, Integrator::DormandPrince54))
+        .collect();
+    let distance = exact
+        .iter()
+        .zip(&other)
+        .map(|(a, b)| error(b, a))
+        .fold(0.0, f64::max);
+    eprintln!("reference distance dop853 vs dp54 at 1e-13: max {distance:.1e}");
+    eprintln!(
+        "| tolerance | max error vs dop853 1e-13 | vs dp54 1e-13 | steps | rejected | rhs evals |"
+    );
+    for tol in tols.split(',') {
+        let tol: f64 = tol.parse().unwrap();
+        let (mut worst, mut worst_other) = (0.0_f64, 0.0_f64);
+        let (mut steps, mut rejected, mut evals) = (0u64, 0u64, 0u64);
+        for ((&e, x), y) in grid.iter().zip(&exact).zip(&other) {
+            let out = run(&pair, &law, e, tol, integrator);
+            worst = worst.max(error(&out, x));
+            worst_other = worst_other.max(error(&out, y));
+            steps += out.steps;
+            rejected += out.rejected_steps;
+            evals += out.rhs_evaluations;
+        }
+        let n = grid.len() as f64;
+        eprintln!(
+            "| {tol:e} | {worst:.2e} | {worst_other:.2e} | {:.1} | {:.2} | {:.1} |",
+            steps as f64 / n,
+            rejected as f64 / n,
+            evals as f64 / n
+        );
+    }
+    true
+}
+
 fn bench(c: &mut Criterion) {
-    if workload() {
+    if workload() || errors() {
         return;
     }
     if std::env::var_os("EDGAS_BENCH_NO_TABLE").is_none() {
