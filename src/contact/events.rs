@@ -16,7 +16,9 @@ pub const END_DAMPED: usize = 1;
 /// Stick/slip (Coulomb) or spring/cap (paper) switch of Eq. 31.
 pub const SWITCH: usize = 2;
 /// Hertz law: the overlap crosses `xi_switch`, time to change formulation
-/// (Sundman near ξ = 0, time in between).
+/// (Sundman near ξ = 0, time in between). Not located: the change of
+/// variables is exact at any overlap, so the solver makes it at the end of
+/// the step on which this value becomes ≤ 0 (`locate` is passed +∞ for it).
 pub const REPARAMETRIZE: usize = 3;
 
 /// The event functions at `y` in the current mode; disabled ones are +∞.

@@ -306,7 +306,12 @@ where
             )));
         }
         let g1 = events::values(dy, &y1);
-        if let Some(hit) = events::locate(dy, &step, &k1, &g0, &g1) {
+        // The change of variables σ = √ξ ↔ ξ is exact at any overlap, so it
+        // is not located: it is made at the end of the step on which
+        // REPARAMETRIZE fires (below). Only the physical events are located.
+        let mut located = g1;
+        located[REPARAMETRIZE] = f64::INFINITY;
+        if let Some(hit) = events::locate(dy, &step, &k1, &g0, &located) {
             rhs_evaluations += hit.rhs_evaluations;
             y = hit.state;
             if hit.which == END || hit.which == END_DAMPED {
@@ -318,39 +323,6 @@ where
                     y[TIME]
                 )));
             }
-            if hit.which == REPARAMETRIZE {
-                // σ = √ξ ↔ ξ, and dt = σ du for the step size.
-                let sigma = match dy.formulation {
-                    Formulation::Sundman => {
-                        let sigma = y[XI];
-                        y[XI] = sigma * sigma;
-                        dy.formulation = Formulation::Time;
-                        scale[XI] = run.xi_scale;
-                        h *= sigma;
-                        h_min = 1e-13 * run.time_scale;
-                        sigma
-                    }
-                    Formulation::Time => {
-                        let sigma = y[XI].max(0.0).sqrt();
-                        y[XI] = sigma;
-                        dy.formulation = Formulation::Sundman;
-                        scale[XI] = run.xi_scale.sqrt();
-                        h /= sigma;
-                        h_min = 1e-13 * run.u_scale;
-                        sigma
-                    }
-                };
-                if !(sigma > 0.0 && h.is_finite()) {
-                    return Err(Error::internal("contact solver: bad change of formulation"));
-                }
-                dy.rhs(&y, &mut k1);
-                rhs_evaluations += 1;
-                g0 = events::values(dy, &y);
-                if ended(&g0, &y) {
-                    return Ok((y, [steps, rejected, rhs_evaluations, switches]));
-                }
-                continue;
-            }
             debug_assert_eq!(hit.which, SWITCH);
             switches += 1;
             if switches > 10_000 {
@@ -359,21 +331,68 @@ where
                 ));
             }
             switch_mode(dy, &mut y);
-            dy.rhs(&y, &mut k1);
-            rhs_evaluations += 1;
-            g0 = events::values(dy, &y);
-            if ended(&g0, &y) {
-                return Ok((y, [steps, rejected, rhs_evaluations, switches]));
+        } else {
+            y = y1;
+            k1 = *step.last_derivative();
+            g0 = g1;
+            let growth = if just_rejected { 1.0 } else { 5.0 };
+            just_rejected = false;
+            h *= (0.9 * P::step_factor(norm.max(1e-10))).clamp(0.2, growth);
+            if g0[REPARAMETRIZE] > 0.0 {
+                continue;
             }
-            continue;
         }
-        y = y1;
-        k1 = *step.last_derivative();
-        g0 = g1;
-        let growth = if just_rejected { 1.0 } else { 5.0 };
-        just_rejected = false;
-        h *= (0.9 * P::step_factor(norm.max(1e-10))).clamp(0.2, growth);
+        // A restart: after a friction switch, or at a step end where the
+        // overlap has crossed `xi_switch` (REPARAMETRIZE ≤ 0, also when a
+        // switch state lies past it).
+        let g = events::values(dy, &y);
+        if g[REPARAMETRIZE] <= 0.0 {
+            change_formulation(dy, &mut y, &mut scale, &mut h, &mut h_min, run)?;
+        }
+        dy.rhs(&y, &mut k1);
+        rhs_evaluations += 1;
+        g0 = events::values(dy, &y);
+        if ended(&g0, &y) {
+            return Ok((y, [steps, rejected, rhs_evaluations, switches]));
+        }
     }
+}
+
+/// Change between the Sundman and the time formulation at state `y`:
+/// σ = √ξ ↔ ξ, dt = σ du for the step size `h` and its floor `h_min`, and
+/// the error scale of the first component.
+fn change_formulation<const M: usize>(
+    dy: &mut Dynamics,
+    y: &mut [f64; M],
+    scale: &mut [f64; M],
+    h: &mut f64,
+    h_min: &mut f64,
+    run: &Run,
+) -> Result<()> {
+    let sigma = match dy.formulation {
+        Formulation::Sundman => {
+            let sigma = y[XI];
+            y[XI] = sigma * sigma;
+            dy.formulation = Formulation::Time;
+            scale[XI] = run.xi_scale;
+            *h *= sigma;
+            *h_min = 1e-13 * run.time_scale;
+            sigma
+        }
+        Formulation::Time => {
+            let sigma = y[XI].max(0.0).sqrt();
+            y[XI] = sigma;
+            dy.formulation = Formulation::Sundman;
+            scale[XI] = run.xi_scale.sqrt();
+            *h /= sigma;
+            *h_min = 1e-13 * run.u_scale;
+            sigma
+        }
+    };
+    if !(sigma > 0.0 && h.is_finite()) {
+        return Err(Error::internal("contact solver: bad change of formulation"));
+    }
+    Ok(())
 }
 
 /// True if the end-of-contact condition (Eq. 8) already holds at an event
