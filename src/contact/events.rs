@@ -1,7 +1,8 @@
 //! Event functions and their location on a step: a sign change of g from
 //! positive to ≤ 0 is bracketed on the step, refined on the dense output by the
-//! Illinois method, then polished by re-stepping from the step start with
-//! the exact 5th-order formula (Newton on the step fraction).
+//! Illinois method, then polished by Newton on the step fraction: exact
+//! re-steps from the step start, the last (tiny) correction by a midpoint
+//! step from the exact state.
 
 use super::dynamics::{Dynamics, Formulation, Kernel, Mode, XI, XI_DOT, ZETA, at};
 use super::law::FrictionCap;
@@ -106,23 +107,18 @@ where
     }
     let (which, mut theta) = best?;
     // Polish with exact steps: Newton on θ, slope from the dense output.
-    // Once a Newton correction is below 1e-6 (the dense-output root is
+    // Once a Newton correction δ is below 1e-6 (the dense-output root is
     // already that close), the next iterate is exact to rounding: its error
-    // is (slope error ~1e-9) × change + (g″/2g′) × change² ≲ 1e-12 in θ,
-    // so the step to it is the last one.
-    let mut state = *step.end();
-    let mut state_theta = 1.0;
-    let mut converged = false;
+    // is (slope error ~1e-9) × δ + (g″/2g′) × δ² ≲ 1e-12 in θ. The state
+    // there is not re-stepped from the step start but reached from the exact
+    // state by one explicit midpoint step of size δh, whose first stage
+    // f(state) the exact step has already computed: one evaluation instead
+    // of a whole step, with a local error O((δh)³), ≲ 1e-18 relative.
+    let exact = P::take(dy, step.start(), k1, theta * step.size());
+    evaluations += P::EVALUATIONS;
+    let mut state = *exact.end();
+    let mut slope_at_state = *exact.last_derivative();
     for _ in 0..4 {
-        if theta != state_theta {
-            let exact = P::take(dy, step.start(), k1, theta * step.size());
-            evaluations += P::EVALUATIONS;
-            state = *exact.end();
-            state_theta = theta;
-        }
-        if converged {
-            break;
-        }
         let g = values(dy, &state)[which];
         let d = 1e-7;
         let (lo, hi) = ((theta - d).max(0.0), (theta + d).min(1.0));
@@ -132,23 +128,44 @@ where
             break;
         }
         let next = (theta - g / slope).clamp(0.0, 1.0);
-        let change = (next - theta).abs();
-        if change < 4.0 * f64::EPSILON {
+        let change = next - theta;
+        if change.abs() < 4.0 * f64::EPSILON {
+            break;
+        }
+        if change.abs() < 1e-6 {
+            state = midpoint(dy, &state, &slope_at_state, change * step.size());
+            evaluations += 1;
             break;
         }
         theta = next;
-        converged = change < 1e-6;
-    }
-    if theta != state_theta {
         let exact = P::take(dy, step.start(), k1, theta * step.size());
         evaluations += P::EVALUATIONS;
         state = *exact.end();
+        slope_at_state = *exact.last_derivative();
     }
     Some(Located {
         which,
         state,
         rhs_evaluations: evaluations,
     })
+}
+
+/// One explicit midpoint step of size `h` from `y` with `f0` = f(y).
+fn midpoint<const N: usize>(dy: &Dynamics, y: &[f64; N], f0: &[f64; N], h: f64) -> [f64; N]
+where
+    Dynamics: rk::System<N>,
+{
+    let mut half = [0.0; N];
+    for i in 0..N {
+        half[i] = y[i] + 0.5 * h * f0[i];
+    }
+    let mut f_half = [0.0; N];
+    rk::System::rhs(dy, &half, &mut f_half);
+    let mut out = [0.0; N];
+    for i in 0..N {
+        out[i] = y[i] + h * f_half[i];
+    }
+    out
 }
 
 /// First root of `f` on [0, 1] with f(0) = `f0` > 0 ≥ `f1` = f(1): Illinois
