@@ -33,6 +33,7 @@ fn dynamics(formulation: Formulation, a: f64) -> Dynamics {
         tangential: None,
         mode: Mode::Smooth,
         xi_switch: 0.0,
+        xi_switch_out: 0.0,
     }
 }
 

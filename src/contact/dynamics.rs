@@ -12,7 +12,8 @@
 //!   (tested in `tests/contact_hertz_order.rs`). The solver uses these
 //!   variables only while ξ is small (near first contact, and near a release
 //!   at ξ → 0) and changes to the time formulation in between, where ξ is
-//!   smooth in t and fewer steps are needed (`Dynamics::xi_switch`).
+//!   smooth in t and fewer steps are needed (`Dynamics::xi_switch`,
+//!   `Dynamics::xi_switch_out`).
 //!
 //! State layout: ξ or σ, ξ̇ (m/s), t (s), φ (rad), then, with friction only
 //! (`N = 8`), φ̇ (rad/s), ω1, ω2 (rad/s, along ê_L), ζ (m, Eq. 32). Smooth
@@ -93,6 +94,9 @@ pub struct Dynamics {
     /// Hertz law only: the overlap (m) above which the time formulation is
     /// used and below which the Sundman one (0: Sundman throughout).
     pub xi_switch: f64,
+    /// Hertz law only: the overlap (m) below which the Sundman formulation
+    /// is resumed on the way out (ξ̇ < 0); ≥ `xi_switch`.
+    pub xi_switch_out: f64,
 }
 
 /// Quantities derived from one state.

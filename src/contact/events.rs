@@ -46,7 +46,9 @@ pub fn values<const N: usize>(dy: &Dynamics, y: &[f64; N]) -> [f64; EVENTS] {
             if a > 0.0 {
                 g[END_DAMPED] = y[XI] + a * y[XI_DOT];
             }
-            g[REPARAMETRIZE] = y[XI] - dy.xi_switch;
+            if y[XI_DOT] < 0.0 {
+                g[REPARAMETRIZE] = y[XI] - dy.xi_switch_out;
+            }
         }
         _ => g[END] = dy.normal_force(y),
     }

@@ -29,13 +29,27 @@ const LOCAL_SAFETY: f64 = 0.25;
 /// formulation takes fewer steps.
 const HYBRID_SWITCH: f64 = 0.05;
 
-/// The same switch for DOP853: its higher order feels the √ξ singularity of
-/// the time formulation at larger overlaps (every step on the way down to
-/// the release was rejected once with 0.05); over e in [0, 0.999] at
-/// tolerance 1e-10, 0.2 took the fewest evaluations of 0.05, 0.1, 0.2, 0.4
-/// (443, 418, 407, 435) and kept the largest error below the tolerance
-/// (BENCHMARKS.md, "Contact solver").
-const HYBRID_SWITCH_DOP853: f64 = 0.2;
+/// The same switch for DOP853 on the way in (ξ̇ > 0): its higher order
+/// feels the √ξ singularity of the time formulation at larger overlaps. The
+/// change is made at the end of the step that crosses it, so the actual
+/// overlap is usually larger. Over e in [0, 0.999] (BENCHMARKS.md, "Contact
+/// solver") 0.05 and 0.1 took the same work, 0.15, 0.2 and 0.3 more.
+const HYBRID_SWITCH_DOP853: f64 = 0.1;
+
+/// DOP853 on the way out (ξ̇ < 0): back to the Sundman variables below this
+/// fraction of the overlap scale. Higher than on the way in: near release
+/// the time steps approach the √ξ singularity (each step below 0.2 was
+/// rejected once) and the largest error of the outcomes came from there
+/// (4.8e-11 at tolerance 1e-10 with 0.2, 8.5e-12 with 0.6; of 0.2, 0.4,
+/// 0.5, 0.6, 0.7, 0.8, 0.6 took the fewest evaluations at 3e-10 and 1e-10
+/// among those with the smaller error).
+const HYBRID_SWITCH_OUT_DOP853: f64 = 0.6;
+
+/// On the change from the time to the Sundman formulation the step
+/// converted by du = dt/σ is multiplied by this: the converted step was
+/// rejected once in most collisions (error norm 9–35 at e = 0 and 0.5);
+/// with 0.6 it is accepted at e = 0, 0.5, 0.99.
+const RESUME_SUNDMAN_STEP: f64 = 0.6;
 
 /// With friction, no step is longer than this fraction of the contact time
 /// scale: an event function that dips below zero and back within one step
@@ -153,6 +167,13 @@ pub fn solve_with(
         l_per_mass: v * e * l,
         tangential,
         mode,
+        xi_switch_out: match kernel {
+            Kernel::Hertz { .. } => match integrator {
+                Integrator::DormandPrince54 => HYBRID_SWITCH * xi_scale,
+                Integrator::Dop853 => HYBRID_SWITCH_OUT_DOP853 * xi_scale,
+            },
+            Kernel::Dashpot { .. } => 0.0,
+        },
         xi_switch: match kernel {
             Kernel::Hertz { .. } => match integrator {
                 Integrator::DormandPrince54 => HYBRID_SWITCH * xi_scale,
@@ -384,7 +405,7 @@ fn change_formulation<const M: usize>(
             y[XI] = sigma;
             dy.formulation = Formulation::Sundman;
             scale[XI] = run.xi_scale.sqrt();
-            *h /= sigma;
+            *h *= RESUME_SUNDMAN_STEP / sigma;
             *h_min = 1e-13 * run.u_scale;
             sigma
         }
