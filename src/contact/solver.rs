@@ -61,6 +61,18 @@ const RESUME_SUNDMAN_STEP: f64 = 0.6;
 /// A heuristic guard, not a guarantee, for either integrator.
 const MAX_STEP_FRICTION: f64 = 1.0 / 32.0;
 
+/// The first step as a fraction of the contact time scale (time
+/// formulation, linear dashpot).
+const FIRST_STEP: f64 = 0.02;
+
+/// The first step as a fraction of the Sundman time scale `u_scale` at the
+/// default tolerance (Hertz law). With 0.02 the first DOP853 step had an
+/// error norm 1e-5 (e = 0, 0.5) to 3e-8 (e = 0.99), i.e. it could have been
+/// 4–9× longer; of 0.02, 0.04, 0.06, 0.08, 0.12 (scaled as tol^{1/8}), 0.08
+/// took the fewest evaluations over e in [0, 0.999] at 1e-9, 3e-10, 1e-10
+/// together (853, 851, 827, 813, 850; BENCHMARKS.md, "Contact solver").
+const FIRST_STEP_SUNDMAN: f64 = 0.08;
+
 /// Solve one collision of the pair `pair` under the normal law `law` and the
 /// optional friction law, at impact speed `speed` v (m/s, > 0) and
 /// eccentricity `eccentricity` e = d/l in [0, 1).
@@ -213,6 +225,16 @@ pub fn solve_with(
         } else {
             f64::INFINITY
         },
+        first_step: match formulation {
+            Formulation::Time => FIRST_STEP * u_scale,
+            // The local error of a step of order 8 grows as h⁸: the first
+            // step follows the tolerance as tol^{1/8}, capped at 2× the value
+            // at the default tolerance.
+            Formulation::Sundman => {
+                let ratio = options.tolerance * LOCAL_SAFETY / 2.5e-11;
+                FIRST_STEP_SUNDMAN * u_scale * ratio.sqrt().sqrt().sqrt().min(2.0)
+            }
+        },
     };
     let (end, work) = if dy.tangential.is_some() {
         match integrator {
@@ -251,6 +273,8 @@ struct Run {
     /// Largest step as a fraction of the contact time scale (in the current
     /// independent variable).
     max_step_fraction: f64,
+    /// The first step (in the first independent variable).
+    first_step: f64,
 }
 
 /// The adaptive loop from first contact to the end of contact; returns the
@@ -273,7 +297,7 @@ where
     // After a rejection the next accepted step may not grow (HNW I, §II.4).
     let mut just_rejected = false;
     let mut g0 = events::values(dy, &y);
-    let mut h = 0.02 * run.u_scale;
+    let mut h = run.first_step;
     let mut h_min = 1e-13 * run.u_scale;
     let l = run.l;
 
