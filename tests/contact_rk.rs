@@ -49,3 +49,52 @@ fn dormand_prince_orders_on_the_oscillator() {
     // The estimate is of the 4th-order solution, larger than the true 5th-order error.
     assert!(e2 > s2);
 }
+
+/// The fused error norm of DOP853 (`dual_weighted_max`) against the plain
+/// one (`weighted_max`, cross-multiplied, applied to each vector alone):
+/// the same maxima to rounding (one multiplication by 1/size against a
+/// division: ≤ 2 ulp apart), and the same special cases (size 0 with error
+/// 0 skipped, size 0 with an error → ∞, a NaN or ∞ error → ∞).
+#[test]
+fn fused_error_norm_matches_the_plain_one() {
+    // Deterministic pseudo-random values spanning many decades (a fixed LCG).
+    let mut state = 12345_u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+        (u - 0.5) * 10f64.powf(-12.0 + 14.0 * u)
+    };
+    for _ in 0..1000 {
+        let mut v = [[0.0; 4]; 5];
+        for row in v.iter_mut() {
+            for x in row.iter_mut() {
+                *x = next();
+            }
+        }
+        let scale = v[4].map(f64::abs);
+        let (a, b) = rk::dual_weighted_max(&v[0], &v[1], &v[2], &v[3], &scale);
+        let pa = rk::weighted_max(&v[0], &v[2], &v[3], &scale);
+        let pb = rk::weighted_max(&v[1], &v[2], &v[3], &scale);
+        assert!((a - pa).abs() <= 4.0 * f64::EPSILON * pa, "{a} vs {pa}");
+        assert!((b - pb).abs() <= 4.0 * f64::EPSILON * pb, "{b} vs {pb}");
+    }
+    let zero = [0.0; 2];
+    let one = [1.0; 2];
+    // Size 0 and error 0: skipped.
+    assert_eq!(
+        rk::dual_weighted_max(&[0.0, 1e-3], &[0.0, 2e-3], &zero, &zero, &[0.0, 1.0]),
+        (1e-3, 2e-3)
+    );
+    // Size 0 with an error: infinite.
+    assert_eq!(
+        rk::dual_weighted_max(&[1e-3, 0.0], &zero, &zero, &zero, &[0.0, 1.0]).0,
+        f64::INFINITY
+    );
+    // A non-finite error: infinite.
+    for bad in [f64::NAN, f64::INFINITY] {
+        let (a, b) = rk::dual_weighted_max(&[bad, 0.0], &zero, &one, &one, &one);
+        assert!(a == f64::INFINITY && b == f64::INFINITY);
+    }
+}

@@ -210,6 +210,50 @@ pub fn weighted_max<const N: usize>(
     num / den
 }
 
+/// [`weighted_max`] of two error vectors with the same sizes, in one pass:
+/// max_i |a_i| / size_i and max_i |b_i| / size_i with size_i =
+/// max(scale_i, |y0_i|, |y1_i|). A size 0 with a zero error is skipped, with
+/// a non-zero one gives ∞; a non-finite error gives ∞ (the sum check).
+/// Plain comparisons instead of `f64::max`, whose NaN rules cost
+/// instructions in this hot loop (NaN is handled by the sum check).
+#[inline]
+pub fn dual_weighted_max<const N: usize>(
+    a: &[f64; N],
+    b: &[f64; N],
+    y0: &[f64; N],
+    y1: &[f64; N],
+    scale: &[f64; N],
+) -> (f64, f64) {
+    let (mut ma, mut mb, mut sum) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for i in 0..N {
+        let (u, v) = (y0[i].abs(), y1[i].abs());
+        let mut size = scale[i];
+        if u > size {
+            size = u;
+        }
+        if v > size {
+            size = v;
+        }
+        let (ea, eb) = (a[i].abs(), b[i].abs());
+        sum += ea + eb;
+        if ea + eb == 0.0 {
+            continue;
+        }
+        let inv = 1.0 / size;
+        let (ra, rb) = (ea * inv, eb * inv);
+        if ra > ma {
+            ma = ra;
+        }
+        if rb > mb {
+            mb = rb;
+        }
+    }
+    if !sum.is_finite() {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    (ma, mb)
+}
+
 /// norm^{−1/5}, the step-size ratio of a 5(4) pair, via exp/ln-free
 /// arithmetic: one Newton refinement of a bit-level initial guess
 /// (relative error < 1e-3, ample for a step-size factor that is clamped).
@@ -298,8 +342,7 @@ impl<const N: usize> Embedded<N> for super::dop853::Dop853Step<N> {
     /// norms; O(h⁸) as h → 0.
     #[inline]
     fn error_norm(&self, scale: &[f64; N], tolerance: f64) -> f64 {
-        let e5 = weighted_max(&self.err5, &self.y0, &self.y1, scale);
-        let e3 = weighted_max(&self.err3, &self.y0, &self.y1, scale);
+        let (e5, e3) = dual_weighted_max(&self.err5, &self.err3, &self.y0, &self.y1, scale);
         if !(e5.is_finite() && e3.is_finite()) {
             return f64::INFINITY;
         }
