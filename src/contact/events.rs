@@ -170,9 +170,19 @@ where
     out
 }
 
+/// The Illinois iteration stops when the bracket is this narrow (in θ).
+/// The root is then polished by exact re-steps (Newton, `locate`), which
+/// need it only to 1e-6; 1e-12 rather than a few ulps saved 4% of the
+/// instructions of a Hertz collision with identical outcomes over e in
+/// [0, 0.999] (BENCHMARKS.md). Two events with the same root then end at
+/// most this far apart, so the tie rule of `locate` (1e-12) still sends
+/// them to the lower index.
+const ILLINOIS_WIDTH: f64 = 1e-12;
+
 /// First root of `f` on [0, 1] with f(0) = `f0` > 0 ≥ `f1` = f(1): Illinois
 /// (modified regula falsi) safeguarded by bisection whenever the secant
-/// point leaves the bracket or the bracket shrinks too slowly, to a few ulps.
+/// point leaves the bracket or the bracket shrinks too slowly, to a width of
+/// [`ILLINOIS_WIDTH`].
 /// The bracket keeps f(a) > 0 ≥ f(b), so a flat zero region (f ≡ 0 past the
 /// root) converges to its left end.
 fn illinois(f: impl Fn(f64) -> f64, f0: f64, f1: f64) -> f64 {
@@ -180,7 +190,7 @@ fn illinois(f: impl Fn(f64) -> f64, f0: f64, f1: f64) -> f64 {
     let mut side = 0;
     let mut width = b - a;
     for _ in 0..200 {
-        if b - a <= 4.0 * f64::EPSILON {
+        if b - a <= ILLINOIS_WIDTH {
             break;
         }
         let mut c = (a * fb - b * fa) / (fb - fa);
