@@ -111,6 +111,28 @@ pub(crate) struct Model<'a> {
 /// which are limits there: p(e) − p(0) = O(e²) = 1e-12 relative.
 pub(crate) const SMALL_ECCENTRICITY: f64 = 1e-6;
 
+/// The smallest crossover b of the eccentricity axis (2^-20 ≈ 9.5e-7).
+///
+/// The solver and the lookup take e as an f64 and form c = √(1 − e²) from
+/// it; near grazing e = 1 − c²/2 is spaced by 2^-53, so c is known to
+/// ≈ 5.5e-17/c only, and for c ≲ 1.5e-8 the nearest f64 e is 1 (no
+/// collision). A node at t = c/(1 + e) is therefore sampled at a slightly
+/// different c than its own; its error in g*/v is about |dg*/dc| · 5.5e-17/c.
+/// Stiff laws at low speeds have grazing scales s(VMIN) ≪ 1e-6 (k = 1.5e7
+/// N/m, R = 0.1 m at 1e-4 m/s: s = 2e-7), for which b = s/2 put the first
+/// nodes below that limit. With b ≥ 2^-20 and at least
+/// [`MIN_GRAZING_NODE`] between t = 0 and the next node, every node is an
+/// f64 e < 1 whose c is exact to 5.5e-17/(2·1.5e-8) ≈ 2e-9 relative or
+/// better; the part of the grazing region below b is then interpolated on
+/// the linear segment of the axis (its g*/v deviates from the straight pass
+/// by O(c), the τ* error there is larger: see `max_time_error`).
+pub const MIN_CROSSOVER: f64 = 1.0 / 1_048_576.0;
+
+/// The smallest spacing t of the first eccentricity node next to the
+/// grazing end t = 0 (2^-26 ≈ 1.5e-8: e = 1 − 2t² is 4 f64 spacings below 1).
+/// Refinement along e stops there.
+pub const MIN_GRAZING_NODE: f64 = 1.0 / 67_108_864.0;
+
 /// The eccentricity of grid value t ∈ [0, 1] (e = 1 at t = 0, e = 0 at t = 1).
 pub fn eccentricity_of(t: f64) -> f64 {
     eccentricity_of_half_angle(t)
@@ -119,9 +141,13 @@ pub fn eccentricity_of(t: f64) -> f64 {
 impl Model<'_> {
     /// Solve at grid value t ∈ [0, 1] and speed v and reduce.
     pub fn sample(&self, t: f64, speed: f64) -> Result<Sample> {
-        if t == 0.0 {
+        let e = eccentricity_of(t);
+        if t == 0.0 || e >= 1.0 {
             // Grazing end: no contact; the straight pass is the limit of
             // φ* ≈ 2c → 0, ε* → 1, τ* → 0 (ε_n is extrapolated in `table`).
+            // A t > 0 whose e rounds to 1 is no collision either (the
+            // lookup refuses e = 1); it can only be a check point in the
+            // first cell, never a node (see [`MIN_GRAZING_NODE`]).
             return Ok(Sample {
                 values: [0.0, 0.0, 1.0, 0.0],
                 eps_n: 1.0,
@@ -129,7 +155,6 @@ impl Model<'_> {
                 release_time: 0.0,
             });
         }
-        let e = eccentricity_of(t);
         let run = |e: f64| {
             solve(self.pair, self.law, None, speed, e, self.options).map_err(|err| match err {
                 // The law cannot collide there (e.g. overlap reaching l): the
@@ -292,6 +317,11 @@ impl Builder<'_> {
                     iy,
                     oy: 0.0,
                 })];
+                if ix > 0 && s.velocity.is_none() {
+                    return Err(Error::internal(format!(
+                        "table build: eccentricity node {ix} rounds to e = 1 (grid finer than {MIN_GRAZING_NODE:e} at grazing)"
+                    )));
+                }
                 values.push(s.values);
                 eps_n.push(s.eps_n);
             }
@@ -439,9 +469,11 @@ pub fn build(
     // Speed axis: K binades ending at VMAX, starting at or below VMIN.
     let ky = binades_for(options.speed_max / options.speed_min);
     let speed_base = options.speed_max / 2f64.powi(ky as i32);
-    // Eccentricity axis: crossover b ≤ s(base)/2 with (1 + b) = b·2^K.
-    let wanted = 0.5 * scales.grazing_scale(speed_base);
-    let kx = binades_for(1.0 + 1.0 / wanted).min(60);
+    // Eccentricity axis: crossover b ≤ s(base)/2 with (1 + b) = b·2^K, but
+    // not below [`MIN_CROSSOVER`] (the grazing variable must stay
+    // representable by the f64 e the solver and the lookup take).
+    let wanted = (0.5 * scales.grazing_scale(speed_base)).max(MIN_CROSSOVER);
+    let kx = binades_for(1.0 + 1.0 / wanted);
     let b = 1.0 / (2f64.powi(kx as i32) - 1.0);
     let time_unit = scales.time_scale(options.speed_max.ln());
     let model = Model {
@@ -452,6 +484,15 @@ pub fn build(
     };
     let start = if options.order == 4 { 4 } else { 8 };
     let (mx, my) = options.resolution.unwrap_or((start, start));
+    if b / (mx as f64) < MIN_GRAZING_NODE {
+        return Err(Error::input(format!(
+            "resolution {mx} intervals per binade along e is too fine for this law and VMIN: \
+             the first node next to grazing would be t = {:e} < {MIN_GRAZING_NODE:e}, where e rounds to 1 \
+             (allowed here: at most {} intervals)",
+            b / mx as f64,
+            (b / MIN_GRAZING_NODE).floor()
+        )));
+    }
     let mut builder = Builder {
         model,
         scales,
@@ -524,10 +565,12 @@ pub fn build(
             let limit_error = builder.low_speed_limit_error();
             return builder.table(provenance(pair, law, options, all, limit_error));
         }
-        let mut refine_x = ex.worst() > 0.5 * target;
+        // Along e, no finer than MIN_GRAZING_NODE next to the grazing end.
+        let x_refinable = builder.x.base / (2 * builder.x.per_binade) as f64 >= MIN_GRAZING_NODE;
+        let mut refine_x = ex.worst() > 0.5 * target && x_refinable;
         let mut refine_y = ey.worst() > 0.5 * target;
         if !refine_x && !refine_y {
-            refine_x = exy > target && ex.worst() >= ey.worst();
+            refine_x = exy > target && ex.worst() >= ey.worst() && x_refinable;
             refine_y = !refine_x;
         }
         let mx = if refine_x {

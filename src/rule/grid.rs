@@ -14,7 +14,9 @@
 //!   u = (t + b)/b. Quantities even in e are analytic in ψ at e = 0 (ψ = π/2,
 //!   t = 1); near grazing (t ≈ c/2 → 0) they depend on c through c/s(v),
 //!   s(v) the grazing angle where the centrifugal term takes over the
-//!   contact. u is linear in t for t ≲ b = s(VMIN)/2 and logarithmic above,
+//!   contact. u is linear in t for t ≲ b = max(s(VMIN)/2, 2^-20) and
+//!   logarithmic above (the floor keeps every node an f64 e < 1: see
+//!   `build::MIN_CROSSOVER`),
 //!   so every scale between b and 1 is resolved alike (a plain θ = asin e
 //!   grid would need ~1/s(VMIN) nodes).
 //! - Speed: u = v/base, base ≤ VMIN chosen so that base·2^K = VMAX.
