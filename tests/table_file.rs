@@ -53,9 +53,21 @@ fn save_then_load_is_bit_exact() {
 /// Each bad file: (name, contents, a phrase the message must hold).
 fn bad_files() -> Vec<(&'static str, String, &'static str)> {
     let text = to_json(&small_table()).unwrap();
+    // One base64 character of the first node's first f64 changed (a valid
+    // character, so only the checksum can tell).
     let mut first_data_row = text.clone();
-    let at = first_data_row.find("\"data\": [\n    [").unwrap() + "\"data\": [\n    [".len();
-    first_data_row.replace_range(at..at + 3, "0.5");
+    let at = first_data_row.find("\"data\": \"").unwrap() + "\"data\": \"".len() + 5;
+    let old = first_data_row.as_bytes()[at];
+    first_data_row.replace_range(at..at + 1, if old == b'A' { "B" } else { "A" });
+    // A version-1 file (decimal rows): refused with the hint to rebuild.
+    let version_1 = text
+        .replace("\"version\": 2,", "\"version\": 1,")
+        .replace("\"encoding\": \"base64-f64-le\",\n", "");
+    let at = version_1.find("\"data\": \"").unwrap();
+    let version_1 = format!(
+        "{}\"data\": [\n    [0.0, 0.0, 1.0, 0.0, 1.0]\n  ]\n}}\n",
+        &version_1[..at]
+    );
     vec![
         ("corrupt.json", "{ this is not json".to_string(), "corrupt"),
         (
@@ -65,8 +77,14 @@ fn bad_files() -> Vec<(&'static str, String, &'static str)> {
         ),
         (
             "version.json",
-            text.replace("\"version\": 1,", "\"version\": 2,"),
-            "version 2 is not supported",
+            text.replace("\"version\": 2,", "\"version\": 3,"),
+            "version 3 is not supported",
+        ),
+        ("version-1.json", version_1, "rebuild the table"),
+        (
+            "bad-base64.json",
+            text.replacen("\"data\": \"", "\"data\": \"!", 1),
+            "not valid base64",
         ),
         (
             "format.json",

@@ -4,7 +4,9 @@
 //! `$HOME/.cache/edgas/tables`. File name: `rule-<hash>.json`, the FNV-1a
 //! 64-bit hash of a text naming everything that determines the table (force
 //! law and its parameters, species, speed range, solver tolerance and step
-//! limit, target max error, stencil order, program version). Written
+//! limit, target max error, stencil order, program version, table file
+//! version — a new format gets new keys, so stale files are rebuilt, not
+//! misread). Written
 //! atomically ([`super::file::save`]); a cached file that cannot be read or
 //! does not match is rebuilt and replaced.
 //!
@@ -115,8 +117,9 @@ impl TableCache {
     /// The cache file of a table (see the module notes for the key).
     pub fn path_for(&self, model: &ResolvedModel, options: &BuildOptions) -> PathBuf {
         let key = format!(
-            "edgas {} | law {:?} | pair {:?} {:?} {:?} {:?} | speeds {:?} {:?} | max_error {:?} | solver {:?} {} | order {} | resolution {:?}",
+            "edgas {} | table file version {} | law {:?} | pair {:?} {:?} {:?} {:?} | speeds {:?} {:?} | max_error {:?} | solver {:?} {} | order {} | resolution {:?}",
             env!("CARGO_PKG_VERSION"),
+            super::file::VERSION,
             model.law,
             model.pair.radius1,
             model.pair.radius2,

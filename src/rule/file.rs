@@ -1,8 +1,19 @@
-//! The table file: versioned JSON, a readable header (format, version,
-//! provenance, grid) followed by one row of tabulated quantities per node,
-//! and an FNV-1a checksum of the data bits. Numbers are written in the
-//! shortest form that reads back to the same f64 (serde_json with
-//! `float_roundtrip`), so save → load is bit-exact. Writes are atomic.
+//! The table file: versioned JSON with a readable header (format, version,
+//! provenance, grid, quantities, encoding, checksum) and the bulk numbers in
+//! one compact field (DESIGN.md §9, format version 2):
+//!
+//! - `data`: base64 (RFC 4648, standard alphabet, padded) of the
+//!   little-endian IEEE-754 bytes of every node's five quantities
+//!   ([`QUANTITIES`] order), node by node, eccentricity fastest. The bits are
+//!   stored as they are, so save → load is bit-exact by construction.
+//! - `checksum`: `fnv1a64w:` + 16 hex digits, FNV-1a 64 over the data's
+//!   little-endian u64 words (one xor-multiply per f64 rather than per byte;
+//!   a flipped bit anywhere changes it), so an edited or corrupted file is
+//!   detected and reported.
+//!
+//! Version 1 (one JSON array of decimal numbers per node) took ≈ 120 ms to
+//! read for 10^5 entries; a version-1 file is refused with a hint to rebuild
+//! it (a cached one is rebuilt automatically). Writes are atomic.
 
 use super::table::{GridSpec, Provenance, QUANTITIES, RuleTable};
 use crate::{Error, Result};
@@ -12,18 +23,22 @@ use std::path::Path;
 /// The `format` field of every table file.
 pub const FORMAT: &str = "edgas-rule-table";
 /// The file version this program reads and writes.
-pub const VERSION: u64 = 1;
+pub const VERSION: u64 = 2;
+/// The `encoding` field: how `data` holds the numbers.
+pub const ENCODING: &str = "base64-f64-le";
 
 #[derive(serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-struct TableFile {
+struct TableFile<'a> {
     format: String,
     version: u64,
     provenance: Provenance,
     grid: GridSpec,
     quantities: Vec<String>,
+    encoding: String,
     checksum: String,
-    data: Vec<[f64; 5]>,
+    #[serde(borrow)]
+    data: std::borrow::Cow<'a, str>,
 }
 
 /// Just the identification, to explain a file that does not parse.
@@ -33,17 +48,14 @@ struct Probe {
     version: Option<serde_json::Value>,
 }
 
-fn checksum(rows: impl Iterator<Item = [f64; 5]>) -> String {
+/// FNV-1a 64 over little-endian u64 words.
+fn checksum(words: impl Iterator<Item = u64>) -> String {
     let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for row in rows {
-        for v in row {
-            for byte in v.to_bits().to_le_bytes() {
-                hash ^= byte as u64;
-                hash = hash.wrapping_mul(0x0100_0000_01b3);
-            }
-        }
+    for w in words {
+        hash ^= w;
+        hash = hash.wrapping_mul(0x0100_0000_01b3);
     }
-    format!("fnv1a64:{hash:016x}")
+    format!("fnv1a64w:{hash:016x}")
 }
 
 fn rows(table: &RuleTable) -> impl Iterator<Item = [f64; 5]> + '_ {
@@ -54,9 +66,20 @@ fn rows(table: &RuleTable) -> impl Iterator<Item = [f64; 5]> + '_ {
         .map(|(v, &n)| [v[0], v[1], v[2], v[3], n])
 }
 
-/// The file's text.
+/// The file's text: the pretty-printed header, then the data on one line.
 pub fn to_json(table: &RuleTable) -> Result<String> {
-    let mut s = String::with_capacity(64 * table.entries() + 4096);
+    let mut bytes = Vec::with_capacity(40 * table.entries());
+    for row in rows(table) {
+        for v in row {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let sum = checksum(
+        bytes
+            .chunks_exact(8)
+            .map(|w| u64::from_le_bytes(w.try_into().expect("8 bytes"))),
+    );
+    let mut s = String::with_capacity(bytes.len() * 4 / 3 + 8192);
     s.push_str("{\n");
     s.push_str(&format!(
         "  \"format\": \"{FORMAT}\",\n  \"version\": {VERSION},\n"
@@ -70,18 +93,95 @@ pub fn to_json(table: &RuleTable) -> Result<String> {
         "  \"quantities\": {},\n",
         serde_json::to_string(&QUANTITIES).map_err(|e| Error::internal(format!("JSON: {e}")))?
     ));
-    s.push_str(&format!("  \"checksum\": \"{}\",\n", checksum(rows(table))));
-    s.push_str("  \"data\": [\n");
-    let n = table.entries();
-    for (k, row) in rows(table).enumerate() {
-        s.push_str("    ");
-        s.push_str(
-            &serde_json::to_string(&row).map_err(|e| Error::internal(format!("JSON: {e}")))?,
-        );
-        s.push_str(if k + 1 < n { ",\n" } else { "\n" });
-    }
-    s.push_str("  ]\n}\n");
+    s.push_str(&format!("  \"encoding\": \"{ENCODING}\",\n"));
+    s.push_str(&format!("  \"checksum\": \"{sum}\",\n"));
+    s.push_str("  \"data\": \"");
+    base64_encode(&bytes, &mut s);
+    s.push_str("\"\n}\n");
     Ok(s)
+}
+
+const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+/// Standard padded base64 of `bytes`, appended to `out`.
+fn base64_encode(bytes: &[u8], out: &mut String) {
+    let mut buf = Vec::with_capacity(bytes.len().div_ceil(3) * 4);
+    let mut chunks = bytes.chunks_exact(3);
+    for c in &mut chunks {
+        let n = (u32::from(c[0]) << 16) | (u32::from(c[1]) << 8) | u32::from(c[2]);
+        for shift in [18, 12, 6, 0] {
+            buf.push(ALPHABET[(n >> shift) as usize & 63]);
+        }
+    }
+    let rest = chunks.remainder();
+    if !rest.is_empty() {
+        let b1 = rest.get(1).copied().unwrap_or(0);
+        let n = (u32::from(rest[0]) << 16) | (u32::from(b1) << 8);
+        buf.push(ALPHABET[(n >> 18) as usize & 63]);
+        buf.push(ALPHABET[(n >> 12) as usize & 63]);
+        buf.push(if rest.len() == 2 {
+            ALPHABET[(n >> 6) as usize & 63]
+        } else {
+            b'='
+        });
+        buf.push(b'=');
+    }
+    out.push_str(std::str::from_utf8(&buf).expect("base64 is ASCII"));
+}
+
+/// The inverse of [`base64_encode`]; `None` for any character outside the
+/// alphabet, a length that is not a multiple of 4, or misplaced padding.
+fn base64_decode(text: &[u8]) -> Option<Vec<u8>> {
+    const INVALID: u8 = 0xff;
+    let mut table = [INVALID; 256];
+    for (i, &c) in ALPHABET.iter().enumerate() {
+        table[c as usize] = i as u8;
+    }
+    if !text.len().is_multiple_of(4) {
+        return None;
+    }
+    let pad = text
+        .iter()
+        .rev()
+        .take(2)
+        .take_while(|&&c| c == b'=')
+        .count();
+    let body = &text[..text.len() - pad];
+    let mut out = Vec::with_capacity(text.len() / 4 * 3);
+    let mut quads = body.chunks_exact(4);
+    for q in &mut quads {
+        let (a, b, c, d) = (
+            table[q[0] as usize],
+            table[q[1] as usize],
+            table[q[2] as usize],
+            table[q[3] as usize],
+        );
+        if (a | b | c | d) == INVALID || ((a | b | c | d) & 0xc0) != 0 {
+            return None;
+        }
+        let n = (u32::from(a) << 18) | (u32::from(b) << 12) | (u32::from(c) << 6) | u32::from(d);
+        out.extend_from_slice(&[(n >> 16) as u8, (n >> 8) as u8, n as u8]);
+    }
+    let rest = quads.remainder();
+    match (rest.len(), pad) {
+        (0, 0) => {}
+        (2, 2) | (3, 1) => {
+            let mut n = 0u32;
+            for (k, &ch) in rest.iter().enumerate() {
+                let v = table[ch as usize];
+                if v == INVALID {
+                    return None;
+                }
+                n |= u32::from(v) << (18 - 6 * k);
+            }
+            out.push((n >> 16) as u8);
+            if rest.len() == 3 {
+                out.push((n >> 8) as u8);
+            }
+        }
+        _ => return None,
+    }
+    Some(out)
 }
 
 /// Pretty JSON of a header part.
@@ -127,12 +227,9 @@ pub fn load(path: &Path) -> Result<RuleTable> {
 
 /// Parse a table from the bytes of a file (errors without the file name).
 pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
-    let file: TableFile = match parse_canonical(bytes) {
-        Some(file) => file,
-        None => match serde_json::from_slice(bytes) {
-            Ok(file) => file,
-            Err(parse) => return Err(explain(bytes, parse)),
-        },
+    let file: TableFile = match serde_json::from_slice(bytes) {
+        Ok(file) => file,
+        Err(parse) => return Err(explain(bytes, parse)),
     };
     if file.format != FORMAT {
         return Err(Error::input(format!(
@@ -141,10 +238,7 @@ pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
         )));
     }
     if file.version != VERSION {
-        return Err(Error::input(format!(
-            "version {} is not supported (this program reads version {VERSION})",
-            file.version
-        )));
+        return Err(wrong_version(&file.version.to_string()));
     }
     if file.quantities != QUANTITIES {
         return Err(Error::input(format!(
@@ -152,95 +246,58 @@ pub fn from_slice(bytes: &[u8]) -> Result<RuleTable> {
             file.quantities
         )));
     }
-    let sum = checksum(file.data.iter().copied());
+    if file.encoding != ENCODING {
+        return Err(Error::input(format!(
+            "encoding '{}' is not supported (expected '{ENCODING}')",
+            file.encoding
+        )));
+    }
+    let raw = base64_decode(file.data.as_bytes()).ok_or_else(|| {
+        Error::input(
+            "the file is corrupt: data is not valid base64 (the data were modified or corrupted)",
+        )
+    })?;
+    let n = file.grid.entries();
+    let width = QUANTITIES.len();
+    if raw.len() != 8 * width * n {
+        return Err(Error::input(format!(
+            "the data hold {} bytes, the grid needs {} ({n} entries of {width} f64): the file is truncated or corrupt",
+            raw.len(),
+            8 * width * n
+        )));
+    }
+    let words: Vec<u64> = raw
+        .chunks_exact(8)
+        .map(|w| u64::from_le_bytes(w.try_into().expect("8 bytes")))
+        .collect();
+    let sum = checksum(words.iter().copied());
     if sum != file.checksum {
         return Err(Error::input(format!(
             "checksum mismatch (file says {}, data give {sum}): the data were modified or corrupted",
             file.checksum
         )));
     }
-    let values = file.data.iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
-    let eps_n = file.data.iter().map(|r| r[4]).collect();
+    let mut values = Vec::with_capacity(n);
+    let mut eps_n = Vec::with_capacity(n);
+    for row in words.chunks_exact(width) {
+        values.push([
+            f64::from_bits(row[0]),
+            f64::from_bits(row[1]),
+            f64::from_bits(row[2]),
+            f64::from_bits(row[3]),
+        ]);
+        eps_n.push(f64::from_bits(row[4]));
+    }
     RuleTable::from_parts(file.provenance, file.grid, values, eps_n)
         .map_err(|e| Error::input(format!("invalid table: {e}")))
 }
 
-/// The marker before the data rows in the layout [`to_json`] writes.
-const DATA_MARK: &str = "\n  \"data\": [\n";
-
-/// Fast path for a file in exactly the layout [`to_json`] writes: the data
-/// rows are parsed with the standard library's float parser (correctly
-/// rounded, like serde_json with `float_roundtrip`, hence the same bits but
-/// about twice as fast), the header with serde_json. Anything unexpected
-/// gives `None`, and the caller parses the whole file with serde_json, which
-/// also explains the errors. A raw newline cannot occur inside a JSON
-/// string, and the header has no other key `data` at this indentation, so
-/// the first `DATA_MARK` is the start of the data.
-fn parse_canonical(bytes: &[u8]) -> Option<TableFile> {
-    let text = std::str::from_utf8(bytes).ok()?;
-    let at = text.find(DATA_MARK)?;
-    let body = text[at + DATA_MARK.len()..].strip_suffix("  ]\n}\n")?;
-    let mut data = Vec::with_capacity(body.len() / 96 + 1);
-    let mut lines = body.split_terminator('\n').peekable();
-    while let Some(line) = lines.next() {
-        let last = lines.peek().is_none();
-        let line = line.strip_prefix("    [")?;
-        let line = if last { line } else { line.strip_suffix(',')? };
-        // Byte-wise split: the fields are short, a memchr per field costs more.
-        let mut fields = line.strip_suffix(']')?.as_bytes().split(|&b| b == b',');
-        let mut row = [0.0; 5];
-        for slot in &mut row {
-            *slot = float_token(fields.next()?)?;
-        }
-        if fields.next().is_some() {
-            return None;
-        }
-        data.push(row);
-    }
-    let header = format!("{}\n  \"data\": []\n}}", &text[..at]);
-    let mut file: TableFile = serde_json::from_str(&header).ok()?;
-    file.data = data;
-    Some(file)
-}
-
-/// A JSON number with a fraction or an exponent (integer tokens are left
-/// to serde_json, which reads `-0` as +0.0), as an f64.
-fn float_token(b: &[u8]) -> Option<f64> {
-    let mut i = usize::from(b.first() == Some(&b'-'));
-    let digits = |i: &mut usize| {
-        let start = *i;
-        while *i < b.len() && b[*i].is_ascii_digit() {
-            *i += 1;
-        }
-        *i > start
-    };
-    if b.get(i) == Some(&b'0') {
-        i += 1;
-    } else if !digits(&mut i) {
-        return None;
-    }
-    let mut float = false;
-    if b.get(i) == Some(&b'.') {
-        i += 1;
-        if !digits(&mut i) {
-            return None;
-        }
-        float = true;
-    }
-    if matches!(b.get(i), Some(b'e' | b'E')) {
-        i += 1;
-        if matches!(b.get(i), Some(b'+' | b'-')) {
-            i += 1;
-        }
-        if !digits(&mut i) {
-            return None;
-        }
-        float = true;
-    }
-    if i != b.len() || !float {
-        return None;
-    }
-    std::str::from_utf8(b).ok()?.parse().ok()
+/// The error for a file of another version, with the way out.
+fn wrong_version(found: &str) -> Error {
+    Error::input(format!(
+        "version {found} is not supported (this program reads version {VERSION}); \
+         rebuild the table with `edgas table build` (tables cached for `table = \"auto\"` are rebuilt automatically)"
+    ))
 }
 
 fn explain(bytes: &[u8], parse: serde_json::Error) -> Error {
@@ -253,13 +310,12 @@ fn explain(bytes: &[u8], parse: serde_json::Error) -> Error {
             ));
         }
         if probe.version != Some(serde_json::Value::from(VERSION)) {
-            return Error::input(format!(
-                "version {} is not supported (this program reads version {VERSION})",
-                probe
+            return wrong_version(
+                &probe
                     .version
                     .map(|v| v.to_string())
-                    .unwrap_or_else(|| "missing".into())
-            ));
+                    .unwrap_or_else(|| "missing".into()),
+            );
         }
     }
     match parse.classify() {
@@ -274,50 +330,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn float_tokens_follow_the_json_grammar() {
-        // Reference: the JSON number grammar (RFC 8259 §6); integer tokens
-        // are deliberately left to serde_json.
-        for (token, value) in [
-            ("1.5", Some(1.5)),
-            ("-0.0", Some(-0.0)),
-            ("2.5e-7", Some(2.5e-7)),
-            ("1E+3", Some(1e3)),
-            ("0.1", Some(0.1)),
-            ("1e300", Some(1e300)),
+    fn base64_matches_the_rfc_vectors_and_round_trips() {
+        // Reference: the test vectors of RFC 4648 §10.
+        for (plain, coded) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
         ] {
-            assert_eq!(float_token(token.as_bytes()), value, "{token}");
+            let mut s = String::new();
+            base64_encode(plain.as_bytes(), &mut s);
+            assert_eq!(s, coded);
+            assert_eq!(base64_decode(coded.as_bytes()).unwrap(), plain.as_bytes());
         }
-        for token in [
-            "", "-", "1", "-0", "+1.0", ".5", "1.", "01.0", "1.0e", "NaN", "inf", "1.0 ", "0x1p3",
-        ] {
-            assert_eq!(float_token(token.as_bytes()), None, "{token:?}");
+        for bad in ["Zg=", "Z===", "Zm9v!", "Zm=v", "Zh==x", "===="] {
+            assert!(base64_decode(bad.as_bytes()).is_none(), "{bad}");
         }
-    }
-
-    #[test]
-    fn fast_path_gives_the_bits_of_the_full_parser() {
-        // Reference: serde_json (float_roundtrip) on the whole file.
-        let pair = crate::contact::Pair::equal(0.1, 1140.0).unwrap();
-        let law = crate::contact::NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
-        let mut options = crate::rule::BuildOptions::new(0.01, 10.0);
-        options.resolution = Some((8, 8));
-        options.random_checks = 10;
-        let table = crate::rule::build(&pair, &law, &options, None).unwrap();
-        let text = to_json(&table).unwrap();
-        let fast = parse_canonical(text.as_bytes()).expect("canonical layout");
-        let full: TableFile = serde_json::from_str(&text).unwrap();
-        assert_eq!(fast.data.len(), table.entries());
-        for (a, b) in fast.data.iter().zip(&full.data) {
-            for k in 0..5 {
-                assert_eq!(a[k].to_bits(), b[k].to_bits());
-            }
-        }
-        assert_eq!(fast.provenance, full.provenance);
-        assert_eq!(fast.grid, full.grid);
-        assert_eq!(fast.checksum, full.checksum);
-        // A layout it does not expect goes to the full parser.
-        let edited = text.replacen("    [", "    [ ", 1);
-        assert!(parse_canonical(edited.as_bytes()).is_none());
-        assert!(parse_canonical(&text.as_bytes()[..text.len() - 3]).is_none());
+        // Every byte value survives (reference: identity).
+        let all: Vec<u8> = (0..=255u8).chain((0..=255u8).rev()).collect();
+        let mut s = String::new();
+        base64_encode(&all, &mut s);
+        assert_eq!(base64_decode(s.as_bytes()).unwrap(), all);
     }
 }
