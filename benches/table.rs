@@ -4,7 +4,7 @@
 //! Run: `cargo bench --bench table`. Build times and errors are printed
 //! (one build each); lookups and loading are criterion measurements.
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use edgas::contact::{NormalLaw, Pair};
 use edgas::rule::check::random_points;
 use edgas::rule::{BuildOptions, RuleTable, build, file};
@@ -141,5 +141,61 @@ fn loading(c: &mut Criterion) {
     let _ = std::fs::remove_file(&edited);
 }
 
+/// Harness for instruction counts and interleaved A/B timings (no criterion):
+/// `EDGAS_BENCH_LOOKUP=table.json EDGAS_BENCH_ROUNDS=R [EDGAS_BENCH_PATH=portable]
+/// target/release/deps/table-* --bench` loads the table, draws 1024 random
+/// points (`check::random_points`, seed 99), runs R rounds of 1024 lookups
+/// and prints the median ns per lookup over the rounds. Under
+/// `valgrind --tool=callgrind`, (Ir at R = 11 − Ir at R = 1)/10 240 is the
+/// instruction count per lookup. `EDGAS_BENCH_LOAD=table.json` instead times
+/// R loads of the file (median ms).
+fn harness() -> bool {
+    let rounds: usize = std::env::var("EDGAS_BENCH_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(101);
+    if let Ok(path) = std::env::var("EDGAS_BENCH_LOAD") {
+        let mut ms: Vec<f64> = (0..rounds)
+            .map(|_| {
+                let start = Instant::now();
+                black_box(file::load(std::path::Path::new(&path)).unwrap());
+                start.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        ms.sort_by(f64::total_cmp);
+        println!("load_ms {:.2}", ms[ms.len() / 2]);
+        return true;
+    }
+    let Ok(path) = std::env::var("EDGAS_BENCH_LOOKUP") else {
+        return false;
+    };
+    let table = file::load(std::path::Path::new(&path)).unwrap();
+    let points = random_points(&table, 1024, 99);
+    let portable = std::env::var("EDGAS_BENCH_PATH").as_deref() == Ok("portable");
+    let mut ns: Vec<f64> = (0..rounds)
+        .map(|_| {
+            let start = Instant::now();
+            for &(e, v) in &points {
+                if portable {
+                    black_box(table.lookup_portable(black_box(e), black_box(v)));
+                } else {
+                    black_box(table.lookup(black_box(e), black_box(v)));
+                }
+            }
+            start.elapsed().as_secs_f64() * 1e9 / points.len() as f64
+        })
+        .collect();
+    ns.sort_by(f64::total_cmp);
+    println!("lookup_ns {:.1}", ns[ns.len() / 2]);
+    true
+}
+
 criterion_group!(benches, lookups, loading);
-criterion_main!(benches);
+
+fn main() {
+    if harness() {
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -147,20 +147,26 @@ fn base64_decode(text: &[u8]) -> Option<Vec<u8>> {
         .take_while(|&&c| c == b'=')
         .count();
     let body = &text[..text.len() - pad];
-    let mut out = Vec::with_capacity(text.len() / 4 * 3);
-    let mut quads = body.chunks_exact(4);
-    for q in &mut quads {
+    let full = body.len() / 4;
+    let mut out = vec![0u8; full * 3];
+    let quads = body.chunks_exact(4);
+    let mut bad = 0u8;
+    for (q, o) in quads.clone().zip(out.chunks_exact_mut(3)) {
         let (a, b, c, d) = (
             table[q[0] as usize],
             table[q[1] as usize],
             table[q[2] as usize],
             table[q[3] as usize],
         );
-        if (a | b | c | d) == INVALID || ((a | b | c | d) & 0xc0) != 0 {
-            return None;
-        }
+        // INVALID has the top bits set, valid values never do.
+        bad |= a | b | c | d;
         let n = (u32::from(a) << 18) | (u32::from(b) << 12) | (u32::from(c) << 6) | u32::from(d);
-        out.extend_from_slice(&[(n >> 16) as u8, (n >> 8) as u8, n as u8]);
+        o[0] = (n >> 16) as u8;
+        o[1] = (n >> 8) as u8;
+        o[2] = n as u8;
+    }
+    if bad & 0xc0 != 0 {
+        return None;
     }
     let rest = quads.remainder();
     match (rest.len(), pad) {
