@@ -142,7 +142,7 @@ fn loading(c: &mut Criterion) {
 }
 
 /// Harness for instruction counts and interleaved A/B timings (no criterion):
-/// `EDGAS_BENCH_LOOKUP=table.json EDGAS_BENCH_ROUNDS=R [EDGAS_BENCH_PATH=portable]
+/// `EDGAS_BENCH_LOOKUP=table.json EDGAS_BENCH_ROUNDS=R [EDGAS_BENCH_PATH=portable|same]
 /// target/release/deps/table-* --bench` loads the table, draws 1024 random
 /// points (`check::random_points`, seed 99), runs R rounds of 1024 lookups
 /// and prints the median ns per lookup over the rounds. Under
@@ -170,8 +170,13 @@ fn harness() -> bool {
         return false;
     };
     let table = file::load(std::path::Path::new(&path)).unwrap();
-    let points = random_points(&table, 1024, 99);
-    let portable = std::env::var("EDGAS_BENCH_PATH").as_deref() == Ok("portable");
+    let mut points = random_points(&table, 1024, 99);
+    let mode = std::env::var("EDGAS_BENCH_PATH").unwrap_or_default();
+    if mode == "same" {
+        // One point repeated: the cost without cache misses.
+        points = vec![points[0]; points.len()];
+    }
+    let portable = mode == "portable";
     let mut ns: Vec<f64> = (0..rounds)
         .map(|_| {
             let start = Instant::now();
