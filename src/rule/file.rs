@@ -129,6 +129,26 @@ fn base64_encode(bytes: &[u8], out: &mut String) {
     out.push_str(std::str::from_utf8(&buf).expect("base64 is ASCII"));
 }
 
+/// Pairs of base64 characters (first in the low byte) to their 12 bits;
+/// `PAIR_INVALID` where either is outside the alphabet.
+fn pair_table() -> &'static [u16] {
+    static TABLE: std::sync::OnceLock<Vec<u16>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut single = [None; 256];
+        for (i, &c) in ALPHABET.iter().enumerate() {
+            single[c as usize] = Some(i as u16);
+        }
+        (0..65536usize)
+            .map(|k| match (single[k & 0xff], single[k >> 8]) {
+                (Some(a), Some(b)) => (a << 6) | b,
+                _ => PAIR_INVALID,
+            })
+            .collect()
+    })
+}
+
+const PAIR_INVALID: u16 = 0x8000;
+
 /// The inverse of [`base64_encode`]; `None` for any character outside the
 /// alphabet, a length that is not a multiple of 4, or misplaced padding.
 fn base64_decode(text: &[u8]) -> Option<Vec<u8>> {
@@ -150,22 +170,18 @@ fn base64_decode(text: &[u8]) -> Option<Vec<u8>> {
     let full = body.len() / 4;
     let mut out = vec![0u8; full * 3];
     let quads = body.chunks_exact(4);
-    let mut bad = 0u8;
+    let pairs = pair_table();
+    let mut bad = 0u16;
     for (q, o) in quads.clone().zip(out.chunks_exact_mut(3)) {
-        let (a, b, c, d) = (
-            table[q[0] as usize],
-            table[q[1] as usize],
-            table[q[2] as usize],
-            table[q[3] as usize],
-        );
-        // INVALID has the top bits set, valid values never do.
-        bad |= a | b | c | d;
-        let n = (u32::from(a) << 18) | (u32::from(b) << 12) | (u32::from(c) << 6) | u32::from(d);
+        let hi = pairs[usize::from(u16::from_le_bytes([q[0], q[1]]))];
+        let lo = pairs[usize::from(u16::from_le_bytes([q[2], q[3]]))];
+        bad |= hi | lo;
+        let n = (u32::from(hi) << 12) | u32::from(lo);
         o[0] = (n >> 16) as u8;
         o[1] = (n >> 8) as u8;
         o[2] = n as u8;
     }
-    if bad & 0xc0 != 0 {
+    if bad & PAIR_INVALID != 0 {
         return None;
     }
     let rest = quads.remainder();
