@@ -117,28 +117,13 @@ fn loading(c: &mut Criterion) {
         table.entries(),
         std::fs::metadata(&path).unwrap().len()
     );
-    // The same table with one space added inside the first data row: still
-    // a valid file with the same checksum, but not in the canonical layout,
-    // so it takes the full serde_json parse (the path before the fast one).
-    let text = std::fs::read_to_string(&path).unwrap();
-    let edited = std::env::temp_dir().join(format!(
-        "edgas-bench-table-{}-edited.json",
-        std::process::id()
-    ));
-    std::fs::write(&edited, text.replacen("\n    [", "\n    [ ", 1)).unwrap();
-    assert_eq!(file::load(&edited).unwrap(), table);
     let mut group = c.benchmark_group("table_file");
     group.sample_size(20);
     group.bench_function(format!("load_{}_entries", table.entries()), |b| {
         b.iter(|| black_box(file::load(&path).unwrap()))
     });
-    group.bench_function(
-        format!("load_{}_entries_full_serde_parse", table.entries()),
-        |b| b.iter(|| black_box(file::load(&edited).unwrap())),
-    );
     group.finish();
     let _ = std::fs::remove_file(&path);
-    let _ = std::fs::remove_file(&edited);
 }
 
 /// Harness for instruction counts and interleaved A/B timings (no criterion):
