@@ -152,3 +152,29 @@ fn central_restitution_word_is_epsilon_at_rms_normal_speed() {
     let err = resolve(&spec, &ctx).unwrap_err();
     assert_eq!(err.exit_code(), 2);
 }
+
+#[test]
+fn a_stale_cached_table_is_rebuilt_not_misread() {
+    // A file at the cache path that this program cannot read (here: the
+    // layout of file version 1) must be replaced by a fresh build, and the
+    // key of a table must change with the file version (reference: the
+    // documented key text of `edgas::rule::cache`).
+    let model = dashpot();
+    let cache = cache("stale-cache");
+    let speeds = (1.0, 2.0);
+    let options = TableCache::options(&model, speeds, 1e-6);
+    let path = cache.path_for(&model, &options);
+    std::fs::create_dir_all(&cache.dir).unwrap();
+    std::fs::write(
+        &path,
+        "{\n  \"format\": \"edgas-rule-table\",\n  \"version\": 1,\n  \"data\": [\n    [0.0, 0.0, 1.0, 0.0, 1.0]\n  ]\n}\n",
+    )
+    .unwrap();
+    let (table, at) = cache.table_for(&model, speeds, 1e-6, false).unwrap();
+    assert_eq!(at, path);
+    assert_eq!(table.provenance.requested_speeds, [1.0, 2.0]);
+    let back = edgas::rule::file::load(&path).unwrap();
+    assert_eq!(&back, table.as_ref());
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(&format!("\"version\": {}", edgas::rule::file::VERSION)));
+}
