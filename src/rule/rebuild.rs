@@ -40,14 +40,19 @@ pub fn rebuild(e: f64, c: f64, p: f64, q: f64, eps_star: f64) -> Outgoing {
 }
 
 /// 1/√(1 + δ) for a squared norm 1 + δ. The interpolated n* is a unit vector
-/// up to the table's error, so |δ| is tiny: then the series
+/// up to the table's error, so |δ| is tiny: below 1e-8, 1 − δ/2 is exact to
+/// rounding (remainder 3δ²/8 < 3.8e-17); below 1e-5 the series
 /// 1 − δ/2 + 3δ²/8 − 5δ³/16 is exact to rounding (remainder 35δ⁴/128 <
 /// 3e-22 for |δ| < 1e-5) and spares a square root and a division; otherwise
 /// the exact formula.
 #[inline(always)]
 fn inverse_norm(norm_sq: f64) -> f64 {
     let d = norm_sq - 1.0;
-    if d.abs() < 1e-5 {
+    if d.abs() < 1e-8 {
+        // 3δ²/8 < 3.8e-17 < half an ulp of 1: the first-order term is exact
+        // to rounding (the usual case: δ is the table's error in p, q).
+        1.0 - 0.5 * d
+    } else if d.abs() < 1e-5 {
         1.0 + d * (-0.5 + d * (0.375 - 0.3125 * d))
     } else {
         1.0 / norm_sq.sqrt()
@@ -69,4 +74,27 @@ pub fn normal_restitution_at_release(
 ) -> f64 {
     let (s, co) = phi.sin_cos();
     (out_normal * co + out_tangential * s) / c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_norm_is_the_exact_formula_to_rounding() {
+        // Reference: 1/√(1 + δ) evaluated directly, in each of the three
+        // branches (first order, series, exact).
+        for &d in &[
+            0.0f64, 1e-16, -3e-12, 9.9e-9, -9.9e-9, 1.2e-8, -5e-7, 9.9e-6, 2e-5, -0.3, 1.5,
+        ] {
+            let exact = 1.0 / (1.0f64 + d).sqrt();
+            let got = inverse_norm(1.0 + d);
+            // 1 + d itself rounds (≤ 1.1e-16 relative); the series
+            // remainders are below 3.8e-17; so 3 ulps of 1.
+            assert!(
+                (got - exact).abs() <= 3.0 * f64::EPSILON,
+                "δ={d:e}: {got} vs {exact}"
+            );
+        }
+    }
 }

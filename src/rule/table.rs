@@ -468,15 +468,18 @@ impl RuleTable {
             }
             *row = _mm256_add_pd(even, odd);
         }
-        let mut acc = _mm256_setzero_pd();
-        let mut j = 0;
-        while j + 1 < P {
-            let pair = _mm256_fmadd_pd(
+        // Row pairs, summed without a leading zero (one add fewer on the chain).
+        let pair = |j: usize| {
+            _mm256_fmadd_pd(
                 _mm256_set1_pd(wy[j + 1]),
                 rows[j + 1],
                 _mm256_mul_pd(_mm256_set1_pd(wy[j]), rows[j]),
-            );
-            acc = _mm256_add_pd(acc, pair);
+            )
+        };
+        let mut acc = pair(0);
+        let mut j = 2;
+        while j + 1 < P {
+            acc = _mm256_add_pd(acc, pair(j));
             j += 2;
         }
         let mut out = [0.0; 4];
