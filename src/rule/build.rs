@@ -120,7 +120,7 @@ pub(crate) const SMALL_ECCENTRICITY: f64 = 1e-6;
 /// different c than its own; its error in g*/v is about |dg*/dc| · 5.5e-17/c.
 /// Stiff laws at low speeds have grazing scales s(VMIN) ≪ 1e-6 (k = 1.5e7
 /// N/m, R = 0.1 m at 1e-4 m/s: s = 2e-7), for which b = s/2 put the first
-/// nodes below that limit. With b ≥ 2^-20 and at least
+/// nodes below that limit. With b ≥ 2^-20 (at most 20 binades) and at least
 /// [`MIN_GRAZING_NODE`] between t = 0 and the next node, every node is an
 /// f64 e < 1 whose c is exact to 5.5e-17/(2·1.5e-8) ≈ 2e-9 relative or
 /// better; the part of the grazing region below b is then interpolated on
@@ -473,7 +473,8 @@ pub fn build(
     // not below [`MIN_CROSSOVER`] (the grazing variable must stay
     // representable by the f64 e the solver and the lookup take).
     let wanted = (0.5 * scales.grazing_scale(speed_base)).max(MIN_CROSSOVER);
-    let kx = binades_for(1.0 + 1.0 / wanted);
+    // At most 20 binades: b = 1/(2^K − 1) ≥ 2^-20 = MIN_CROSSOVER.
+    let kx = binades_for(1.0 + 1.0 / wanted).min(20);
     let b = 1.0 / (2f64.powi(kx as i32) - 1.0);
     let time_unit = scales.time_scale(options.speed_max.ln());
     let model = Model {
