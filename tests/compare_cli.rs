@@ -1,5 +1,7 @@
-//! `edgas compare`: bad [compare] input (exit status 2, one message,
-//! nothing written; the expected message beside each file), a small DSMC
+//! `edgas compare`: bad [compare] input (exit status 2, one message naming
+//! the user's file, the line:column and key path of the bad entry, nothing
+//! written; the expected message beside each file, line numbers counted in
+//! the file by hand), a small DSMC
 //! comparison end to end, and engine against DSMC at φ = 0.001.
 
 use std::path::Path;
@@ -44,6 +46,10 @@ bad_compares!(
     rule_without_kind,
     normal_only_engine,
     restitution_out_of_range,
+    unknown_rule_key,
+    rule_kind_not_string,
+    unknown_compare_key,
+    bad_rule_kind,
 );
 
 /// −ln(E_end/E_0)/C over a run: the cooling per collision without the

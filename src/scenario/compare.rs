@@ -10,7 +10,8 @@
 
 use std::path::Path;
 
-use super::{Scenario, load};
+use super::document::Document;
+use super::{MethodOrigin, Scenario, load_variant};
 use crate::{Error, Result};
 
 /// One run of a comparison.
@@ -37,35 +38,37 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(format!("{file}: cannot read the scenario file: {e}")))?;
-    let mut root: toml::Table = text
-        .parse()
-        .map_err(|e| Error::input(format!("{file}: {e}")))?;
-    let Some(compare) = root.remove("compare") else {
+    // Parsed for the place (line:column) of every key in messages.
+    let doc = Document::parse(&file, text.clone())?;
+    let root = doc.root();
+    let Some(compare) = root.get("compare") else {
         return Err(bad(
             &file,
             "missing section [compare] (rules = [{kind = ...}, ...], methods = [\"dsmc\", \"event-driven\"])",
         ));
     };
     let Some(compare) = compare.as_table() else {
-        return Err(bad(&file, "expected a section (table)"));
+        return Err(doc.error(&["compare"], "expected a section (table)"));
     };
     for key in compare.keys() {
         if key != "rules" && key != "methods" {
-            return Err(bad(
-                &file,
-                format!("{key}: unknown key; allowed: rules, methods"),
-            ));
+            return Err(doc.error(&["compare", key], "unknown key; allowed: rules, methods"));
         }
     }
     let rules = match compare.get("rules") {
         Some(toml::Value::Array(a)) if !a.is_empty() => a.clone(),
         Some(_) => {
-            return Err(bad(
-                &file,
-                "rules: expected a non-empty array of tables with the keys of [rule]",
+            return Err(doc.error(
+                &["compare", "rules"],
+                "expected a non-empty array of tables with the keys of [rule]",
             ));
         }
-        None => return Err(bad(&file, "rules: missing key (an array of [rule] tables)")),
+        None => {
+            return Err(doc.error(
+                &["compare", "rules"],
+                "missing key (an array of [rule] tables)",
+            ));
+        }
     };
     let methods: Vec<String> = match compare.get("methods") {
         None => METHODS.iter().map(|m| m.to_string()).collect(),
@@ -75,9 +78,9 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
                 match m.as_str() {
                     Some(name) if METHODS.contains(&name) => out.push(name.to_string()),
                     _ => {
-                        return Err(bad(
-                            &file,
-                            format!("methods[{i}] = {m}: allowed \"dsmc\", \"event-driven\""),
+                        return Err(doc.error(
+                            &["compare", "methods", &i.to_string()],
+                            format!("{m} is not a method; allowed \"dsmc\", \"event-driven\""),
                         ));
                     }
                 }
@@ -85,9 +88,9 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
             out
         }
         Some(_) => {
-            return Err(bad(
-                &file,
-                "methods: expected a non-empty array of \"dsmc\" / \"event-driven\"",
+            return Err(doc.error(
+                &["compare", "methods"],
+                "expected a non-empty array of \"dsmc\" / \"event-driven\"",
             ));
         }
     };
@@ -117,64 +120,49 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
         }
     }
     let overrides = &passed[..];
-    let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let stem = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let listed = compare.contains_key("methods");
     let mut out = Vec::new();
     for (r, rule) in rules.iter().enumerate() {
+        let at = r.to_string();
         let Some(rule_table) = rule.as_table() else {
-            return Err(bad(
-                &file,
-                format!(
-                    "rules[{r}]: expected a table like {{kind = \"constant\", restitution = 0.9}}"
-                ),
+            return Err(doc.error(
+                &["compare", "rules", &at],
+                "expected a table like {kind = \"constant\", restitution = 0.9}",
             ));
         };
-        let kind = rule_table
-            .get("kind")
-            .and_then(|k| k.as_str())
-            .ok_or_else(|| bad(&file, format!("rules[{r}]: missing key kind")))?
-            .to_string();
-        for method in &methods {
-            let mut doc = root.clone();
-            doc.insert("rule".into(), rule.clone());
-            let scene = doc
-                .entry("scene")
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            if let Some(scene) = scene.as_table_mut() {
-                scene.insert("kind".into(), method.clone().into());
+        let kind = match rule_table.get("kind") {
+            Some(toml::Value::String(k)) => k.clone(),
+            Some(_) => {
+                return Err(doc.error(
+                    &["compare", "rules", &at, "kind"],
+                    "expected a string: \"constant\", \"central\", \"geometric\" or \"normal-only\"",
+                ));
             }
-            let output = doc
-                .entry("output")
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            if let Some(output) = output.as_table_mut() {
-                output.insert(
-                    "dir".into(),
-                    format!("{base_dir}/{r}-{kind}-{method}").into(),
-                );
+            None => {
+                return Err(doc.error(
+                    &["compare", "rules", &at],
+                    "missing key kind (\"constant\", \"central\", \"geometric\" or \"normal-only\")",
+                ));
             }
-            // Written next to the file (relative paths keep their meaning),
-            // read back, removed.
-            let temp = folder.join(format!(
-                ".{stem}.compare-{}-{r}-{method}.toml",
-                std::process::id()
-            ));
-            let body = toml::to_string(&doc)
-                .map_err(|e| Error::internal(format!("compare: cannot write a variant: {e}")))?;
-            std::fs::write(&temp, body).map_err(|e| {
+        };
+        for (m, method) in methods.iter().enumerate() {
+            let origin = if listed {
+                MethodOrigin::Listed(m)
+            } else {
+                MethodOrigin::Default
+            };
+            let output_dir = format!("{base_dir}/{r}-{kind}-{method}");
+            let mut scenario = load_variant(
+                path,
+                &text,
+                (r, rule),
+                (method, origin),
+                &output_dir,
+                overrides,
+            )
+            .map_err(|e| {
                 Error::input(format!(
-                    "{file}: compare: cannot write {}: {e}",
-                    temp.display()
-                ))
-            })?;
-            let loaded = load(&temp, overrides);
-            let _ = std::fs::remove_file(&temp);
-            let mut scenario = loaded.map_err(|e| {
-                let message = e.to_string().replace(&temp.display().to_string(), &file);
-                Error::input(format!(
-                    "compare rules[{r}] (kind \"{kind}\") with method \"{method}\": {message}"
+                    "compare rules[{r}] (kind \"{kind}\") with method \"{method}\": {e}"
                 ))
             })?;
             scenario.file = file.clone();

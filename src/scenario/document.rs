@@ -17,6 +17,18 @@ pub struct Document {
     table: toml::Table,
     spans: HashMap<Vec<String>, Range<usize>>,
     overrides: HashMap<Vec<String>, String>,
+    /// keys placed by the program from elsewhere in the file (a `[compare]`
+    /// variant's `[rule]` comes from `compare.rules[r]`): messages about a
+    /// key under `from` name the place and path under `origin`.
+    aliases: Vec<Alias>,
+}
+
+/// Keys under `from` that stand for the keys under `origin` in the file.
+struct Alias {
+    from: Vec<String>,
+    origin: Vec<String>,
+    /// how `origin` is written in messages, e.g. `compare.rules[0]`.
+    shown: String,
 }
 
 fn record_spans(
@@ -27,16 +39,47 @@ fn record_spans(
     for (key, value) in table.iter() {
         prefix.push(key.get_ref().to_string());
         spans.insert(prefix.clone(), key.span());
-        if let toml::de::DeValue::Table(inner) = value.get_ref() {
-            record_spans(inner, prefix, spans);
-        }
+        record_value_spans(value.get_ref(), prefix, spans);
         prefix.pop();
     }
 }
 
-/// A dotted key path for messages.
+/// Spans inside a value: the keys of a table, the elements of an array
+/// (path component = the index) and the keys of inline tables in it.
+fn record_value_spans(
+    value: &toml::de::DeValue<'_>,
+    prefix: &mut Vec<String>,
+    spans: &mut HashMap<Vec<String>, Range<usize>>,
+) {
+    match value {
+        toml::de::DeValue::Table(inner) => record_spans(inner, prefix, spans),
+        toml::de::DeValue::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                prefix.push(i.to_string());
+                spans.insert(prefix.clone(), item.span());
+                record_value_spans(item.get_ref(), prefix, spans);
+                prefix.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+/// A dotted key path for messages; array indices as `[i]`
+/// (`compare.rules[0].kind`).
 pub fn dotted(path: &[&str]) -> String {
-    path.join(".")
+    let mut out = String::new();
+    for part in path {
+        if !part.is_empty() && part.bytes().all(|b| b.is_ascii_digit()) {
+            out.push_str(&format!("[{part}]"));
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(part);
+        }
+    }
+    out
 }
 
 impl Document {
@@ -61,6 +104,51 @@ impl Document {
             table,
             spans,
             overrides: HashMap::new(),
+            aliases: Vec::new(),
+        })
+    }
+
+    /// Remove a top-level key (e.g. `[compare]` from a variant).
+    pub fn remove(&mut self, key: &str) -> Option<Value> {
+        self.table.remove(key)
+    }
+
+    /// Set the key at `path` (its parents must be tables or absent) to
+    /// `value`, which the file gives at `origin` (a key path that may
+    /// contain array indices) and messages write as `shown`; keys under
+    /// `path` are then found under `origin`.
+    pub fn place(&mut self, path: &[&str], value: Value, origin: &[&str], shown: &str) {
+        let mut table = &mut self.table;
+        for part in &path[..path.len() - 1] {
+            let entry = table
+                .entry(part.to_string())
+                .or_insert_with(|| Value::Table(toml::Table::new()));
+            if !entry.is_table() {
+                *entry = Value::Table(toml::Table::new());
+            }
+            table = entry.as_table_mut().expect("made a table above");
+        }
+        table.insert(path[path.len() - 1].to_string(), value);
+        self.aliases.push(Alias {
+            from: path.iter().map(|s| s.to_string()).collect(),
+            origin: origin.iter().map(|s| s.to_string()).collect(),
+            shown: shown.to_string(),
+        });
+    }
+
+    /// The alias whose `from` is the longest prefix of `path`.
+    fn alias_of(&self, path: &[String]) -> Option<&Alias> {
+        self.aliases
+            .iter()
+            .filter(|a| path.starts_with(&a.from))
+            .max_by_key(|a| a.from.len())
+    }
+
+    /// `file:line:column` of the key at `path` in the file, if it is there.
+    fn place_in_file(&self, path: &[String]) -> Option<String> {
+        self.spans.get(path).map(|span| {
+            let (l, c) = line_column(&self.text, span.start);
+            format!("{}:{l}:{c}", self.file)
         })
     }
 
@@ -113,12 +201,37 @@ impl Document {
                 return format!("--set {argument}");
             }
         }
-        match self.spans.get(&owned) {
-            Some(span) => {
-                let (l, c) = line_column(&self.text, span.start);
-                format!("{}:{l}:{c}", self.file)
+        if let Some(alias) = self.alias_of(&owned) {
+            // The key itself if the entry has it, else the entry.
+            let mut origin = alias.origin.clone();
+            origin.extend_from_slice(&owned[alias.from.len()..]);
+            return self
+                .place_in_file(&origin)
+                .or_else(|| self.place_in_file(&alias.origin))
+                .unwrap_or_else(|| self.file.clone());
+        }
+        self.place_in_file(&owned)
+            .unwrap_or_else(|| self.file.clone())
+    }
+
+    /// A key path as messages write it: as given, or under an alias's
+    /// origin (`compare.rules[0].restitution` for `rule.restitution`).
+    pub fn shown(&self, path: &[&str]) -> String {
+        let owned: Vec<String> = path.iter().map(|s| s.to_string()).collect();
+        let overridden = (1..=owned.len()).any(|d| self.overrides.contains_key(&owned[..d]));
+        match self.alias_of(&owned) {
+            Some(alias) if !overridden => {
+                let rest: Vec<&str> = owned[alias.from.len()..]
+                    .iter()
+                    .map(String::as_str)
+                    .collect();
+                if rest.is_empty() {
+                    alias.shown.clone()
+                } else {
+                    format!("{}.{}", alias.shown, dotted(&rest))
+                }
             }
-            None => self.file.clone(),
+            _ => dotted(path),
         }
     }
 
@@ -127,7 +240,7 @@ impl Document {
         Error::input(format!(
             "{}: {}: {message}",
             self.locate(path),
-            dotted(path)
+            self.shown(path)
         ))
     }
 

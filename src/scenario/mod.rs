@@ -261,6 +261,70 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
     Ok(scenario)
 }
 
+/// Where a `[compare]` variant's method comes from.
+pub enum MethodOrigin {
+    /// `compare.methods[index]`.
+    Listed(usize),
+    /// the default list (no `methods` key).
+    Default,
+}
+
+/// Read a `[compare]` variant of the file `path` (contents `text`):
+/// `[compare]` removed, `[rule]` = `compare.rules[rule_index]` (`rule`),
+/// `scene.kind` = `method`, `output.dir` = `output_dir`, then `overrides`,
+/// validated as a scenario file. Every message names the user's file and
+/// the key's place in it (`compare.rules[0].restitution` at its line).
+pub fn load_variant(
+    path: &Path,
+    text: &str,
+    (rule_index, rule): (usize, &toml::Value),
+    (method, origin): (&str, MethodOrigin),
+    output_dir: &str,
+    overrides: &[String],
+) -> Result<Scenario> {
+    let file = path.display().to_string();
+    let mut doc = Document::parse(&file, text.to_string())?;
+    doc.remove("compare");
+    let r = rule_index.to_string();
+    doc.place(
+        &["rule"],
+        rule.clone(),
+        &["compare", "rules", &r],
+        &format!("compare.rules[{r}]"),
+    );
+    let (method_at, method_shown) = match origin {
+        MethodOrigin::Listed(i) => (i.to_string(), format!("compare.methods[{i}]")),
+        MethodOrigin::Default => (String::new(), "compare.methods (default)".to_string()),
+    };
+    let method_origin: Vec<&str> = if method_at.is_empty() {
+        vec!["compare"]
+    } else {
+        vec!["compare", "methods", &method_at]
+    };
+    doc.place(
+        &["scene", "kind"],
+        method.into(),
+        &method_origin,
+        &method_shown,
+    );
+    doc.place(
+        &["output", "dir"],
+        output_dir.into(),
+        &["output", "dir"],
+        "output.dir",
+    );
+    for argument in overrides {
+        doc.apply_override(argument)?;
+    }
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut scenario = validate(&doc, &base)?;
+    scenario.text_as_run = toml::to_string(doc.root())
+        .map_err(|e| Error::internal(format!("{file}: writing the scenario as run: {e}")))?;
+    scenario.text = text.to_string();
+    scenario.overrides = overrides.to_vec();
+    Ok(scenario)
+}
+
 /// Reject unknown keys and sections that are not supported yet.
 fn check_keys(doc: &Document) -> Result<()> {
     for (key, value) in doc.root() {
