@@ -159,3 +159,64 @@ fn initial_cooling_per_collision_matches_the_quadrature_for_a_speed_dependent_ru
         "measured {measured}, quadrature {theory}"
     );
 }
+
+#[test]
+fn collision_speeds_are_weighted_by_g_and_the_rate_is_enskogs() {
+    // The pair selection must make each pair collide at a rate ∝ |g|, so
+    // at a Maxwellian of temperature T the relative speeds g of the
+    // collisions have density ∝ g · g² exp(−m g²/(4T)) (Maxwellian g of
+    // variance 2T/m per component, weighted by g). Reference, closed form
+    // (∫₀^∞ g^k e^{−g²/a} dg = ½ a^{(k+1)/2} Γ((k+1)/2), a = 4T/m):
+    //   ⟨g⟩ = √a Γ(5/2) = (3√π/2) √(T/m) ≈ 2.659 √(T/m),
+    //   ⟨g²⟩ = 2a = 8 T/m,   ⟨g⁴⟩ = 6a² = 96 (T/m)²
+    // (an unweighted selection would give ⟨g⟩ = 4/√π √(T/m) ≈ 2.257).
+    // The rule is elastic, so T and the Maxwellian stay (T is measured
+    // from the initial velocities and conserved exactly). Noise: CV of g
+    // is √(8 − 2.659²)/2.659 = 0.363, of g² √(96 − 64)/8 = 0.707; K = 10⁶
+    // nearly independent collisions (two of 10⁵ particles each) →
+    // σ = 3.6·10⁻⁴ and 7.1·10⁻⁴ relative. The finite population's shape
+    // fluctuates by a2 ~ √(8/(15N)) ≈ 0.002 per snapshot, decorrelating
+    // every collision per particle, which moves ⟨g⟩ by well under 10⁻⁴
+    // over C = 20. Tolerances 5σ: 1.8·10⁻³ and 3.5·10⁻³.
+    let n = 100_000;
+    let velocities = maxwellian(n, 7);
+    let t = measure(&velocities, MASS).temperature;
+    let mut dsmc = Dsmc::new(&velocities, geometry(), 8);
+    let (mut sum_g, mut sum_g2, mut count) = (0.0, 0.0, 0u64);
+    let mut rule = |e: f64, v: f64| {
+        sum_g += v;
+        sum_g2 += v * v;
+        count += 1;
+        constant_outgoing(1.0, e)
+    };
+    dsmc.advance(&mut rule, 1_000_000, f64::INFINITY);
+    assert_eq!(count, 1_000_000);
+    let scale = (t / MASS).sqrt();
+    let mean_g = sum_g / count as f64 / scale;
+    let mean_g2 = sum_g2 / count as f64 / (scale * scale);
+    let want_g = 1.5 * std::f64::consts::PI.sqrt();
+    assert!(
+        (mean_g / want_g - 1.0).abs() < 1.8e-3,
+        "<g> = {mean_g} √(T/m), closed form {want_g}"
+    );
+    assert!(
+        (mean_g2 / 8.0 - 1.0).abs() < 3.5e-3,
+        "<g²> = {mean_g2} T/m, closed form 8"
+    );
+    // The time scale: pairs collide at π σ² g2 |g| / V, so K collisions
+    // take t = K / [N(N−1)/2 · π σ² g2 ⟨|g|⟩₀ / V] with the unweighted
+    // Maxwellian mean ⟨|g|⟩₀ = 4/√π √(T/m) (closed form; g2 = 1 here), i.e.
+    // the Enskog frequency per particle ν = 4√π g2 n σ² √(T/m). Noise: K in
+    // a given time is a counting process, σ ≈ 1/√K = 10⁻³; tolerance 5σ.
+    let g = geometry();
+    let rate = (n * (n - 1)) as f64 / 2.0 * std::f64::consts::PI * g.sigma * g.sigma * g.g2
+        / g.volume
+        * 4.0
+        / std::f64::consts::PI.sqrt()
+        * scale;
+    let measured_rate = count as f64 / dsmc.time;
+    assert!(
+        (measured_rate / rate - 1.0).abs() < 5e-3,
+        "collision rate {measured_rate} /s, closed form {rate} /s"
+    );
+}
