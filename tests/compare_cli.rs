@@ -165,3 +165,95 @@ fn csv_log_cooling(run: &serde_json::Value) -> f64 {
     let (a, b) = (rows.first().unwrap(), rows.last().unwrap());
     -(b[2] / a[2]).ln() / (b[4] - a[4])
 }
+
+#[test]
+fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
+    // Issue 6: engine against DSMC at φ = 0.001, cooling per collision
+    // within 3% under the constant and the geometric rule, with the
+    // summary's `cooling_per_collision` (energy lost by the first N/10
+    // collisions over their number × 3 T0), on the shipped Fig. 4 dashpot
+    // scene. Reference: at φ = 0.001 both solve the same kinetic equation
+    // (g2 = 1.0025); the engine starts from compare's default random
+    // placement, whose pair distances are those of the equilibrium gas (a
+    // lattice start biases the first collisions to fast pairs: +3.4%
+    // constant, +2.5% geometric measured at this N, against +1.1%, +0.3%
+    // random). Noise: K = N/10 = 5·10⁴ collisions per run, loss per
+    // collision CV ≤ 1.3 (1 for the constant rule, exact) → σ ≤ 0.58% per
+    // run, ≤ 0.82% for the ratio; 3% is ≥ 3.6σ. The initial T0 is exact in
+    // both (velocities scaled to it), and T drifts alike in both during
+    // the N/10 collisions (same C), so the ratio has no drift bias.
+    //
+    // Conflicts: the issue's premise "conflict fraction below 0.5%" cannot
+    // hold at φ = 0.001 with the composite-sphere policy of DESIGN.md §3: a
+    // third particle already within 1.5σ of the pair's centre when the
+    // contact starts is a conflict at once. The free volume there is
+    // (4/3)π(1.5σ)³ less the two exclusion spheres of radius σ at ±σ/2
+    // (union 2·(4/3)π − π·5/12 σ³) = 7.069 σ³, so at number density
+    // n = 6φ/(πσ³) the probability is 1 − exp(−7.069·6φ/π) = 1.34%,
+    // independent of temperature and stiffness (measured 2.3–2.9% for
+    // T = 3…60 J); the flight-time part ≈ 2ντ* comes on top. The test
+    // checks that lower bound (σ of the fraction ≈ √(p/K) = 0.05%; 4σ) so
+    // that the premise's failure stays documented by a number.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli_phi_0_001");
+    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args([
+            "compare",
+            "scenarios/compare-dashpot.toml",
+            "--json",
+            "--set",
+            "scene.particles=500000",
+            "--set",
+            "run.collisions_per_particle=0.2",
+            "--set",
+            "run.samples=2",
+            "--set",
+            &format!("output.dir=\"{}\"", dir.display()),
+        ])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let find = |rule: &str, method: &str| {
+        report["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["rule"] == rule && r["method"] == method)
+            .cloned()
+            .unwrap()
+    };
+    for rule in ["constant", "geometric"] {
+        let engine = find(rule, "event-driven");
+        let dsmc = find(rule, "dsmc");
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(
+                Path::new(engine["output_dir"].as_str().unwrap()).join("summary.json"),
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary["packing_fraction"].as_f64(), Some(0.001));
+        let (a, b) = (
+            engine["cooling_per_collision"].as_f64().unwrap(),
+            dsmc["cooling_per_collision"].as_f64().unwrap(),
+        );
+        assert!((a / b - 1.0).abs() < 0.03, "{rule}: engine {a}, DSMC {b}");
+        if rule == "geometric" {
+            let conflicts = engine["conflict_fraction"].as_f64().unwrap();
+            let phi = 0.001f64;
+            let free_volume = 4.0 / 3.0 * std::f64::consts::PI * 1.5f64.powi(3)
+                - (8.0 / 3.0 * std::f64::consts::PI - std::f64::consts::PI * 5.0 / 12.0);
+            let at_once = 1.0 - (-free_volume * 6.0 * phi / std::f64::consts::PI).exp();
+            assert!(
+                conflicts > at_once - 4.0 * (at_once / 50_000.0).sqrt(),
+                "conflict fraction {conflicts}, lower bound {at_once}"
+            );
+        }
+    }
+}

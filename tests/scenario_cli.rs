@@ -365,3 +365,73 @@ fn shipped_scenarios_are_valid() {
         assert!(text.starts_with('#'), "{name} opens with a comment");
     }
 }
+
+#[test]
+fn random_placement_above_its_limit_is_bad_input() {
+    // φ = 0.3 > 0.25, the limit of random sequential addition (initial.rs).
+    let dir = scratch("random_placement_limit");
+    let file = small_scenario(&dir, "");
+    let output = edgas(&[
+        "run",
+        file.to_str().unwrap(),
+        "--set",
+        "initial.placement=\"random\"",
+        "--set",
+        "scene.packing_fraction=0.3",
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).starts_with(
+            "edgas: --set initial.placement=\"random\": initial.placement: \"random\" at packing fraction 0.3: allowed up to 0.25"
+        ),
+        "{}",
+        stderr(&output)
+    );
+    assert_eq!(stderr(&output).lines().count(), 1);
+    assert!(!dir.join("out").exists());
+}
+
+#[test]
+fn unknown_placement_is_bad_input() {
+    let dir = scratch("unknown_placement");
+    let file = small_scenario(&dir, "");
+    let output = edgas(&[
+        "run",
+        file.to_str().unwrap(),
+        "--set",
+        "initial.placement=\"grid\"",
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert_eq!(
+        stderr(&output).trim_end(),
+        "edgas: --set initial.placement=\"grid\": initial.placement: unknown placement \"grid\"; allowed: \"lattice\", \"random\""
+    );
+    assert!(!dir.join("out").exists());
+}
+
+#[test]
+fn random_placement_runs_without_overlap_and_deterministically() {
+    // Reference: the engine's own invariant (min_separation ≥ σ(1 − 1e-9)
+    // in the summary is checked against the definition: no overlap) and
+    // determinism (same seed → identical outputs).
+    let dir = scratch("random_placement_run");
+    let file = small_scenario(&dir, "");
+    let run = || {
+        let output = edgas(&[
+            "run",
+            file.to_str().unwrap(),
+            "--json",
+            "--quiet",
+            "--set",
+            "initial.placement=\"random\"",
+            "--set",
+            "scene.packing_fraction=0.25",
+        ]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        serde_json::from_slice::<serde_json::Value>(&output.stdout).unwrap()
+    };
+    let (a, b) = (run(), run());
+    assert!(a["min_separation"].as_f64().unwrap() >= 1.0 - 1e-9, "{a}");
+    assert_eq!(a["collisions"], b["collisions"]);
+    assert_eq!(a["temperature_final"], b["temperature_final"]);
+}

@@ -47,10 +47,100 @@ pub fn check_lattice(
     Ok(())
 }
 
+/// Highest packing fraction for `placement = "random"`: random sequential
+/// addition of spheres jams at φ ≈ 0.38 (Torquato et al., PRE 74, 061308
+/// (2006): 0.3841), and the attempts per placed sphere grow steeply well
+/// before; at 0.25 the last spheres need O(10–100) attempts.
+pub const RANDOM_PLACEMENT_MAX: f64 = 0.25;
+
+/// Positions by random sequential addition: uniform points in [0, L)³,
+/// each kept if no kept one is closer than σ (1 + 1e-9) (periodic images
+/// included), then sorted by cell of the engine's grid. Err if it takes
+/// more than 10⁴ attempts per particle (far beyond what
+/// [`RANDOM_PLACEMENT_MAX`] needs).
+pub fn random_positions<G: Rng>(
+    particles: usize,
+    sigma: f64,
+    box_edge: f64,
+    rng: &mut G,
+) -> Result<Vec<DVec3>, String> {
+    // A grid of cells no smaller than σ, at most ~N cells.
+    let per_axis = ((box_edge / sigma).floor() as usize)
+        .min((particles as f64).cbrt().ceil() as usize + 1)
+        .max(1);
+    let cell = box_edge / per_axis as f64;
+    let cell_of = |x: f64| ((x / cell) as usize).min(per_axis - 1);
+    let mut head = vec![u32::MAX; per_axis * per_axis * per_axis];
+    let mut next: Vec<u32> = Vec::with_capacity(particles);
+    let mut kept: Vec<DVec3> = Vec::with_capacity(particles);
+    let min_sq = (sigma * (1.0 + 1e-9)).powi(2);
+    let wrap = |d: f64| d - box_edge * (d / box_edge).round();
+    let reach: Vec<usize> = if per_axis < 3 {
+        (0..per_axis).collect()
+    } else {
+        vec![per_axis - 1, 0, 1]
+    };
+    let limit = 10_000u64 * particles as u64 + 1_000;
+    let mut attempts = 0u64;
+    while kept.len() < particles {
+        attempts += 1;
+        if attempts > limit {
+            return Err(format!(
+                "random placement of {particles} particles failed after {limit} attempts"
+            ));
+        }
+        let r = DVec3::new(
+            rng.random::<f64>() * box_edge,
+            rng.random::<f64>() * box_edge,
+            rng.random::<f64>() * box_edge,
+        );
+        if r.x >= box_edge || r.y >= box_edge || r.z >= box_edge {
+            continue;
+        }
+        let c = [cell_of(r.x), cell_of(r.y), cell_of(r.z)];
+        let mut free = true;
+        'cells: for &dz in &reach {
+            for &dy in &reach {
+                for &dx in &reach {
+                    let (x, y, z) = if per_axis < 3 {
+                        (dx, dy, dz)
+                    } else {
+                        (
+                            (c[0] + dx) % per_axis,
+                            (c[1] + dy) % per_axis,
+                            (c[2] + dz) % per_axis,
+                        )
+                    };
+                    let mut k = head[(z * per_axis + y) * per_axis + x];
+                    while k != u32::MAX {
+                        let d = kept[k as usize] - r;
+                        let d = DVec3::new(wrap(d.x), wrap(d.y), wrap(d.z));
+                        if d.length_squared() < min_sq {
+                            free = false;
+                            break 'cells;
+                        }
+                        k = next[k as usize];
+                    }
+                }
+            }
+        }
+        if free {
+            let slot = (c[2] * per_axis + c[1]) * per_axis + c[0];
+            next.push(head[slot]);
+            head[slot] = kept.len() as u32;
+            kept.push(r);
+        }
+    }
+    if let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, particles) {
+        let grid = CellGrid::new(box_edge, per_axis);
+        kept.sort_by_cached_key(|r| grid.slot(grid.cell_of(*r)));
+    }
+    Ok(kept)
+}
+
 /// Positions: `particles` sites of an FCC lattice filling the box, chosen at
 /// random, sorted by cell of the engine's grid (memory locality). Velocities:
-/// Maxwellian, shifted to zero total momentum and scaled to exactly
-/// `temperature` (J) for particles of `mass` (kg).
+/// [`maxwellian_velocities`].
 pub fn generate<G: Rng>(
     particles: usize,
     sigma: f64,
@@ -91,6 +181,18 @@ pub fn generate<G: Rng>(
         let grid = CellGrid::new(box_edge, per_axis);
         sites.sort_by_cached_key(|r| grid.slot(grid.cell_of(*r)));
     }
+    let velocities = maxwellian_velocities(particles, mass, temperature, rng);
+    (sites, velocities)
+}
+
+/// Maxwellian velocities, shifted to zero total momentum and scaled to
+/// exactly `temperature` (J) for particles of `mass` (kg).
+pub fn maxwellian_velocities<G: Rng>(
+    particles: usize,
+    mass: f64,
+    temperature: f64,
+    rng: &mut G,
+) -> Vec<DVec3> {
     let mut velocities: Vec<DVec3> = (0..particles)
         .map(|_| {
             DVec3::new(
@@ -113,7 +215,7 @@ pub fn generate<G: Rng>(
             *v *= scale;
         }
     }
-    (sites, velocities)
+    velocities
 }
 
 /// Check a state read from a file: positions in `[0, L)³`, no pair closer
@@ -170,4 +272,29 @@ pub fn check_state(positions: &[DVec3], sigma: f64, box_edge: f64) -> Result<(),
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64;
+
+    #[test]
+    fn random_positions_do_not_overlap_and_fill_the_box_uniformly() {
+        // References: no overlap (check_state, the definition with
+        // periodic images) at the highest allowed φ; uniformity: the
+        // count in the lower half-box (x < L/2) of a dilute placement is
+        // binomial(N, 1/2), σ = √N/2; tolerance 4σ.
+        let sigma = 1.0;
+        for (n, phi) in [(2000usize, RANDOM_PLACEMENT_MAX), (20_000, 0.001)] {
+            let edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+            let mut rng = Pcg64::seed_from_u64(9);
+            let r = random_positions(n, sigma, edge, &mut rng).unwrap();
+            assert_eq!(r.len(), n);
+            check_state(&r, sigma, edge).unwrap();
+            let lower = r.iter().filter(|p| p.x < edge / 2.0).count() as f64;
+            assert!((lower - n as f64 / 2.0).abs() < 4.0 * (n as f64).sqrt() / 2.0);
+        }
+    }
 }

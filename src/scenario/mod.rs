@@ -90,6 +90,8 @@ pub struct Scenario {
     /// kg/m³.
     pub density: f64,
     pub initial: InitialState,
+    /// how generated positions are placed (`initial.placement`).
+    pub placement: Placement,
     /// `[material]` resolved with `[species]` (None without the section).
     pub material: Option<ResolvedModel>,
     /// `[rule]`, validated; [`resolve_rule`] makes it run-ready.
@@ -223,7 +225,7 @@ const SECTION_KEYS: &[(&str, &[&str])] = &[
         &["kind", "particles", "packing_fraction", "box", "seed"],
     ),
     ("species", &["radius", "density"]),
-    ("initial", &["temperature", "state"]),
+    ("initial", &["temperature", "state", "placement"]),
     ("rule", rule_section::RULE_KEYS),
     ("run", &["collisions_per_particle", "time", "samples"]),
     (
@@ -267,6 +269,22 @@ pub enum MethodOrigin {
     Listed(usize),
     /// the default list (no `methods` key).
     Default,
+}
+
+/// How generated initial positions are placed (`[initial] placement`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placement {
+    /// random sites of an FCC lattice (the default of `edgas run`): any
+    /// packing fraction below the lattice's, but the first collisions are
+    /// biased to fast pairs while the lattice melts (neighbours at equal
+    /// distance are reached first by the fastest).
+    Lattice,
+    /// random sequential addition without overlap: the pair distances of
+    /// an (Enskog-)equilibrium gas, so the first collisions are already
+    /// |g|-weighted; up to [`initial::RANDOM_PLACEMENT_MAX`]. The default
+    /// of `edgas compare`, whose `cooling_per_collision` is measured over
+    /// the first N/10 collisions.
+    Random,
 }
 
 /// Read a `[compare]` variant of the file `path` (contents `text`):
@@ -313,6 +331,17 @@ pub fn load_variant(
         &["output", "dir"],
         "output.dir",
     );
+    // An unbiased start by default: the measured cooling per collision
+    // is that of the first N/10 collisions (see [`Placement::Random`]).
+    let generated = doc.get(&["initial", "state"]).is_none();
+    if generated && doc.get(&["initial", "placement"]).is_none() {
+        doc.place(
+            &["initial", "placement"],
+            "random".into(),
+            &["initial"],
+            "initial.placement (compare's default \"random\")",
+        );
+    }
     for argument in overrides {
         doc.apply_override(argument)?;
     }
@@ -523,18 +552,47 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
             ),
         ));
     }
+    let placement = match doc.string(&["initial", "placement"])?.as_deref() {
+        None | Some("lattice") => Placement::Lattice,
+        Some("random") => Placement::Random,
+        Some(other) => {
+            return Err(doc.error(
+                &["initial", "placement"],
+                format!("unknown placement \"{other}\"; allowed: \"lattice\", \"random\""),
+            ));
+        }
+    };
+    if doc.get(&["initial", "placement"]).is_some() && matches!(initial, InitialState::File { .. })
+    {
+        return Err(doc.error(
+            &["initial", "placement"],
+            "places generated positions; a state file has its own: leave it out",
+        ));
+    }
+    if method == Method::EventDriven
+        && placement == Placement::Random
+        && packing_fraction > initial::RANDOM_PLACEMENT_MAX
+    {
+        return Err(doc.error(
+            &["initial", "placement"],
+            format!(
+                "\"random\" at packing fraction {packing_fraction}: allowed up to {} (random sequential addition jams at φ ≈ 0.38 and needs ever more attempts well before it); use \"lattice\"",
+                initial::RANDOM_PLACEMENT_MAX
+            ),
+        ));
+    }
     if method == Method::EventDriven {
-        check_event_driven_geometry(&initial, particles, diameter, box_edge, packing_fraction)
-            .map_err(|(key, why)| {
-                doc.error(
-                    if key == "state" {
-                        &["initial", "state"]
-                    } else {
-                        &where_geometry
-                    },
-                    why,
-                )
-            })?;
+        let geometry = (particles, diameter, box_edge, packing_fraction);
+        check_event_driven_geometry(&initial, placement, geometry).map_err(|(key, why)| {
+            doc.error(
+                if key == "state" {
+                    &["initial", "state"]
+                } else {
+                    &where_geometry
+                },
+                why,
+            )
+        })?;
     }
     let tc = match rule {
         RuleSpec::Constant { tc, .. } | RuleSpec::Central { tc } => tc,
@@ -635,6 +693,7 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         radius,
         density,
         initial,
+        placement,
         material,
         rule,
         length,
@@ -706,10 +765,8 @@ fn mcap_output(doc: &Document, output_dir: &Path) -> Result<Option<McapOutput>> 
 /// ("state" for the state file, "geometry" otherwise).
 fn check_event_driven_geometry(
     initial: &InitialState,
-    particles: usize,
-    diameter: f64,
-    box_edge: f64,
-    packing_fraction: f64,
+    placement: Placement,
+    (particles, diameter, box_edge, packing_fraction): (usize, f64, f64, f64),
 ) -> std::result::Result<(), (&'static str, String)> {
     crate::engine::check_geometry(
         &crate::engine::SystemGeometry {
@@ -721,6 +778,8 @@ fn check_event_driven_geometry(
     )
     .map_err(|why| ("geometry", why))?;
     match initial {
+        // Random placement: its limit is checked with its key.
+        InitialState::Generated { .. } if placement == Placement::Random => {}
         InitialState::Generated { .. } => {
             initial::check_lattice(particles, diameter, box_edge, packing_fraction)
                 .map_err(|why| ("geometry", why))?;

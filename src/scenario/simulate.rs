@@ -7,7 +7,7 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-use super::{InitialState, RunLength, Scenario, initial};
+use super::{InitialState, Placement, RunLength, Scenario, initial};
 use crate::engine::{
     CentralRule, CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt,
     StopReason, StormCriterion, SystemGeometry,
@@ -35,25 +35,43 @@ pub struct RunOutcome {
 }
 
 /// The initial particle state of a scenario (generated from its seed, or
-/// the state file).
-pub fn initial_state(scenario: &Scenario) -> (Vec<DVec3>, Vec<DVec3>) {
+/// the state file). A random placement that fails (not expected below
+/// [`initial::RANDOM_PLACEMENT_MAX`]) is an internal error.
+pub fn initial_state(scenario: &Scenario) -> Result<(Vec<DVec3>, Vec<DVec3>)> {
     match &scenario.initial {
+        InitialState::Generated { temperature } if scenario.placement == Placement::Random => {
+            let mut rng = Pcg64::seed_from_u64(scenario.seed);
+            let positions = initial::random_positions(
+                scenario.particles,
+                scenario.diameter(),
+                scenario.box_edge,
+                &mut rng,
+            )
+            .map_err(|e| Error::internal(format!("{}: initial.placement: {e}", scenario.file)))?;
+            let velocities = initial::maxwellian_velocities(
+                scenario.particles,
+                scenario.mass(),
+                *temperature,
+                &mut rng,
+            );
+            Ok((positions, velocities))
+        }
         InitialState::Generated { temperature } => {
             let mut rng = Pcg64::seed_from_u64(scenario.seed);
-            initial::generate(
+            Ok(initial::generate(
                 scenario.particles,
                 scenario.diameter(),
                 scenario.box_edge,
                 scenario.mass(),
                 *temperature,
                 &mut rng,
-            )
+            ))
         }
         InitialState::File {
             positions,
             velocities,
             ..
-        } => (positions.clone(), velocities.clone()),
+        } => Ok((positions.clone(), velocities.clone())),
     }
 }
 
@@ -138,7 +156,7 @@ fn run_engine<R: CollisionRule>(
     Vec<crate::observe::mcap_records::CollisionRecord>,
 )> {
     let wall = Instant::now();
-    let (positions, velocities) = initial_state(scenario);
+    let (positions, velocities) = initial_state(scenario)?;
     let n = positions.len();
     let mass = scenario.mass();
     let sigma = scenario.diameter();
