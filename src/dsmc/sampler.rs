@@ -1,5 +1,5 @@
-//! The DSMC sampler: N equal smooth spheres, velocities only (struct of
-//! arrays), homogeneous, molecular chaos (DESIGN.md §1).
+//! The DSMC sampler: N equal smooth spheres, velocities only (one aligned
+//! slot per particle), homogeneous, molecular chaos (DESIGN.md §1).
 //!
 //! Pair selection: candidate pairs are drawn uniformly and accepted with
 //! probability |g|/g_max (Bird's no-time-counter scheme with a strict
@@ -9,6 +9,13 @@
 //! bound, so the acceptance is exact and the selection unbiased. The
 //! bound is recomputed from all particles every N collisions (a cooling
 //! gas slows down; a stale, too large bound costs only rejections).
+//!
+//! Speed: a particle is one 32-byte slot (one cache line, not three), and
+//! candidate pairs are drawn LOOKAHEAD candidates ahead with their slots
+//! prefetched, which hides the random access into N × 32 bytes. (An exact
+//! speed-class majorant with acceptance ≈ 0.62 instead of 0.21 was tried,
+//! commit 49899b1, and was slower: keeping the classes and their prefix
+//! sums costs more than the rejected candidates; see BENCHMARKS.md.)
 //!
 //! Time: each candidate advances time by 1/Λ with
 //! Λ = (N(N−1)/2) π σ² g2 g_max / V, so that the collision rate per pair is
@@ -58,15 +65,40 @@ pub struct DsmcCounters {
     pub eccentricity_histogram: [u64; 20],
 }
 
+/// One particle's velocity (m/s) in a 32-byte aligned slot, so that a
+/// candidate pair costs two cache lines, not six (struct of arrays puts
+/// vx, vy, vz of one particle in three lines). The fourth component is
+/// padding.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+struct Slot([f64; 4]);
+
+/// Candidate pairs are drawn this many candidates ahead of their use and
+/// their slots prefetched.
+const LOOKAHEAD: usize = 16;
+
+/// Hint the cache to fetch the line holding `slot` (no effect on results).
+#[inline(always)]
+fn prefetch(slot: &Slot) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: SSE is part of the x86_64 baseline; a prefetch never
+        // faults and the pointer comes from a live reference.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>((slot as *const Slot).cast::<i8>()) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = slot;
+}
+
 /// The DSMC state.
 pub struct Dsmc {
-    vx: Vec<f64>,
-    vy: Vec<f64>,
-    vz: Vec<f64>,
+    /// velocities, m/s.
+    v: Vec<Slot>,
     mass: f64,
     /// centre-of-mass velocity (conserved), m/s.
     centre: [f64; 3],
-    /// (N(N−1)/2) π σ² g2 / V, m²/s... per unit g_max: candidates per s per (m/s).
+    /// (N(N−1)/2) π σ² g2 / V: candidates per s per (m/s) of g_max.
     rate_per_speed: f64,
     /// max_k |v_k − V|² (m²/s²), a strict bound.
     max_peculiar_sq: f64,
@@ -76,6 +108,11 @@ pub struct Dsmc {
     pub time: f64,
     pub counters: DsmcCounters,
     rng: Pcg64Mcg,
+    /// the next LOOKAHEAD candidate pairs, drawn in order: uniform pairs do
+    /// not depend on the state, so drawing them early changes nothing but
+    /// the memory latency; `next` is the oldest.
+    ahead: [(u32, u32); LOOKAHEAD],
+    next: usize,
 }
 
 #[inline(always)]
@@ -90,10 +127,23 @@ fn index_below(rng: &mut Pcg64Mcg, n: u64) -> usize {
     ((rng.next_u64() as u128 * n as u128) >> 64) as usize
 }
 
+/// A uniform pair i ≠ j of `n` ≥ 2 particles.
+#[inline(always)]
+fn uniform_pair(rng: &mut Pcg64Mcg, n: u64) -> (u32, u32) {
+    let i = index_below(rng, n);
+    let mut j = index_below(rng, n - 1);
+    if j >= i {
+        j += 1;
+    }
+    (i as u32, j as u32)
+}
+
 impl Dsmc {
-    /// A sampler for `velocities` (m/s, at least two particles), seeded.
+    /// A sampler for `velocities` (m/s, at least two particles, fewer than
+    /// 2³²), seeded.
     pub fn new(velocities: &[DVec3], geometry: DsmcGeometry, seed: u64) -> Self {
         let n = velocities.len();
+        assert!(n < u32::MAX as usize, "DSMC particle count below 2^32");
         let mut centre = DVec3::ZERO;
         for v in velocities {
             centre += *v;
@@ -101,9 +151,10 @@ impl Dsmc {
         centre /= n.max(1) as f64;
         let pairs = n as f64 * (n as f64 - 1.0) / 2.0;
         let mut dsmc = Dsmc {
-            vx: velocities.iter().map(|v| v.x).collect(),
-            vy: velocities.iter().map(|v| v.y).collect(),
-            vz: velocities.iter().map(|v| v.z).collect(),
+            v: velocities
+                .iter()
+                .map(|v| Slot([v.x, v.y, v.z, 0.0]))
+                .collect(),
             mass: geometry.mass,
             centre: centre.to_array(),
             rate_per_speed: pairs
@@ -117,37 +168,46 @@ impl Dsmc {
             time: 0.0,
             counters: DsmcCounters::default(),
             rng: Pcg64Mcg::seed_from_u64(seed),
+            ahead: [(0, 0); LOOKAHEAD],
+            next: 0,
         };
+        if n >= 2 {
+            for k in 0..LOOKAHEAD {
+                dsmc.ahead[k] = uniform_pair(&mut dsmc.rng, n as u64);
+            }
+        }
         dsmc.rescan_bound();
         dsmc
     }
 
     pub fn len(&self) -> usize {
-        self.vx.len()
+        self.v.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.vx.is_empty()
+        self.v.is_empty()
     }
 
     /// Velocities, m/s.
     pub fn velocities(&self) -> Vec<DVec3> {
-        (0..self.len())
-            .map(|i| DVec3::new(self.vx[i], self.vy[i], self.vz[i]))
+        self.v
+            .iter()
+            .map(|s| DVec3::new(s.0[0], s.0[1], s.0[2]))
             .collect()
     }
 
-    /// Bytes kept per particle (three f64 velocity components).
+    /// Bytes kept per particle (one 32-byte velocity slot).
     pub fn bytes_per_particle(&self) -> f64 {
-        24.0
+        std::mem::size_of::<Slot>() as f64
     }
 
     #[inline(always)]
     fn peculiar_sq(&self, i: usize) -> f64 {
+        let v = &self.v[i].0;
         let c = [
-            self.vx[i] - self.centre[0],
-            self.vy[i] - self.centre[1],
-            self.vz[i] - self.centre[2],
+            v[0] - self.centre[0],
+            v[1] - self.centre[1],
+            v[2] - self.centre[2],
         ];
         c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
     }
@@ -186,16 +246,15 @@ impl Dsmc {
             }
             self.time += dt;
             self.counters.candidates += 1;
-            let i = index_below(&mut self.rng, n);
-            let mut j = index_below(&mut self.rng, n - 1);
-            if j >= i {
-                j += 1;
-            }
-            let g = [
-                self.vx[j] - self.vx[i],
-                self.vy[j] - self.vy[i],
-                self.vz[j] - self.vz[i],
-            ];
+            let (i, j) = self.ahead[self.next];
+            let fresh = uniform_pair(&mut self.rng, n);
+            prefetch(&self.v[fresh.0 as usize]);
+            prefetch(&self.v[fresh.1 as usize]);
+            self.ahead[self.next] = fresh;
+            self.next = (self.next + 1) % LOOKAHEAD;
+            let (i, j) = (i as usize, j as usize);
+            let (a, b) = (self.v[i].0, self.v[j].0);
+            let g = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
             let threshold = uniform(&mut self.rng) * self.g_max;
             if threshold * threshold >= g_sq {
@@ -215,12 +274,8 @@ impl Dsmc {
             };
             let out = rule.outgoing(e, speed);
             let dv = velocity_change(g, speed, e, azimuth, out);
-            self.vx[i] -= dv[0];
-            self.vy[i] -= dv[1];
-            self.vz[i] -= dv[2];
-            self.vx[j] += dv[0];
-            self.vy[j] += dv[1];
-            self.vz[j] += dv[2];
+            self.v[i] = Slot([a[0] - dv[0], a[1] - dv[1], a[2] - dv[2], 0.0]);
+            self.v[j] = Slot([b[0] + dv[0], b[1] + dv[1], b[2] + dv[2], 0.0]);
             self.counters.energy_dissipated +=
                 quarter_mass * g_sq * (1.0 - out[0] * out[0] - out[1] * out[1]);
             self.counters.eccentricity_histogram[((e * 20.0) as usize).min(19)] += 1;
