@@ -27,6 +27,9 @@ pub struct CellGrid {
     /// the faces along axis `a` in direction ±1 (index `2a` for −1, `2a + 1`
     /// for +1), in the order of [`CellGrid::for_new_layer`].
     interior_layers: [[isize; 9]; 6],
+    /// slot offsets of the 125 cells within 2 of a cell at least 2 cells
+    /// away from the faces, in the order of [`CellGrid::for_block`].
+    interior_block: [isize; 125],
 }
 
 impl CellGrid {
@@ -82,6 +85,16 @@ impl CellGrid {
                 }
             }
         }
+        let mut interior_block = [0isize; 125];
+        let mut k = 0;
+        for dz in -2..=2 {
+            for dy in -2..=2 {
+                for dx in -2..=2 {
+                    interior_block[k] = dx + n * (dy + n * dz);
+                    k += 1;
+                }
+            }
+        }
         CellGrid {
             per_axis,
             box_edge,
@@ -89,6 +102,7 @@ impl CellGrid {
             head: vec![NONE; per_axis * per_axis * per_axis],
             interior_offsets,
             interior_layers,
+            interior_block,
         }
     }
 
@@ -249,6 +263,52 @@ impl CellGrid {
         }
     }
 
+    /// Call `visit(slot, shift)` for the (2r + 1)³ cells within `radius` = r
+    /// cells of `cell` along every axis (r = 2 for the 125 cells a member
+    /// of a pair in contact scans), with the image shift of each. Needs
+    /// `per_axis ≥ 2r + 1` (distinct cells).
+    #[inline(always)]
+    pub fn for_block(&self, cell: u32, radius: usize, mut visit: impl FnMut(usize, DVec3)) {
+        debug_assert!(self.per_axis > 2 * radius);
+        let c = unpack(cell);
+        let n = self.per_axis;
+        // Away from the faces no cell wraps: fixed offsets, same order.
+        let inner = |c: usize| c.wrapping_sub(2) < n.saturating_sub(4);
+        if radius == 2 && inner(c[0]) && inner(c[1]) && inner(c[2]) {
+            let centre = (c[0] + n * (c[1] + n * c[2])) as isize;
+            for &offset in &self.interior_block {
+                visit((centre + offset) as usize, DVec3::ZERO);
+            }
+            return;
+        }
+        let r = radius as isize;
+        let along = |k: usize| {
+            (-r..=r).map(move |offset| self.axis_neighbour_far(c[k], offset))
+        };
+        for (z, sz) in along(2) {
+            for (y, sy) in along(1) {
+                let row = n * (y + n * z);
+                for (x, sx) in along(0) {
+                    visit(row + x, DVec3::new(sx, sy, sz));
+                }
+            }
+        }
+    }
+
+    /// [`CellGrid::axis_neighbour`] for any offset of magnitude < per_axis.
+    #[inline(always)]
+    fn axis_neighbour_far(&self, c: usize, offset: isize) -> (usize, f64) {
+        let n = self.per_axis as isize;
+        let m = c as isize + offset;
+        if m < 0 {
+            ((m + n) as usize, -self.box_edge)
+        } else if m >= n {
+            ((m - n) as usize, self.box_edge)
+        } else {
+            (m as usize, 0.0)
+        }
+    }
+
     /// Image shift that brings a particle in cell `other` next to one in
     /// `cell` (the two must be adjacent or equal).
     #[inline]
@@ -363,6 +423,53 @@ mod tests {
                         }
                         let mut seen = Vec::new();
                         grid.for_neighbourhood(pack([cx, cy, cz]), |slot, shift| {
+                            seen.push((slot, shift))
+                        });
+                        assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The 125 cells within 2 of every cell, against a direct
+    /// modular-arithmetic construction (as for the 27 neighbours above).
+    #[test]
+    fn block_of_radius_two_matches_modular_construction() {
+        for n in [5usize, 6, 9] {
+            let l = 1.5 * n as f64;
+            let grid = CellGrid::new(l, n);
+            for cz in 0..n {
+                for cy in 0..n {
+                    for cx in 0..n {
+                        let mut expected = Vec::new();
+                        for dz in -2isize..=2 {
+                            for dy in -2isize..=2 {
+                                for dx in -2isize..=2 {
+                                    let mut slot = [0usize; 3];
+                                    let mut shift = [0.0; 3];
+                                    for (k, (c, d)) in
+                                        [(cx, dx), (cy, dy), (cz, dz)].into_iter().enumerate()
+                                    {
+                                        let m = c as isize + d;
+                                        slot[k] = m.rem_euclid(n as isize) as usize;
+                                        shift[k] = if m < 0 {
+                                            -l
+                                        } else if m >= n as isize {
+                                            l
+                                        } else {
+                                            0.0
+                                        };
+                                    }
+                                    expected.push((
+                                        slot[0] + n * (slot[1] + n * slot[2]),
+                                        DVec3::from_array(shift),
+                                    ));
+                                }
+                            }
+                        }
+                        let mut seen = Vec::new();
+                        grid.for_block(pack([cx, cy, cz]), 2, |slot, shift| {
                             seen.push((slot, shift))
                         });
                         assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");

@@ -7,6 +7,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::cells::{CellGrid, lists, unpack};
+use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::EventQueue;
@@ -164,10 +165,35 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
     }
 }
 
-/// Cell edge over σ that a delayed rule needs: a composite (radius σ for
-/// equal masses) touches a third sphere at 1.5σ from its centre, and two
-/// composites touch at 2σ with their nearest members up to √5 σ apart.
+/// Cell edge over σ above which a delayed rule needs no contact grid: a
+/// composite (radius σ for equal masses) touches a third sphere at 1.5σ
+/// from its centre, and two composites touch at 2σ with their nearest
+/// members up to √5 σ apart. Below it, the cells keep edge ≥ σ and pairs in
+/// contact are found through a [`ContactGrid`] (cells per axis a multiple
+/// of 3, at least 9).
 pub const DELAYED_CELL_EDGE: f64 = 2.25;
+
+/// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
+/// down to a multiple of 3 for the contact grid) when there are at least 9,
+/// else cells of edge ≥ [`DELAYED_CELL_EDGE`] σ without a contact grid.
+fn delayed_cells_per_axis(geometry: &SystemGeometry, n: usize) -> Result<usize, String> {
+    let fine = check_geometry(geometry, n)?;
+    let width = geometry.box_edge / fine as f64;
+    if width >= DELAYED_CELL_EDGE * geometry.diameter {
+        return Ok(fine);
+    }
+    let split = fine - fine % super::contact_grid::BLOCK;
+    if ContactGrid::fits(split) {
+        return Ok(split);
+    }
+    check_geometry(
+        &SystemGeometry {
+            diameter: DELAYED_CELL_EDGE * geometry.diameter,
+            ..*geometry
+        },
+        n,
+    )
+}
 
 /// Event-driven engine for equal hard spheres in a periodic cube, generic
 /// over the collision rule (monomorphised, no per-collision dispatch).
@@ -186,6 +212,9 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     collision_log: Option<Vec<(f64, u32, u32)>>,
     /// pairs in contact (delayed rules only; empty otherwise).
     contacts: Vec<Contact>,
+    /// the coarse grid of pairs in contact, when the cells are too small
+    /// for composites (delayed rules with cells of edge < 2.25σ).
+    contact_grid: Option<ContactGrid>,
     collision_watcher: Option<Box<dyn CollisionWatcher>>,
 }
 
@@ -218,13 +247,7 @@ impl<R: CollisionRule> Engine<R, DefaultQueue> {
     ) -> Result<Self, String> {
         let n = positions.len();
         let per_axis = if R::DELAYED {
-            check_geometry(
-                &SystemGeometry {
-                    diameter: DELAYED_CELL_EDGE * geometry.diameter,
-                    ..geometry
-                },
-                n,
-            )?
+            delayed_cells_per_axis(&geometry, n)?
         } else {
             check_geometry(&geometry, n)?
         };
@@ -297,12 +320,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 Vec::new()
             },
+            contact_grid: None,
             collision_watcher: None,
         };
         if R::DELAYED && engine.cells.width < DELAYED_CELL_EDGE * geometry.diameter {
-            return Err(format!(
-                "{per_axis} cells per axis: the geometric rule needs cells of edge ≥ {DELAYED_CELL_EDGE} σ"
-            ));
+            if !ContactGrid::fits(per_axis) {
+                return Err(format!(
+                    "{per_axis} cells per axis: the geometric rule needs cells of edge ≥ {DELAYED_CELL_EDGE} σ, or a multiple of 3 cells per axis (at least 9)"
+                ));
+            }
+            engine.contact_grid = Some(ContactGrid::new(geometry.box_edge, per_axis, n));
         }
         for i in 0..n {
             engine.particles.items[i].cell =
@@ -386,6 +413,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64
             + (std::mem::size_of::<Contact>() * self.contacts.capacity()) as f64 / n
+            + self.contact_grid.as_ref().map_or(0, ContactGrid::bytes) as f64 / n
     }
 
     /// Run to the end of `plan`, handing a snapshot to every observer at each
@@ -765,11 +793,139 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
+    /// Collision candidates of particle `i` (state at `t`) when pairs in
+    /// contact live in the contact grid; improves (`best`, `partner`). A
+    /// free particle scans its 27 fine cells as under the constant rule (a
+    /// member of a pair met there as a plain sphere is touched no earlier
+    /// than its composite sphere, which contains it) and the composites of
+    /// the 27 coarse cells around it; the first member of a pair scans, for
+    /// its composite, the free particles of the 125 fine cells within 2 (a
+    /// free sphere touching the composite is at most 2σ from it) and the
+    /// other composites of the 27 coarse cells. Only first members are in
+    /// the contact grid: a free sphere touching a composite is at most 3σ
+    /// from its first member, two touching composites have their first
+    /// members at most 3σ apart, and coarse cells have edge ≥ 3σ.
+    #[inline(always)]
+    fn predict_with_contact_grid(&self, i: usize, t: f64, best: &mut f64, partner: &mut u32) {
+        let Some(grid) = self.contact_grid.as_ref() else {
+            return;
+        };
+        let cell = self.particles.items[i].cell;
+        let contact = &self.contacts[i];
+        if contact.partner != NONE {
+            if contact.sign > 0.0 {
+                // The second member leaves the composite's events to the
+                // first (same composite sphere); it keeps only the release.
+                return;
+            }
+            let me = &self.particles.items[i];
+            let (centre, vi) = (me.position + contact.offset, me.velocity);
+            self.cells.for_block(cell, 2, |slot, shift| {
+                self.scan_free_for_composite(centre, vi, t, slot, shift, best, partner)
+            });
+        } else {
+            self.cells.for_neighbourhood(cell, |slot, shift| {
+                self.scan_cell(i, t, slot, shift, best, partner)
+            });
+        }
+        grid.grid
+            .for_neighbourhood(ContactGrid::coarse_cell(cell), |slot, shift| {
+                self.scan_composites(grid, i, t, slot, shift, best, partner)
+            });
+    }
+
+    /// Earliest touch of a composite (centre `centre` at `t`, m; velocity
+    /// `vi`, m/s) with the free particles of fine cell `slot` (image
+    /// shifted by `shift`): centre distance 1.5σ (DESIGN.md §3, default
+    /// conflict policy).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn scan_free_for_composite(
+        &self,
+        centre: DVec3,
+        vi: DVec3,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let mut k = self.cells.head(slot);
+        if k == NONE {
+            return;
+        }
+        let items = &self.particles.items;
+        let origin = centre - shift;
+        let reach = 1.5 * self.geometry.diameter;
+        while k != NONE {
+            let q = &items[k as usize];
+            // members (i and its partner among them) are found as composites
+            if self.contacts[k as usize].partner == NONE {
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = composite_time(r, q.velocity - vi, reach * reach);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
+    /// Earliest touch of particle `i` (state at `t`; free, or a member
+    /// seen as its composite) with the composites whose members are in
+    /// coarse cell `slot` of `grid` (image shifted by `shift`): centre
+    /// distance 1.5σ from a free sphere, 2σ between composites.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn scan_composites(
+        &self,
+        grid: &ContactGrid,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let mut k = grid.grid.head(slot);
+        if k == NONE {
+            return;
+        }
+        let items = &self.particles.items;
+        let me = &items[i];
+        let mine = &self.contacts[i];
+        let me_in = mine.partner != NONE;
+        let origin = me.position - shift + if me_in { mine.offset } else { DVec3::ZERO };
+        let vi = me.velocity;
+        let reach = self.geometry.diameter * if me_in { 2.0 } else { 1.5 };
+        while k != NONE {
+            if k as usize != i && k != mine.partner {
+                let q = &items[k as usize];
+                let r = q.position + q.velocity * (t - q.time) + self.contacts[k as usize].offset
+                    - origin;
+                let dt = composite_time(r, q.velocity - vi, reach * reach);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = grid.next(k);
+        }
+    }
+
     /// Full prediction for particle `i`, whose state is at `t`.
     fn predict(&mut self, i: usize, t: f64) {
         let mut best = f64::INFINITY;
         let mut partner = NO_PARTNER;
-        if R::DELAYED {
+        if R::DELAYED && self.contact_grid.is_some() {
+            self.predict_with_contact_grid(i, t, &mut best, &mut partner);
+            let c = &self.contacts[i];
+            if c.partner != NONE && c.release - t <= best {
+                best = (c.release - t).max(0.0);
+                partner = c.partner;
+            }
+        } else if R::DELAYED {
             self.cells
                 .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
                     self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
@@ -841,6 +997,23 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         p.cell = super::cells::pack(c);
         let new_cell = p.cell;
         lists::insert(&mut self.cells, &mut self.particles, i);
+        let coarse_changed =
+            ContactGrid::coarse_cell(old_cell) != ContactGrid::coarse_cell(new_cell);
+        if R::DELAYED
+            && self.contacts[i].partner != NONE
+            && let Some(grid) = self.contact_grid.as_mut()
+        {
+            // A member of a pair in contact: move it in the contact grid and
+            // predict afresh (its 125-cell reach has moved; pairs in contact
+            // are few and short-lived).
+            if coarse_changed && self.contacts[i].sign < 0.0 {
+                grid.remove(i, old_cell);
+                grid.insert(i, new_cell);
+            }
+            self.predict(i, t);
+            self.requeue(i);
+            return;
+        }
 
         let old = self.predictions[i];
         // The old prediction holds if it had no partner (nothing within
@@ -852,7 +1025,26 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // of 9 cells can offer an earlier collision.
             let mut best = f64::INFINITY;
             let mut partner = NO_PARTNER;
-            if R::DELAYED {
+            if R::DELAYED
+                && let Some(grid) = self.contact_grid.as_ref()
+            {
+                // A free particle: the new fine layer as under the constant
+                // rule, and the new coarse layer if it entered a new block.
+                self.cells
+                    .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                        self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                    });
+                if coarse_changed {
+                    grid.grid.for_new_layer(
+                        ContactGrid::coarse_cell(new_cell),
+                        axis,
+                        sign,
+                        |slot, shift| {
+                            self.scan_composites(grid, i, t, slot, shift, &mut best, &mut partner)
+                        },
+                    );
+                }
+            } else if R::DELAYED {
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
                         self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
@@ -967,9 +1159,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         if pi != NONE || pj != NONE {
             // Conflict: release the composite(s) at once; the third particle
-            // goes on unchanged.
+            // goes on unchanged. When that is `j` (the partner of `i`'s
+            // event), its trajectory did not change, so its own prediction
+            // still holds (or goes stale, as the released pair moved on):
+            // it is not re-predicted; the released members predict
+            // against it.
             self.counters.conflicts += 1;
-            let mut touched = [i, j, usize::MAX, usize::MAX];
+            let mut touched = [i, if pj == NONE { usize::MAX } else { j }, usize::MAX, usize::MAX];
             if pi != NONE {
                 self.release(i, t, true);
                 touched[2] = pi as usize;
@@ -1047,6 +1243,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         };
         items[i].velocity = centre_velocity;
         items[j].velocity = centre_velocity;
+        let cell_i = items[i].cell;
+        if let Some(grid) = self.contact_grid.as_mut() {
+            // the first member stands for the pair (see predict_with_contact_grid)
+            grid.insert(i, cell_i);
+        }
         let counters = &mut self.counters;
         counters.collisions += 1;
         counters.contacts += 1;
@@ -1096,6 +1297,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let centre_velocity = item.velocity;
             let r = item.position + offset + sign * half * n;
             item.velocity = centre_velocity + sign * 0.5 * g;
+            let old_cell = item.cell;
+            if sign < 0.0
+                && let Some(grid) = self.contact_grid.as_mut()
+            {
+                grid.remove(k, old_cell);
+            }
             lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(
                 wrap(r.x, box_edge),

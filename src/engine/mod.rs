@@ -3,6 +3,7 @@
 //!
 //! - [`state`]: struct-of-arrays particle state with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
+//! - [`contact_grid`]: the coarse grid of pairs in contact (delayed rules);
 //! - [`queue`], [`calendar`]: one entry per particle, in an indexed 4-ary
 //!   heap (the default) or a calendar queue (measured: BENCHMARKS.md);
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
@@ -12,6 +13,7 @@
 
 pub mod calendar;
 pub mod cells;
+pub mod contact_grid;
 pub mod event_loop;
 pub mod observer;
 pub mod prediction;

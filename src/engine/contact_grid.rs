@@ -1,0 +1,125 @@
+//! The contact grid of a delayed (geometric) rule: a coarse cell grid that
+//! holds only the members of pairs in contact, so that everyone else keeps
+//! the fine cells of edge ≥ σ (DESIGN.md §3, §5).
+//!
+//! Reach: a pair in contact is a composite sphere of radius σ around its
+//! centre (equal masses); a free sphere touches it at 1.5σ from the centre,
+//! i.e. at most 2σ from the nearer member, and two composites touch with
+//! their members at most 3σ apart. A coarse cell is a block of 3 × 3 × 3
+//! fine cells (edge ≥ 3σ), so a member within reach of a particle is always
+//! in one of the 27 coarse cells around the particle's own, and a particle
+//! changes coarse cell only when it crosses a fine cell (an event the
+//! engine re-predicts at anyway).
+
+use super::cells::{CellGrid, pack, unpack};
+use super::state::NONE;
+
+/// Fine cells per coarse cell along each axis.
+pub const BLOCK: usize = 3;
+
+/// Coarse grid with its own lists of members of pairs in contact.
+pub struct ContactGrid {
+    /// the coarse cells (`per_axis` = fine cells per axis / [`BLOCK`]).
+    pub grid: CellGrid,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+}
+
+impl ContactGrid {
+    /// An empty contact grid over a fine grid of `fine_per_axis` cells per
+    /// axis (a multiple of [`BLOCK`], at least 3 blocks) for `n` particles.
+    pub fn new(box_edge: f64, fine_per_axis: usize, n: usize) -> Self {
+        debug_assert!(fine_per_axis % BLOCK == 0 && fine_per_axis >= 3 * BLOCK);
+        ContactGrid {
+            grid: CellGrid::new(box_edge, fine_per_axis / BLOCK),
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+        }
+    }
+
+    /// Whether a fine grid of `fine_per_axis` cells per axis can carry a
+    /// contact grid.
+    pub fn fits(fine_per_axis: usize) -> bool {
+        fine_per_axis % BLOCK == 0 && fine_per_axis >= 3 * BLOCK
+    }
+
+    /// Packed coarse cell of a packed fine cell.
+    #[inline(always)]
+    pub fn coarse_cell(fine: u32) -> u32 {
+        let [x, y, z] = unpack(fine);
+        pack([x / BLOCK, y / BLOCK, z / BLOCK])
+    }
+
+    /// Next member in the same coarse cell, or [`NONE`].
+    #[inline(always)]
+    pub fn next(&self, k: u32) -> u32 {
+        self.next[k as usize]
+    }
+
+    /// Put member `i`, which sits in fine cell `fine`, into its coarse list.
+    pub fn insert(&mut self, i: usize, fine: u32) {
+        let slot = self.grid.slot(Self::coarse_cell(fine));
+        let first = self.grid.head(slot);
+        self.next[i] = first;
+        self.prev[i] = NONE;
+        if first != NONE {
+            self.prev[first as usize] = i as u32;
+        }
+        self.grid.set_head(slot, i as u32);
+    }
+
+    /// Take member `i`, which sits in fine cell `fine`, out of its list.
+    pub fn remove(&mut self, i: usize, fine: u32) {
+        let slot = self.grid.slot(Self::coarse_cell(fine));
+        let (p, n) = (self.prev[i], self.next[i]);
+        if p == NONE {
+            self.grid.set_head(slot, n);
+        } else {
+            self.next[p as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+        self.next[i] = NONE;
+        self.prev[i] = NONE;
+    }
+
+    /// Bytes of this grid (heads and links).
+    pub fn bytes(&self) -> usize {
+        self.grid.bytes() + 4 * (self.next.capacity() + self.prev.capacity())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_follow_inserts_and_removals() {
+        // Reference: the members put in minus those taken out, per cell.
+        let mut g = ContactGrid::new(9.0, 9, 6);
+        let a = pack([0, 0, 0]);
+        let b = pack([2, 1, 0]); // same coarse cell (0, 0, 0)
+        let c = pack([3, 0, 8]); // coarse cell (1, 0, 2)
+        g.insert(0, a);
+        g.insert(1, b);
+        g.insert(2, c);
+        g.insert(3, a);
+        g.remove(1, b);
+        let collect = |g: &ContactGrid, fine: u32| {
+            let mut k = g.grid.head(g.grid.slot(ContactGrid::coarse_cell(fine)));
+            let mut seen = Vec::new();
+            while k != NONE {
+                seen.push(k);
+                k = g.next(k);
+            }
+            seen.sort();
+            seen
+        };
+        assert_eq!(collect(&g, a), vec![0, 3]);
+        assert_eq!(collect(&g, c), vec![2]);
+        g.remove(0, a);
+        g.remove(3, a);
+        assert!(collect(&g, a).is_empty());
+    }
+}
