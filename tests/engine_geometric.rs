@@ -221,3 +221,122 @@ fn dense_soft_gas_has_conflicts_without_overlap_or_energy_creation() {
         s["kinetic_energy_final"].as_f64().unwrap() + s["energy_dissipated"].as_f64().unwrap();
     assert!(((balance - e0) / e0).abs() < 1e-10);
 }
+
+/// The contact grid (cells of edge ≥ σ for free particles, a coarse grid for
+/// pairs in contact) against the plain grid of cells of edge ≥ 2.25σ that
+/// every particle scans: both are exact event-driven algorithms for the
+/// same dynamics, so they must execute the same contacts (pairs) at the
+/// same times and count the same conflicts. Reference = the plain grid.
+/// Over C = 4 the trajectories differ only by rounding (event times from
+/// centres computed through different members, ~1e-16 relative), amplified
+/// by a factor ~2 per collision along a chain of ~4 collisions per
+/// particle: 1e-9 relative on the times is far above that and far below
+/// any wrong event (a missed or extra contact changes the pair sequence).
+/// Exact ties are the exception: a new pair with two others already inside
+/// its composite sphere has two conflicts at time 0, and the policy
+/// resolves the first found, which depends on the scan order. At φ = 0.1
+/// that happens within C = 2 (the two grids then release different pairs);
+/// at φ = 0.05 with this seed it does not within C = 4.
+#[test]
+fn contact_grid_executes_the_same_contacts_as_large_cells() {
+    use rand::SeedableRng;
+    // Unit spheres (R = 0.5, m = 1), dissipative dashpot with τ ≈ 1e-2:
+    // at φ = 0.05 and T = 1 about half the contacts have a conflict (a
+    // third sphere within 1.5σ of the pair's centre), so the conflict paths
+    // are exercised.
+    let pair = Pair::equal(0.5, 6.0 / std::f64::consts::PI).unwrap();
+    let law = NormalLaw::linear_dashpot(5e4, 20.0).unwrap();
+    // A tiny table: every collision goes to the solver (exact, no
+    // interpolation), as in `isolated_pair`.
+    let mut options = BuildOptions::new(1.0, 2.0);
+    options.resolution = Some((6, 6));
+    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
+    let fallback = Fallback {
+        pair,
+        law,
+        options: SolverOptions::default(),
+        use_low_speed_limit: true,
+    };
+    let (n, phi) = (1000usize, 0.05);
+    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+    let (positions, velocities) =
+        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: 1.0,
+        mass: 1.0,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: u32::MAX,
+    };
+    // Melt the lattice first (its symmetric start has exactly tied events,
+    // whose order is arbitrary).
+    let mut melt = Engine::new(
+        &positions,
+        &velocities,
+        geometry,
+        edgas::engine::ConstantRestitution::new(1.0, 0.0, n),
+        storm,
+    )
+    .unwrap();
+    let melt_plan = RunPlan {
+        stop: StopAt::Collisions(5 * n as u64 / 2),
+        samples: 2,
+    };
+    melt.run(&melt_plan, &mut [], None, &mut |_| {}).unwrap();
+    let (positions, velocities) = (melt.positions(), melt.velocities());
+    let plan = RunPlan {
+        stop: StopAt::Collisions(2 * n as u64),
+        samples: 2,
+    };
+    let mut logs = Vec::new();
+    let mut conflicts = Vec::new();
+    let fine = Engine::new(
+        &positions,
+        &velocities,
+        geometry,
+        GeometricRule::new(Arc::clone(&table), fallback.clone()),
+        storm,
+    )
+    .unwrap();
+    // L = 21.9σ: 20 cells of edge ≥ σ (the cap of 8 per particle),
+    // rounded down to 18 for the contact grid; 9 cells of edge ≥ 2.25σ.
+    assert_eq!(fine.cells_per_axis(), 18);
+    let large_cells = (box_edge / 2.25).floor() as usize;
+    let coarse = Engine::with_cells(
+        &positions,
+        &velocities,
+        geometry,
+        GeometricRule::new(Arc::clone(&table), fallback.clone()),
+        storm,
+        large_cells,
+    )
+    .unwrap();
+    for mut engine in [fine, coarse] {
+        engine.record_collisions();
+        let report = engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+        let mut log: Vec<(u32, u32, f64)> = engine
+            .collision_log()
+            .unwrap()
+            .iter()
+            .map(|&(t, i, j)| (i.min(j), i.max(j), t))
+            .collect();
+        log.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        logs.push(log);
+        conflicts.push(report.counters.conflicts);
+    }
+    assert!(conflicts[1] > 0, "the scene has conflicts");
+    let first_difference = logs[0]
+        .iter()
+        .zip(&logs[1])
+        .find(|(a, b)| (a.0, a.1) != (b.0, b.1) || (a.2 - b.2).abs() > 1e-9 * b.2.max(1.0));
+    assert_eq!(first_difference, None);
+    assert_eq!(conflicts[0], conflicts[1]);
+    assert_eq!(logs[0].len(), logs[1].len());
+    for (a, b) in logs[0].iter().zip(&logs[1]) {
+        assert_eq!((a.0, a.1), (b.0, b.1));
+        assert!((a.2 - b.2).abs() <= 1e-9 * b.2.max(1.0), "{a:?} vs {b:?}");
+    }
+}

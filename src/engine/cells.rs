@@ -282,9 +282,7 @@ impl CellGrid {
             return;
         }
         let r = radius as isize;
-        let along = |k: usize| {
-            (-r..=r).map(move |offset| self.axis_neighbour_far(c[k], offset))
-        };
+        let along = |k: usize| (-r..=r).map(move |offset| self.axis_neighbour_far(c[k], offset));
         for (z, sz) in along(2) {
             for (y, sy) in along(1) {
                 let row = n * (y + n * z);

@@ -1165,7 +1165,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // it is not re-predicted; the released members predict
             // against it.
             self.counters.conflicts += 1;
-            let mut touched = [i, if pj == NONE { usize::MAX } else { j }, usize::MAX, usize::MAX];
+            let mut touched = [
+                i,
+                if pj == NONE { usize::MAX } else { j },
+                usize::MAX,
+                usize::MAX,
+            ];
             if pi != NONE {
                 self.release(i, t, true);
                 touched[2] = pi as usize;
