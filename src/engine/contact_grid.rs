@@ -29,7 +29,7 @@ impl ContactGrid {
     /// An empty contact grid over a fine grid of `fine_per_axis` cells per
     /// axis (a multiple of [`BLOCK`], at least 3 blocks) for `n` particles.
     pub fn new(box_edge: f64, fine_per_axis: usize, n: usize) -> Self {
-        debug_assert!(fine_per_axis % BLOCK == 0 && fine_per_axis >= 3 * BLOCK);
+        debug_assert!(Self::fits(fine_per_axis));
         ContactGrid {
             grid: CellGrid::new(box_edge, fine_per_axis / BLOCK),
             next: vec![NONE; n],
@@ -40,7 +40,7 @@ impl ContactGrid {
     /// Whether a fine grid of `fine_per_axis` cells per axis can carry a
     /// contact grid.
     pub fn fits(fine_per_axis: usize) -> bool {
-        fine_per_axis % BLOCK == 0 && fine_per_axis >= 3 * BLOCK
+        fine_per_axis.is_multiple_of(BLOCK) && fine_per_axis >= 3 * BLOCK
     }
 
     /// Packed coarse cell of a packed fine cell.
