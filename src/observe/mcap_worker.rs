@@ -41,7 +41,8 @@ pub(super) enum Command {
     Message(Topic, u64, Vec<u8>),
     /// Write out everything so far, then answer.
     Flush(SyncSender<()>),
-    /// Write the end record, the summary and the footer, sync, and stop.
+    /// Write the end record, the summary and the footer, hand the bytes to
+    /// the operating system, and stop.
     Close(BTreeMap<String, String>),
 }
 
@@ -185,16 +186,21 @@ impl Worker {
         }
         let finished = self.writer.finish();
         finished.map_err(|e| self.internal(e))?;
+        // `into_inner` flushes the buffer: every byte is then with the
+        // operating system, which keeps it if this process is killed. No
+        // fsync: it would add the disk's write-back of the whole log (about
+        // 0.3 s for 88 MB, BENCHMARKS.md) to the run's wall time and only
+        // guards against a machine crash, which the run's other outputs are
+        // not guarded against either.
         let path = self.path.clone();
-        let file = self.writer.into_inner().into_inner().map_err(|e| {
+        self.writer.into_inner().into_inner().map_err(|e| {
             Error::internal(format!(
                 "writing MCAP log {}: {}",
                 path.display(),
                 e.error()
             ))
         })?;
-        file.sync_all()
-            .map_err(|e| Error::internal(format!("writing MCAP log {}: {e}", path.display())))
+        Ok(())
     }
 
     fn internal(&self, error: mcap::McapError) -> Error {
