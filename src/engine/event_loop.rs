@@ -187,6 +187,9 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// pairs in contact (delayed rules only; empty otherwise).
     contacts: Vec<Contact>,
     collision_watcher: Option<Box<dyn CollisionWatcher>>,
+    /// position and velocity arrays of [`Engine::frame`], kept between
+    /// frames (fresh ones cost a page fault per 4 KB every frame).
+    frame_scratch: (Vec<DVec3>, Vec<DVec3>),
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -298,6 +301,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 Vec::new()
             },
             collision_watcher: None,
+            frame_scratch: (Vec::new(), Vec::new()),
         };
         if R::DELAYED && engine.cells.width < DELAYED_CELL_EDGE * geometry.diameter {
             return Err(format!(
@@ -631,8 +635,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return Ok(start.elapsed().as_secs_f64());
         }
         let items = &self.particles.items;
-        let positions: Vec<DVec3> = items.iter().map(|p| p.position_at(t)).collect();
-        let velocities: Vec<DVec3> = items.iter().map(|p| p.velocity).collect();
+        let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
+        positions.clear();
+        positions.extend(items.iter().map(|p| p.position_at(t)));
+        velocities.clear();
+        velocities.extend(items.iter().map(|p| p.velocity));
         let snapshot = Snapshot {
             time: t,
             positions: &positions,
@@ -643,9 +650,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             counters: &self.counters,
             min_separation: f64::NAN,
         };
-        for observer in observers.iter_mut() {
-            observer.observe(&snapshot)?;
-        }
+        let observed = observers.iter_mut().try_for_each(|o| o.observe(&snapshot));
+        self.frame_scratch = (positions, velocities);
+        observed?;
         Ok(start.elapsed().as_secs_f64())
     }
 
