@@ -42,7 +42,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{SyncSender, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, channel, sync_channel};
 use std::thread::JoinHandle;
 
 use glam::DVec3;
@@ -50,8 +50,8 @@ use glam::DVec3;
 pub use super::mcap_options::{LogOptions, Topic, TopicSet};
 use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_scene::box_update;
-use super::mcap_wire::speed_levels;
-use super::mcap_worker::{Command, Worker};
+use super::mcap_wire::speed_levels_into;
+use super::mcap_worker::{Command, FrameBuffers, Worker};
 use crate::{Error, Result};
 
 /// Name of the run's metadata record.
@@ -104,6 +104,8 @@ pub struct LogCounts {
 pub struct McapLog {
     sender: Option<SyncSender<Command>>,
     worker: Option<JoinHandle<Result<()>>>,
+    /// frame arrays the writing thread is done with, for reuse.
+    spent: Receiver<FrameBuffers>,
     path: PathBuf,
     options: LogOptions,
     counts: LogCounts,
@@ -122,13 +124,15 @@ impl McapLog {
         options.check()?;
         let worker = Worker::create(path, options)?;
         let (sender, receiver) = sync_channel(Self::QUEUE);
+        let (spent_sender, spent) = channel();
         let handle = std::thread::Builder::new()
             .name("edgas-mcap".to_string())
-            .spawn(move || worker.run(receiver))
+            .spawn(move || worker.run(receiver, spent_sender))
             .map_err(|e| Error::internal(format!("starting the MCAP log writer: {e}")))?;
         Ok(McapLog {
             sender: Some(sender),
             worker: Some(handle),
+            spent,
             path: path.to_path_buf(),
             options: options.clone(),
             counts: LogCounts::default(),
@@ -212,13 +216,50 @@ impl McapLog {
         velocities: &[DVec3],
         radius: f64,
     ) -> Result<()> {
+        self.send_frame(time_s, positions.len(), velocities, radius, |out| {
+            out.extend_from_slice(positions)
+        })
+    }
+
+    /// [`McapLog::write_frame`] with every position first wrapped into the
+    /// periodic box `[0, box_edge)³` (m) by [`crate::engine::event_loop::wrap`]
+    /// (what the engine's own positions go through), without an
+    /// intermediate array.
+    pub fn write_wrapped_frame(
+        &mut self,
+        time_s: f64,
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        radius: f64,
+        box_edge: f64,
+    ) -> Result<()> {
+        use crate::engine::event_loop::wrap;
+        self.send_frame(time_s, positions.len(), velocities, radius, |out| {
+            let l = box_edge;
+            out.extend(
+                positions
+                    .iter()
+                    .map(|r| DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l))),
+            )
+        })
+    }
+
+    /// Check a frame, fill its positions with `fill` into an array the
+    /// writing thread handed back (or a new one) and queue it.
+    fn send_frame(
+        &mut self,
+        time_s: f64,
+        particles: usize,
+        velocities: &[DVec3],
+        radius: f64,
+        fill: impl FnOnce(&mut Vec<DVec3>),
+    ) -> Result<()> {
         if !self.wants(Topic::Spheres) {
             return Ok(());
         }
-        if positions.len() != velocities.len() {
+        if particles != velocities.len() {
             return Err(Error::internal(format!(
-                "MCAP log /spheres: {} positions but {} velocities",
-                positions.len(),
+                "MCAP log /spheres: {particles} positions but {} velocities",
                 velocities.len()
             )));
         }
@@ -228,12 +269,11 @@ impl McapLog {
             )));
         }
         let log_time = self.options.time_scale.log_time(time_s)?;
-        self.send(Command::Frame(
-            log_time,
-            positions.to_vec(),
-            speed_levels(velocities),
-            radius,
-        ))?;
+        let (mut positions, mut levels) = self.spent.try_recv().unwrap_or_default();
+        positions.clear();
+        fill(&mut positions);
+        speed_levels_into(velocities, &mut levels);
+        self.send(Command::Frame(log_time, positions, levels, radius))?;
         self.counts.frames += 1;
         self.note_time(time_s);
         Ok(())

@@ -14,7 +14,6 @@ use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_sampling::CollisionSampler;
 use super::moments::measure;
 use crate::Result;
-use crate::engine::event_loop::wrap;
 use crate::engine::{CollisionEvent, CollisionWatcher, Observer, Snapshot};
 
 /// Media type of the rule-table provenance attachment.
@@ -99,16 +98,13 @@ pub struct FrameSink<'a> {
 
 impl Observer for FrameSink<'_> {
     fn observe(&mut self, s: &Snapshot) -> Result<()> {
-        let l = s.box_edge;
-        let positions: Vec<_> = s
-            .positions
-            .iter()
-            .map(|r| glam::DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l)))
-            .collect();
-        self.run
-            .log
-            .borrow_mut()
-            .write_frame(s.time, &positions, s.velocities, self.run.radius)
+        self.run.log.borrow_mut().write_wrapped_frame(
+            s.time,
+            s.positions,
+            s.velocities,
+            self.run.radius,
+            s.box_edge,
+        )
     }
 }
 

@@ -76,11 +76,20 @@ fn nested(field: u8, body: &[u8]) -> Vec<u8> {
 /// The colour level of every particle: its speed relative to the rms
 /// speed of all, binned by [`speed_level`].
 pub fn speed_levels(velocities: &[DVec3]) -> Vec<u8> {
+    let mut levels = Vec::with_capacity(velocities.len());
+    speed_levels_into(velocities, &mut levels);
+    levels
+}
+
+/// [`speed_levels`] into `levels`, which is cleared first (to reuse it).
+pub fn speed_levels_into(velocities: &[DVec3], levels: &mut Vec<u8>) {
     let rms = rms_speed(velocities);
-    velocities
-        .iter()
-        .map(|v| speed_level(v.length() / rms) as u8)
-        .collect()
+    levels.clear();
+    levels.extend(
+        velocities
+            .iter()
+            .map(|v| speed_level(v.length() / rms) as u8),
+    );
 }
 
 /// Encode the `/spheres` frame of [`super::mcap_scene::spheres_update`]

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender};
+use std::sync::mpsc::{Receiver, Sender, SyncSender};
 
 use foxglove::Encode;
 use foxglove::messages::SceneUpdate;
@@ -45,6 +45,10 @@ pub(super) enum Command {
     /// the operating system, and stop.
     Close(BTreeMap<String, String>),
 }
+
+/// A frame's position and colour-level arrays, handed back to the run's
+/// thread once encoded so that it reuses them.
+pub(super) type FrameBuffers = (Vec<DVec3>, Vec<u8>);
 
 /// The writing side of a log.
 pub(super) struct Worker {
@@ -102,24 +106,25 @@ impl Worker {
     }
 
     /// Apply commands until `Close` or until the handle goes away (then the
-    /// file is closed with its summary but without the end record).
-    pub(super) fn run(mut self, commands: Receiver<Command>) -> Result<()> {
+    /// file is closed with its summary but without the end record). The
+    /// arrays of each frame go back through `spent` once it is encoded.
+    pub(super) fn run(
+        mut self,
+        commands: Receiver<Command>,
+        spent: Sender<FrameBuffers>,
+    ) -> Result<()> {
         while let Ok(command) = commands.recv() {
             if let Command::Close(end) = command {
                 return self.close(Some(end));
             }
-            self.apply(command)?;
+            self.apply(command, &spent)?;
         }
         self.close(None)
     }
 
-    fn apply(&mut self, command: Command) -> Result<()> {
+    fn apply(&mut self, command: Command, spent: &Sender<FrameBuffers>) -> Result<()> {
         match command {
-            Command::Metadata(name, metadata) => {
-                let record = Metadata { name, metadata };
-                let result = self.writer.write_metadata(&record);
-                result.map_err(|e| self.internal(e))
-            }
+            Command::Metadata(name, metadata) => self.write_metadata(name, metadata),
             Command::Attach(name, media_type, data) => {
                 let attachment = Attachment {
                     log_time: 0,
@@ -144,6 +149,8 @@ impl Worker {
             Command::Frame(log_time, positions, levels, radius) => {
                 let mut buffer = std::mem::take(&mut self.buffer);
                 encode_spheres_frame(&mut buffer, log_time, &positions, &levels, radius);
+                // The run's thread may have stopped listening: nothing lost.
+                let _ = spent.send((positions, levels));
                 let result = self.write(Topic::Spheres, log_time, &buffer);
                 self.buffer = buffer;
                 result?;
@@ -159,6 +166,12 @@ impl Worker {
             }
             Command::Close(_) => unreachable!("handled in run"),
         }
+    }
+
+    fn write_metadata(&mut self, name: String, metadata: BTreeMap<String, String>) -> Result<()> {
+        let record = Metadata { name, metadata };
+        let result = self.writer.write_metadata(&record);
+        result.map_err(|e| self.internal(e))
     }
 
     fn write(&mut self, topic: Topic, log_time: u64, data: &[u8]) -> Result<()> {
@@ -179,10 +192,7 @@ impl Worker {
 
     fn close(mut self, end: Option<BTreeMap<String, String>>) -> Result<()> {
         if let Some(end) = end {
-            self.apply(Command::Metadata(
-                super::mcap_log::END_METADATA_NAME.to_string(),
-                end,
-            ))?;
+            self.write_metadata(super::mcap_log::END_METADATA_NAME.to_string(), end)?;
         }
         let finished = self.writer.finish();
         finished.map_err(|e| self.internal(e))?;
