@@ -1063,6 +1063,21 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if let Some(log) = self.collision_log.as_mut() {
             log.push((t, i as u32, j as u32));
         }
+        if let Some(watcher) = self.collision_watcher.as_mut()
+            && watcher.offer()
+        {
+            // The rule's outcome as at a normal release (e < 1, so c > 0):
+            // ε_n^HS = g*·n0 / (−g·n0) (Eq. 1), ΔE = m (v² − |g*|²) / 4.
+            let [gn, gt] = out.velocity;
+            watcher.record(&CollisionEvent {
+                time: t,
+                eccentricity: e,
+                impact_speed: v,
+                restitution: gn / (1.0 - e * e).sqrt(),
+                tc_elastic: false,
+                energy_lost: 0.25 * self.geometry.mass * v * v * (1.0 - gn * gn - gt * gt),
+            });
+        }
         self.after_pair_event(i, j, t);
     }
 

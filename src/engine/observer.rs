@@ -56,19 +56,24 @@ pub trait Observer {
 }
 
 /// One executed pair collision, as a [`CollisionWatcher`] sees it. SI units.
+/// Under a delayed (geometric) rule it is reported when the contact starts,
+/// with the rule's outcome for an undisturbed release at t + τ*; a conflict
+/// that releases the pair early can change the energy booked then.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CollisionEvent {
-    /// s.
+    /// s (contact start under a delayed rule).
     pub time: f64,
     /// impact eccentricity e = |g_t| / |g| ∈ [0, 1] (seed paper, Eq. 13).
     pub eccentricity: f64,
     /// impact speed |g|, m/s.
     pub impact_speed: f64,
-    /// normal restitution applied along the initial normal (Eq. 1).
+    /// normal restitution along the initial normal, ε = g′·n0 / (−g·n0)
+    /// (Eq. 1; ε_n^HS of Eq. 11 under the geometric rule).
     pub restitution: f64,
     /// whether the TC model made the collision elastic.
     pub tc_elastic: bool,
-    /// kinetic energy lost, J: m (1 − ε²) v_n² / 4 for equal masses m.
+    /// kinetic energy lost, J: m (|g|² − |g′|²) / 4 for equal masses m
+    /// (= m (1 − ε²) v_n² / 4 for an instantaneous rule).
     pub energy_lost: f64,
 }
 

@@ -39,7 +39,8 @@ pub struct StatsRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CollisionRecord {
-    /// Simulated time of the collision (s).
+    /// Simulated time of the collision (s); under the geometric rule, the
+    /// start of the contact.
     pub time: f64,
     /// Impact eccentricity e = d / l ∈ [0, 1] (seed paper, Eq. 13).
     pub eccentricity: f64,
@@ -50,7 +51,10 @@ pub struct CollisionRecord {
     /// Outgoing hard-sphere coefficient of normal restitution ε_n^HS along
     /// the initial normal (seed paper, Eq. 1, 11).
     pub eps_n_hs: f64,
-    /// Kinetic energy lost in the collision (J).
+    /// Kinetic energy lost in the collision (J); under the geometric rule,
+    /// that of the rule's outcome, m (|g|² − |g*|²) / 4, which the release
+    /// at t + τ* books (a conflict that releases the pair early may book
+    /// another value: the record keeps the rule's).
     pub energy_lost: f64,
 }
 
@@ -123,12 +127,12 @@ pub const COLLISION_SCHEMA: &str = r#"{
   "description": "One sampled collision of an edgas run (SI units)",
   "type": "object",
   "properties": {
-    "time": {"type": "number", "description": "simulated time of the collision (s)"},
+    "time": {"type": "number", "description": "simulated time of the collision (s); geometric rule: the start of the contact"},
     "eccentricity": {"type": "number", "minimum": 0, "maximum": 1, "description": "impact eccentricity e = d/l"},
     "impact_speed": {"type": "number", "minimum": 0, "description": "impact speed |g| (m/s)"},
     "rule": {"type": "string", "description": "collision rule applied"},
     "eps_n_hs": {"type": "number", "description": "outgoing hard-sphere coefficient of normal restitution along the initial normal"},
-    "energy_lost": {"type": "number", "description": "kinetic energy lost (J)"}
+    "energy_lost": {"type": "number", "description": "kinetic energy lost (J); geometric rule: m (|g|^2 - |g*|^2)/4 of the table's outcome, booked at an undisturbed release"}
   },
   "required": ["time", "eccentricity", "impact_speed", "rule", "eps_n_hs", "energy_lost"],
   "additionalProperties": false

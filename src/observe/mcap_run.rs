@@ -28,6 +28,8 @@ pub struct RunLog {
     radius: f64,
     /// whether `/stats` carries `tc_collisions` (the rule has a TC model).
     tc_model: bool,
+    /// whether `/stats` carries `contact_conflicts` (a delayed rule).
+    contact_rule: bool,
 }
 
 impl RunLog {
@@ -38,7 +40,15 @@ impl RunLog {
             log: RefCell::new(log),
             radius,
             tc_model,
+            contact_rule: false,
         }
+    }
+
+    /// This log with `contact_conflicts` in every `/stats` record: for a
+    /// rule that keeps pairs in contact (the geometric rule).
+    pub fn with_contact_conflicts(mut self) -> RunLog {
+        self.contact_rule = true;
+        self
     }
 
     /// Write what precedes the run: the `edgas` metadata, the scenario as
@@ -126,7 +136,7 @@ impl Observer for StatsSink<'_> {
             collisions_per_particle: 2.0 * s.counters.collisions as f64
                 / s.velocities.len().max(1) as f64,
             tc_collisions: self.run.tc_model.then_some(s.counters.tc_collisions),
-            contact_conflicts: None,
+            contact_conflicts: self.run.contact_rule.then_some(s.counters.conflicts),
         };
         self.run.log.borrow_mut().write_stats(&record)
     }

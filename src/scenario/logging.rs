@@ -57,7 +57,10 @@ impl RunLogging {
             output.topics
         };
         let log = McapLog::create(&output.path, &options)?;
-        let log = RunLog::new(log, scenario.radius, scenario.tc() > 0.0);
+        let mut log = RunLog::new(log, scenario.radius, scenario.tc() > 0.0);
+        if matches!(scenario.rule, RuleSpec::Geometric { .. }) {
+            log = log.with_contact_conflicts();
+        }
         let rule = rule_description(scenario);
         let material = format!(
             "radius={:?} m density={:?} kg/m^3 (no [material] section)",
@@ -93,7 +96,7 @@ impl RunLogging {
             CollisionSampling::new(
                 self.collisions_sampled,
                 scenario.seed.wrapping_add(COLLISION_SAMPLER_SEED_OFFSET),
-                "constant",
+                scenario.rule.kind(),
             )
         })
     }
