@@ -50,7 +50,6 @@ use glam::DVec3;
 pub use super::mcap_options::{LogOptions, Topic, TopicSet};
 use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_scene::box_update;
-use super::mcap_wire::speed_levels_into;
 use super::mcap_worker::{Command, FrameBuffers, Worker};
 use crate::{Error, Result};
 
@@ -94,9 +93,11 @@ pub struct LogCounts {
 /// An MCAP log being written. Encoding, compression and writing run on a
 /// thread of their own (`edgas-mcap`), fed in order through a bounded
 /// queue of [`McapLog::QUEUE`] commands; the calling thread checks its
-/// arguments, copies the positions and computes the colour levels (25 bytes
-/// per particle and frame; at most `QUEUE` + 1 frames are in flight). An
-/// error of the writing thread is returned by the next call.
+/// arguments and copies the positions and velocities (48 bytes per particle
+/// and frame) into arrays the writing thread hands back once it has encoded
+/// them, so a run allocates them at most `QUEUE` + 2 times; the writing
+/// thread computes the colour levels. An error of the writing thread is
+/// returned by the next call.
 ///
 /// Close it with [`McapLog::finish`] (or [`McapLog::finish_interrupted`]).
 /// Dropping it closes the file too (summary written, the thread joined), but
@@ -269,11 +270,12 @@ impl McapLog {
             )));
         }
         let log_time = self.options.time_scale.log_time(time_s)?;
-        let (mut positions, mut levels) = self.spent.try_recv().unwrap_or_default();
+        let (mut positions, mut speeds) = self.spent.try_recv().unwrap_or_default();
         positions.clear();
         fill(&mut positions);
-        speed_levels_into(velocities, &mut levels);
-        self.send(Command::Frame(log_time, positions, levels, radius))?;
+        speeds.clear();
+        speeds.extend_from_slice(velocities);
+        self.send(Command::Frame(log_time, positions, speeds, radius))?;
         self.counts.frames += 1;
         self.note_time(time_s);
         Ok(())

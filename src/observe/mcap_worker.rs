@@ -1,7 +1,7 @@
 //! The thread that encodes, compresses and writes an MCAP log, so that the
-//! run's thread only copies the positions and computes the colour levels
-//! (about 0.03 ms per frame of 10^4 particles instead of about 3 ms;
-//! BENCHMARKS.md).
+//! run's thread only copies the positions and velocities into arrays this
+//! thread hands back (about 0.03 ms per frame of 10^4 particles instead of
+//! about 3 ms; BENCHMARKS.md). This thread computes the colour levels.
 //!
 //! It takes commands in order from one channel, so the file's bytes do not
 //! depend on timing. It stops at the first error and returns it; the handle
@@ -23,7 +23,7 @@ use super::mcap_options::{LogOptions, Topic};
 use super::mcap_records::{
     COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, STATS_SCHEMA, STATS_SCHEMA_NAME,
 };
-use super::mcap_wire::encode_spheres_frame;
+use super::mcap_wire::{encode_spheres_frame, speed_levels_into};
 use crate::{Error, Result};
 
 /// One thing to write, in file order.
@@ -34,9 +34,10 @@ pub(super) enum Command {
     Attach(String, String, Vec<u8>),
     /// A scene update (the box) on a topic at a log time.
     Scene(Topic, u64, Box<SceneUpdate>),
-    /// A `/spheres` frame: log time, positions, colour levels, radius. Ends
+    /// A `/spheres` frame: log time, positions, velocities (for the colour
+    /// levels), radius. Ends
     /// the chunk and hands the bytes to the operating system.
-    Frame(u64, Vec<DVec3>, Vec<u8>, f64),
+    Frame(u64, Vec<DVec3>, Vec<DVec3>, f64),
     /// An encoded message on a topic at a log time.
     Message(Topic, u64, Vec<u8>),
     /// Write out everything so far, then answer.
@@ -46,9 +47,9 @@ pub(super) enum Command {
     Close(BTreeMap<String, String>),
 }
 
-/// A frame's position and colour-level arrays, handed back to the run's
+/// A frame's position and velocity arrays, handed back to the run's
 /// thread once encoded so that it reuses them.
-pub(super) type FrameBuffers = (Vec<DVec3>, Vec<u8>);
+pub(super) type FrameBuffers = (Vec<DVec3>, Vec<DVec3>);
 
 /// The writing side of a log.
 pub(super) struct Worker {
@@ -57,6 +58,7 @@ pub(super) struct Worker {
     channels: [Option<u16>; 4],
     sequences: [u32; 4],
     buffer: Vec<u8>,
+    levels: Vec<u8>,
 }
 
 impl Worker {
@@ -102,6 +104,7 @@ impl Worker {
             channels,
             sequences: [0; 4],
             buffer: Vec::new(),
+            levels: Vec::new(),
         })
     }
 
@@ -146,11 +149,12 @@ impl Worker {
                 self.buffer = buffer;
                 result
             }
-            Command::Frame(log_time, positions, levels, radius) => {
+            Command::Frame(log_time, positions, velocities, radius) => {
                 let mut buffer = std::mem::take(&mut self.buffer);
-                encode_spheres_frame(&mut buffer, log_time, &positions, &levels, radius);
+                speed_levels_into(&velocities, &mut self.levels);
+                encode_spheres_frame(&mut buffer, log_time, &positions, &self.levels, radius);
                 // The run's thread may have stopped listening: nothing lost.
-                let _ = spent.send((positions, levels));
+                let _ = spent.send((positions, velocities));
                 let result = self.write(Topic::Spheres, log_time, &buffer);
                 self.buffer = buffer;
                 result?;
