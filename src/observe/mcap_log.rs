@@ -50,7 +50,7 @@ use glam::DVec3;
 pub use super::mcap_options::{LogOptions, Topic, TopicSet};
 use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_scene::box_update;
-use super::mcap_worker::{Command, FrameBuffers, Worker};
+use super::mcap_worker::{Command, FrameBuffers, FrameCommand, Worker};
 use crate::{Error, Result};
 
 /// Name of the run's metadata record.
@@ -217,15 +217,12 @@ impl McapLog {
         velocities: &[DVec3],
         radius: f64,
     ) -> Result<()> {
-        self.send_frame(time_s, positions.len(), velocities, radius, |out| {
-            out.extend_from_slice(positions)
-        })
+        self.send_frame(time_s, positions, velocities, radius, None)
     }
 
-    /// [`McapLog::write_frame`] with every position first wrapped into the
+    /// [`McapLog::write_frame`] with every position wrapped into the
     /// periodic box `[0, box_edge)³` (m) by [`crate::engine::event_loop::wrap`]
-    /// (what the engine's own positions go through), without an
-    /// intermediate array.
+    /// (what the engine's own positions go through) on the writing thread.
     pub fn write_wrapped_frame(
         &mut self,
         time_s: f64,
@@ -234,33 +231,26 @@ impl McapLog {
         radius: f64,
         box_edge: f64,
     ) -> Result<()> {
-        use crate::engine::event_loop::wrap;
-        self.send_frame(time_s, positions.len(), velocities, radius, |out| {
-            let l = box_edge;
-            out.extend(
-                positions
-                    .iter()
-                    .map(|r| DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l))),
-            )
-        })
+        self.send_frame(time_s, positions, velocities, radius, Some(box_edge))
     }
 
-    /// Check a frame, fill its positions with `fill` into an array the
-    /// writing thread handed back (or a new one) and queue it.
+    /// Check a frame, copy it into arrays the writing thread handed back (or
+    /// new ones) and queue it.
     fn send_frame(
         &mut self,
         time_s: f64,
-        particles: usize,
+        positions: &[DVec3],
         velocities: &[DVec3],
         radius: f64,
-        fill: impl FnOnce(&mut Vec<DVec3>),
+        wrap_edge: Option<f64>,
     ) -> Result<()> {
         if !self.wants(Topic::Spheres) {
             return Ok(());
         }
-        if particles != velocities.len() {
+        if positions.len() != velocities.len() {
             return Err(Error::internal(format!(
-                "MCAP log /spheres: {particles} positions but {} velocities",
+                "MCAP log /spheres: {} positions but {} velocities",
+                positions.len(),
                 velocities.len()
             )));
         }
@@ -270,12 +260,19 @@ impl McapLog {
             )));
         }
         let log_time = self.options.time_scale.log_time(time_s)?;
-        let (mut positions, mut speeds) = self.spent.try_recv().unwrap_or_default();
-        positions.clear();
-        fill(&mut positions);
-        speeds.clear();
-        speeds.extend_from_slice(velocities);
-        self.send(Command::Frame(log_time, positions, speeds, radius))?;
+        let (mut copied_positions, mut copied_velocities) =
+            self.spent.try_recv().unwrap_or_default();
+        copied_positions.clear();
+        copied_positions.extend_from_slice(positions);
+        copied_velocities.clear();
+        copied_velocities.extend_from_slice(velocities);
+        self.send(Command::Frame(FrameCommand {
+            log_time,
+            positions: copied_positions,
+            velocities: copied_velocities,
+            radius,
+            wrap_edge,
+        }))?;
         self.counts.frames += 1;
         self.note_time(time_s);
         Ok(())

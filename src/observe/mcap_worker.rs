@@ -24,6 +24,7 @@ use super::mcap_records::{
     COLLISION_SCHEMA, COLLISION_SCHEMA_NAME, STATS_SCHEMA, STATS_SCHEMA_NAME,
 };
 use super::mcap_wire::{encode_spheres_frame, speed_levels_into};
+use crate::engine::event_loop::wrap;
 use crate::{Error, Result};
 
 /// One thing to write, in file order.
@@ -34,10 +35,9 @@ pub(super) enum Command {
     Attach(String, String, Vec<u8>),
     /// A scene update (the box) on a topic at a log time.
     Scene(Topic, u64, Box<SceneUpdate>),
-    /// A `/spheres` frame: log time, positions, velocities (for the colour
-    /// levels), radius. Ends
+    /// A `/spheres` frame. Ends
     /// the chunk and hands the bytes to the operating system.
-    Frame(u64, Vec<DVec3>, Vec<DVec3>, f64),
+    Frame(FrameCommand),
     /// An encoded message on a topic at a log time.
     Message(Topic, u64, Vec<u8>),
     /// Write out everything so far, then answer.
@@ -45,6 +45,19 @@ pub(super) enum Command {
     /// Write the end record, the summary and the footer, hand the bytes to
     /// the operating system, and stop.
     Close(BTreeMap<String, String>),
+}
+
+/// A `/spheres` frame to encode.
+pub(super) struct FrameCommand {
+    pub log_time: u64,
+    /// m; wrapped into `[0, wrap_edge)³` first when `wrap_edge` is given.
+    pub positions: Vec<DVec3>,
+    /// m/s, for the colour levels.
+    pub velocities: Vec<DVec3>,
+    /// sphere radius, m.
+    pub radius: f64,
+    /// periodic box edge, m.
+    pub wrap_edge: Option<f64>,
 }
 
 /// A frame's position and velocity arrays, handed back to the run's
@@ -149,7 +162,18 @@ impl Worker {
                 self.buffer = buffer;
                 result
             }
-            Command::Frame(log_time, positions, velocities, radius) => {
+            Command::Frame(FrameCommand {
+                log_time,
+                mut positions,
+                velocities,
+                radius,
+                wrap_edge,
+            }) => {
+                if let Some(l) = wrap_edge {
+                    for r in positions.iter_mut() {
+                        *r = DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l));
+                    }
+                }
                 let mut buffer = std::mem::take(&mut self.buffer);
                 speed_levels_into(&velocities, &mut self.levels);
                 encode_spheres_frame(&mut buffer, log_time, &positions, &self.levels, radius);
