@@ -78,6 +78,7 @@ impl Worker {
     /// Create the file and write the header, schemas and channels. An
     /// unwritable path is an input error naming it.
     pub(super) fn create(path: &Path, options: &LogOptions) -> Result<Worker> {
+        remove_old_log(path);
         let file = File::create(path).map_err(|e| {
             Error::input(format!("cannot write the MCAP log {}: {e}", path.display()))
         })?;
@@ -243,6 +244,22 @@ impl Worker {
 
     fn internal(&self, error: mcap::McapError) -> Error {
         Error::internal(format!("writing MCAP log {}: {error}", self.path.display()))
+    }
+}
+
+/// Remove a writable regular file at `path` (the log of an earlier run)
+/// instead of letting `File::create` truncate it: on ext4, truncating a
+/// large file costs its block release (≈ 60 ms for 88 MB) and makes the
+/// close of the rewritten file start the write-back of all of it
+/// (`auto_da_alloc`, ≈ 100 ms for 88 MB), both on the run's wall time; a
+/// new file avoids both. Anything else (missing, a directory, read-only) is
+/// left for `File::create` to report.
+fn remove_old_log(path: &Path) {
+    if let Ok(metadata) = std::fs::symlink_metadata(path)
+        && metadata.is_file()
+        && !metadata.permissions().readonly()
+    {
+        let _ = std::fs::remove_file(path);
     }
 }
 
