@@ -359,6 +359,34 @@ fn same_input_gives_identical_bytes() {
 }
 
 #[test]
+fn a_log_written_over_an_earlier_one_replaces_it_and_leaves_nothing_beside_it() {
+    // The earlier log is moved aside and deleted (not truncated): the new
+    // file has the bytes of the same log written to a fresh path, and the
+    // folder holds nothing else once the log is closed.
+    let dir = scratch("replace");
+    let fresh = scratch("replace_fresh");
+    let gas = synthetic_gas(100, 3, EDGE, 13);
+    let other = synthetic_gas(300, 2, EDGE, 14);
+    let path = dir.join("run.mcap");
+    write_log(&path, &LogOptions::new(), &other)
+        .finish()
+        .unwrap();
+    write_log(&path, &LogOptions::new(), &gas).finish().unwrap();
+    write_log(&fresh.join("run.mcap"), &LogOptions::new(), &gas)
+        .finish()
+        .unwrap();
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        std::fs::read(fresh.join("run.mcap")).unwrap()
+    );
+    let names: Vec<_> = std::fs::read_dir(&*dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["run.mcap"]);
+}
+
+#[test]
 fn ten_thousand_spheres_times_a_hundred_frames_fit_in_sixty_megabytes() {
     // Issue 5's cost target: 10^4 spheres × 100 frames ≤ 60 MB with f64
     // positions. Positions uniform in the box carry full 52-bit mantissas,

@@ -72,13 +72,15 @@ pub(super) struct Worker {
     sequences: [u32; 4],
     buffer: Vec<u8>,
     levels: Vec<u8>,
+    /// deletes the log this one replaces.
+    old_log_removal: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Worker {
     /// Create the file and write the header, schemas and channels. An
     /// unwritable path is an input error naming it.
     pub(super) fn create(path: &Path, options: &LogOptions) -> Result<Worker> {
-        remove_old_log(path);
+        let old_log_removal = remove_old_log(path);
         let file = File::create(path).map_err(|e| {
             Error::input(format!("cannot write the MCAP log {}: {e}", path.display()))
         })?;
@@ -119,6 +121,7 @@ impl Worker {
             sequences: [0; 4],
             buffer: Vec::new(),
             levels: Vec::new(),
+            old_log_removal,
         })
     }
 
@@ -223,6 +226,9 @@ impl Worker {
         if let Some(end) = end {
             self.write_metadata(super::mcap_log::END_METADATA_NAME.to_string(), end)?;
         }
+        if let Some(removal) = self.old_log_removal.take() {
+            let _ = removal.join();
+        }
         let finished = self.writer.finish();
         finished.map_err(|e| self.internal(e))?;
         // `into_inner` flushes the buffer: every byte is then with the
@@ -247,19 +253,40 @@ impl Worker {
     }
 }
 
-/// Remove a writable regular file at `path` (the log of an earlier run)
-/// instead of letting `File::create` truncate it: on ext4, truncating a
-/// large file costs its block release (≈ 60 ms for 88 MB) and makes the
-/// close of the rewritten file start the write-back of all of it
-/// (`auto_da_alloc`, ≈ 100 ms for 88 MB), both on the run's wall time; a
-/// new file avoids both. Anything else (missing, a directory, read-only) is
-/// left for `File::create` to report.
-fn remove_old_log(path: &Path) {
-    if let Ok(metadata) = std::fs::symlink_metadata(path)
-        && metadata.is_file()
-        && !metadata.permissions().readonly()
-    {
+/// Move a writable regular file at `path` (the log of an earlier run) out
+/// of the way instead of letting `File::create` truncate it: on ext4,
+/// truncating a large file costs its block release (≈ 60–80 ms for 88 MB)
+/// and makes the close of the rewritten file start the write-back of all
+/// of it (`auto_da_alloc`, ≈ 100 ms for 88 MB), both on the run's wall
+/// time. The old file is renamed to a hidden name beside it and deleted by
+/// a thread of its own (joined at close), so the block release overlaps
+/// the run. Anything else (missing, a directory, read-only) is left for
+/// `File::create` to report.
+fn remove_old_log(path: &Path) -> Option<std::thread::JoinHandle<()>> {
+    let metadata = std::fs::symlink_metadata(path).ok()?;
+    if !metadata.is_file() || metadata.permissions().readonly() {
+        return None;
+    }
+    let name = path.file_name()?.to_string_lossy();
+    let aside = path.with_file_name(format!(".{name}.old-{}", std::process::id()));
+    if std::fs::rename(path, &aside).is_err() {
         let _ = std::fs::remove_file(path);
+        return None;
+    }
+    let removal = std::thread::Builder::new()
+        .name("edgas-mcap-rm".to_string())
+        .spawn({
+            let aside = aside.clone();
+            move || {
+                let _ = std::fs::remove_file(aside);
+            }
+        });
+    match removal {
+        Ok(handle) => Some(handle),
+        Err(_) => {
+            let _ = std::fs::remove_file(aside);
+            None
+        }
     }
 }
 
