@@ -216,6 +216,9 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// for composites (delayed rules with cells of edge < 2.25σ).
     contact_grid: Option<ContactGrid>,
     collision_watcher: Option<Box<dyn CollisionWatcher>>,
+    /// position and velocity arrays of [`Engine::frame`], kept between
+    /// frames (fresh ones cost a page fault per 4 KB every frame).
+    frame_scratch: (Vec<DVec3>, Vec<DVec3>),
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -322,6 +325,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             },
             contact_grid: None,
             collision_watcher: None,
+            frame_scratch: (Vec::new(), Vec::new()),
         };
         if R::DELAYED && engine.cells.width < DELAYED_CELL_EDGE * geometry.diameter {
             if !ContactGrid::fits(per_axis) {
@@ -659,8 +663,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return Ok(start.elapsed().as_secs_f64());
         }
         let items = &self.particles.items;
-        let positions: Vec<DVec3> = items.iter().map(|p| p.position_at(t)).collect();
-        let velocities: Vec<DVec3> = items.iter().map(|p| p.velocity).collect();
+        let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
+        positions.clear();
+        positions.extend(items.iter().map(|p| p.position_at(t)));
+        velocities.clear();
+        velocities.extend(items.iter().map(|p| p.velocity));
         let snapshot = Snapshot {
             time: t,
             positions: &positions,
@@ -671,9 +678,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             counters: &self.counters,
             min_separation: f64::NAN,
         };
-        for observer in observers.iter_mut() {
-            observer.observe(&snapshot)?;
-        }
+        let observed = observers.iter_mut().try_for_each(|o| o.observe(&snapshot));
+        self.frame_scratch = (positions, velocities);
+        observed?;
         Ok(start.elapsed().as_secs_f64())
     }
 
@@ -1261,6 +1268,21 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         counters.eccentricity_histogram[bin] += 1;
         if let Some(log) = self.collision_log.as_mut() {
             log.push((t, i as u32, j as u32));
+        }
+        if let Some(watcher) = self.collision_watcher.as_mut()
+            && watcher.offer()
+        {
+            // The rule's outcome as at a normal release (e < 1, so c > 0):
+            // ε_n^HS = g*·n0 / (−g·n0) (Eq. 1), ΔE = m (v² − |g*|²) / 4.
+            let [gn, gt] = out.velocity;
+            watcher.record(&CollisionEvent {
+                time: t,
+                eccentricity: e,
+                impact_speed: v,
+                restitution: gn / (1.0 - e * e).sqrt(),
+                tc_elastic: false,
+                energy_lost: 0.25 * self.geometry.mass * v * v * (1.0 - gn * gn - gt * gt),
+            });
         }
         self.after_pair_event(i, j, t);
     }

@@ -42,7 +42,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{SyncSender, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, channel, sync_channel};
 use std::thread::JoinHandle;
 
 use glam::DVec3;
@@ -50,8 +50,7 @@ use glam::DVec3;
 pub use super::mcap_options::{LogOptions, Topic, TopicSet};
 use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_scene::box_update;
-use super::mcap_wire::speed_levels;
-use super::mcap_worker::{Command, Worker};
+use super::mcap_worker::{Command, FrameBuffers, FrameCommand, Worker};
 use crate::{Error, Result};
 
 /// Name of the run's metadata record.
@@ -94,9 +93,11 @@ pub struct LogCounts {
 /// An MCAP log being written. Encoding, compression and writing run on a
 /// thread of their own (`edgas-mcap`), fed in order through a bounded
 /// queue of [`McapLog::QUEUE`] commands; the calling thread checks its
-/// arguments, copies the positions and computes the colour levels (25 bytes
-/// per particle and frame; at most `QUEUE` + 1 frames are in flight). An
-/// error of the writing thread is returned by the next call.
+/// arguments and copies the positions and velocities (48 bytes per particle
+/// and frame) into arrays the writing thread hands back once it has encoded
+/// them, so a run allocates them at most `QUEUE` + 2 times; the writing
+/// thread computes the colour levels. An error of the writing thread is
+/// returned by the next call.
 ///
 /// Close it with [`McapLog::finish`] (or [`McapLog::finish_interrupted`]).
 /// Dropping it closes the file too (summary written, the thread joined), but
@@ -104,6 +105,8 @@ pub struct LogCounts {
 pub struct McapLog {
     sender: Option<SyncSender<Command>>,
     worker: Option<JoinHandle<Result<()>>>,
+    /// frame arrays the writing thread is done with, for reuse.
+    spent: Receiver<FrameBuffers>,
     path: PathBuf,
     options: LogOptions,
     counts: LogCounts,
@@ -122,13 +125,15 @@ impl McapLog {
         options.check()?;
         let worker = Worker::create(path, options)?;
         let (sender, receiver) = sync_channel(Self::QUEUE);
+        let (spent_sender, spent) = channel();
         let handle = std::thread::Builder::new()
             .name("edgas-mcap".to_string())
-            .spawn(move || worker.run(receiver))
+            .spawn(move || worker.run(receiver, spent_sender))
             .map_err(|e| Error::internal(format!("starting the MCAP log writer: {e}")))?;
         Ok(McapLog {
             sender: Some(sender),
             worker: Some(handle),
+            spent,
             path: path.to_path_buf(),
             options: options.clone(),
             counts: LogCounts::default(),
@@ -212,6 +217,33 @@ impl McapLog {
         velocities: &[DVec3],
         radius: f64,
     ) -> Result<()> {
+        self.send_frame(time_s, positions, velocities, radius, None)
+    }
+
+    /// [`McapLog::write_frame`] with every position wrapped into the
+    /// periodic box `[0, box_edge)³` (m) by [`crate::engine::event_loop::wrap`]
+    /// (what the engine's own positions go through) on the writing thread.
+    pub fn write_wrapped_frame(
+        &mut self,
+        time_s: f64,
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        radius: f64,
+        box_edge: f64,
+    ) -> Result<()> {
+        self.send_frame(time_s, positions, velocities, radius, Some(box_edge))
+    }
+
+    /// Check a frame, copy it into arrays the writing thread handed back (or
+    /// new ones) and queue it.
+    fn send_frame(
+        &mut self,
+        time_s: f64,
+        positions: &[DVec3],
+        velocities: &[DVec3],
+        radius: f64,
+        wrap_edge: Option<f64>,
+    ) -> Result<()> {
         if !self.wants(Topic::Spheres) {
             return Ok(());
         }
@@ -228,12 +260,19 @@ impl McapLog {
             )));
         }
         let log_time = self.options.time_scale.log_time(time_s)?;
-        self.send(Command::Frame(
+        let (mut copied_positions, mut copied_velocities) =
+            self.spent.try_recv().unwrap_or_default();
+        copied_positions.clear();
+        copied_positions.extend_from_slice(positions);
+        copied_velocities.clear();
+        copied_velocities.extend_from_slice(velocities);
+        self.send(Command::Frame(FrameCommand {
             log_time,
-            positions.to_vec(),
-            speed_levels(velocities),
+            positions: copied_positions,
+            velocities: copied_velocities,
             radius,
-        ))?;
+            wrap_edge,
+        }))?;
         self.counts.frames += 1;
         self.note_time(time_s);
         Ok(())

@@ -14,7 +14,6 @@ use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_sampling::CollisionSampler;
 use super::moments::measure;
 use crate::Result;
-use crate::engine::event_loop::wrap;
 use crate::engine::{CollisionEvent, CollisionWatcher, Observer, Snapshot};
 
 /// Media type of the rule-table provenance attachment.
@@ -29,6 +28,8 @@ pub struct RunLog {
     radius: f64,
     /// whether `/stats` carries `tc_collisions` (the rule has a TC model).
     tc_model: bool,
+    /// whether `/stats` carries `contact_conflicts` (a delayed rule).
+    contact_rule: bool,
 }
 
 impl RunLog {
@@ -39,7 +40,15 @@ impl RunLog {
             log: RefCell::new(log),
             radius,
             tc_model,
+            contact_rule: false,
         }
+    }
+
+    /// This log with `contact_conflicts` in every `/stats` record: for a
+    /// rule that keeps pairs in contact (the geometric rule).
+    pub fn with_contact_conflicts(mut self) -> RunLog {
+        self.contact_rule = true;
+        self
     }
 
     /// Write what precedes the run: the `edgas` metadata, the scenario as
@@ -99,16 +108,13 @@ pub struct FrameSink<'a> {
 
 impl Observer for FrameSink<'_> {
     fn observe(&mut self, s: &Snapshot) -> Result<()> {
-        let l = s.box_edge;
-        let positions: Vec<_> = s
-            .positions
-            .iter()
-            .map(|r| glam::DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l)))
-            .collect();
-        self.run
-            .log
-            .borrow_mut()
-            .write_frame(s.time, &positions, s.velocities, self.run.radius)
+        self.run.log.borrow_mut().write_wrapped_frame(
+            s.time,
+            s.positions,
+            s.velocities,
+            self.run.radius,
+            s.box_edge,
+        )
     }
 }
 
@@ -130,7 +136,7 @@ impl Observer for StatsSink<'_> {
             collisions_per_particle: 2.0 * s.counters.collisions as f64
                 / s.velocities.len().max(1) as f64,
             tc_collisions: self.run.tc_model.then_some(s.counters.tc_collisions),
-            contact_conflicts: None,
+            contact_conflicts: self.run.contact_rule.then_some(s.counters.conflicts),
         };
         self.run.log.borrow_mut().write_stats(&record)
     }
