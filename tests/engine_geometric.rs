@@ -304,7 +304,7 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
     // L = 21.9σ: 20 cells of edge ≥ σ (the cap of 8 per particle),
     // rounded down to 18 for the contact grid; 9 cells of edge ≥ 2.25σ.
     assert_eq!(fine.cells_per_axis(), 18);
-    let large_cells = (box_edge / 2.25).floor() as usize;
+    let large_cells = (box_edge / edgas::engine::event_loop::DELAYED_CELL_EDGE).floor() as usize;
     let coarse = Engine::with_cells(
         &positions,
         &velocities,
@@ -339,4 +339,173 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
         assert_eq!((a.0, a.1), (b.0, b.1));
         assert!((a.2 - b.2).abs() <= 1e-9 * b.2.max(1.0), "{a:?} vs {b:?}");
     }
+}
+
+/// Records, at every sample, the smallest pair distance over σ and the
+/// kinetic energy (pairs in contact count with their incoming velocities).
+#[derive(Default)]
+struct Watch {
+    min_separation: Vec<f64>,
+    energy: Vec<f64>,
+}
+
+impl edgas::engine::Observer for Watch {
+    fn observe(&mut self, s: &edgas::engine::Snapshot) -> edgas::Result<()> {
+        self.min_separation.push(s.min_separation);
+        self.energy
+            .push(0.5 * s.mass * s.velocities.iter().map(|v| v.length_squared()).sum::<f64>());
+        Ok(())
+    }
+}
+
+/// A pair A (index 0), B (index 1) meeting at `t_c` = 0.3 l / v at the box
+/// centre c with impact parameter e·l (n0 from A to B in the x–y plane, g
+/// along +x, centre of mass at rest), and a third sphere C (index 2) on the
+/// z axis through c: at height `h` at `t_c` with velocity −`w` ẑ. Runs until
+/// the pair would have separated by 2l after an isolated release, with 2001
+/// samples. Returns (φ*, τ*, report, watch, initial and final positions and
+/// velocities of C).
+#[allow(clippy::type_complexity)]
+fn three_bodies(
+    law: NormalLaw,
+    e: f64,
+    h: f64,
+    w: f64,
+) -> (
+    f64,
+    f64,
+    edgas::engine::RunReport,
+    Watch,
+    [DVec3; 2],
+    [DVec3; 2],
+) {
+    let (radius, density) = (0.1, 1140.0);
+    let pair = Pair::equal(radius, density).unwrap();
+    let l = 2.0 * radius;
+    let mut options = BuildOptions::new(1.0, 2.0);
+    options.resolution = Some((6, 6));
+    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
+    let fallback = Fallback {
+        pair,
+        law,
+        options: SolverOptions::default(),
+        use_low_speed_limit: true,
+    };
+    let v = 5.0;
+    let exact = solve(&pair, &law, None, v, e, &SolverOptions::default()).unwrap();
+    let box_edge = 40.0 * l;
+    let c = DVec3::splat(0.5 * box_edge);
+    let n0 = DVec3::new(-(1.0 - e * e).sqrt(), e, 0.0);
+    let g = DVec3::new(v, 0.0, 0.0);
+    let t_c = 0.3 * l / v;
+    let positions = [
+        c - 0.5 * l * n0 + 0.5 * g * t_c,
+        c + 0.5 * l * n0 - 0.5 * g * t_c,
+        c + DVec3::new(0.0, 0.0, h + w * t_c),
+    ];
+    let velocities = [-0.5 * g, 0.5 * g, DVec3::new(0.0, 0.0, -w)];
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: l,
+        mass: pair.mass1,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: 1_000_000,
+    };
+    let rule = GeometricRule::new(table, fallback);
+    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
+    let t_end = t_c + exact.release_time + 2.0 * l / v;
+    let plan = RunPlan {
+        stop: StopAt::Time(t_end),
+        samples: 2001,
+    };
+    let mut watch = Watch::default();
+    let report = engine
+        .run(&plan, &mut [&mut watch], None, &mut |_| {})
+        .unwrap();
+    let (p, u) = (engine.positions(), engine.velocities());
+    (
+        exact.release_rotation,
+        exact.release_time,
+        report,
+        watch,
+        [positions[2], velocities[2]],
+        [p[2], u[2]],
+    )
+}
+
+#[test]
+fn third_sphere_near_the_pair_but_off_its_release_arcs_is_no_conflict() {
+    // C at rest on the normal of the collision plane through the pair's
+    // centre c, at 1.45σ: inside the old composite sphere's reach (a free
+    // sphere touches the composite of radius σ at 1.5σ from c, DESIGN.md §3
+    // default policy: an immediate conflict), but it can overlap no release
+    // position: members are released at c ± (σ/2) n(f) with n(f) in the
+    // collision plane, at distance √(1.45² + 0.5²) σ = 1.53σ > σ from C.
+    // The bounding sphere of a member (chord midpoint of its arc, at
+    // (σ/2) cos(φ*/2) from c in the plane; radius σ/2 + (σ/2) sin(φ*/2))
+    // is touched by C only at centre distance σ + (σ/2) sin(φ*/2) — checked
+    // below from the solver's φ* — so the pair is never touched: no
+    // conflict, one contact, C untouched. Elastic Fig. 4 dashpot, e = 0.5.
+    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let l = 0.2;
+    let h = 1.45 * l;
+    let (phi, _, report, watch, c0, c1) = three_bodies(law, 0.5, h, 0.0);
+    assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
+    let x = 0.5 * phi.abs();
+    let gap = (h * h + (0.5 * l * x.cos()).powi(2)).sqrt() - (l + 0.5 * l * x.sin());
+    assert!(gap > 0.01 * l, "C must stay outside both bounding spheres");
+    assert!(h < 1.5 * l, "C is inside the old composite reach");
+    assert_eq!(report.counters.contacts, 1);
+    assert_eq!(report.counters.conflicts, 0, "no conflict: C is never hit");
+    assert_eq!(c1, c0, "C (at rest) is untouched");
+    assert!(watch.min_separation.iter().all(|&s| s >= 1.0 - 1e-9));
+}
+
+/// C comes down the z axis onto the pair in contact (`w` = σ/τ*): it
+/// reaches 1.5σ from c at t_c + 0.2 τ* and a member's bounding sphere
+/// ≈ 0.4σ later, i.e. inside the contact (reference: the geometry of
+/// `three_bodies`). Then the pair is released at once and C goes on.
+fn third_sphere_hits(law: NormalLaw) -> (edgas::engine::RunReport, Watch) {
+    let l = 0.2;
+    let pair = Pair::equal(0.1, 1140.0).unwrap();
+    let exact = solve(&pair, &law, None, 5.0, 0.5, &SolverOptions::default()).unwrap();
+    let w = l / exact.release_time;
+    let h = 1.5 * l + 0.2 * exact.release_time * w;
+    let (phi, _, report, watch, _, _) = three_bodies(law, 0.5, h, w);
+    assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
+    assert!(report.counters.conflicts >= 1, "C hits the pair in contact");
+    // No overlap is ever created (1e-9: rounding of positions).
+    let worst = watch.min_separation.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(worst >= 1.0 - 1e-9, "min separation {worst}");
+    (report, watch)
+}
+
+#[test]
+fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_elastic() {
+    // Elastic law: |g*| = |g| and the conflict release keeps |g*| (DESIGN.md
+    // §3), so the sampled kinetic energy is exactly conserved (1e-12
+    // relative: rounding of three velocities) and nothing is dissipated.
+    let (report, watch) = third_sphere_hits(NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap());
+    let e0 = watch.energy[0];
+    for &e in &watch.energy {
+        assert!(((e - e0) / e0).abs() < 1e-12, "energy {e0} → {e}");
+    }
+    assert!(report.counters.energy_dissipated.abs() < 1e-12 * e0);
+}
+
+#[test]
+fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_dissipative() {
+    // Dissipative Fig. 4 dashpot (γ = 1000 kg/s): the sampled kinetic energy
+    // never rises (energy booked once, at release) and the balance
+    // E(t) + dissipated = E(0) holds to rounding (1e-12 relative).
+    let (report, watch) = third_sphere_hits(NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap());
+    let e0 = watch.energy[0];
+    for w in watch.energy.windows(2) {
+        assert!(w[1] <= w[0] + 1e-12 * e0, "energy rose: {} → {}", w[0], w[1]);
+    }
+    let last = *watch.energy.last().unwrap();
+    assert!(report.counters.energy_dissipated > 0.0);
+    assert!(((last + report.counters.energy_dissipated - e0) / e0).abs() < 1e-12);
 }

@@ -129,6 +129,10 @@ struct Contact {
     release: f64,
     /// composite centre minus own position (own image), m.
     offset: DVec3,
+    /// centre of this member's bounding sphere minus own position, m, and
+    /// its radius, m (see [`member_bound`]).
+    bound: DVec3,
+    bound_radius: f64,
     /// own velocity before the contact (for energy at sampling), m/s.
     incoming: DVec3,
     /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
@@ -146,6 +150,8 @@ const NO_CONTACT: Contact = Contact {
     start: 0.0,
     release: 0.0,
     offset: DVec3::ZERO,
+    bound: DVec3::ZERO,
+    bound_radius: 0.0,
     incoming: DVec3::ZERO,
     g_in: DVec3::ZERO,
     g_out: DVec3::ZERO,
@@ -165,13 +171,53 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
     }
 }
 
-/// Cell edge over σ above which a delayed rule needs no contact grid: a
-/// composite (radius σ for equal masses) touches a third sphere at 1.5σ
-/// from its centre, and two composites touch at 2σ with their nearest
-/// members up to √5 σ apart. Below it, the cells keep edge ≥ σ and pairs in
-/// contact are found through a [`ContactGrid`] (cells per axis a multiple
-/// of 3, at least 9).
-pub const DELAYED_CELL_EDGE: f64 = 2.25;
+/// The bounding sphere of one member of a pair in contact (DESIGN.md §3,
+/// conflict policy): every position the member can be released at, on the
+/// arc of radius `a` (the member's distance from the centre of mass, m)
+/// around the centre from n0 to n* (rotation `rotation` = φ*, rad), as a
+/// sphere of the member's radius `radius` (m) lies inside it. Returns the
+/// sphere's centre minus the centre of mass (`side` = ∓1 for the member
+/// at c ∓ a n) and its radius, m.
+///
+/// For |φ*| ≤ π/2 the centre is the chord midpoint a (n0 + n*)/2 and the
+/// radius R + a sin(|φ*|/2): the arc's ends are at exactly a sin(|φ*|/2)
+/// from the midpoint and its middle at a (1 − cos(φ*/2)) ≤ a sin(|φ*|/2)
+/// (for |φ*|/2 ≤ π/2), and the distance is largest at the ends. For
+/// |φ*| > π/2 it is the composite sphere: centre c, radius a + R.
+#[inline]
+pub fn member_bound(
+    n0: DVec3,
+    n_star: DVec3,
+    rotation: f64,
+    a: f64,
+    radius: f64,
+    side: f64,
+) -> (DVec3, f64) {
+    if rotation.abs() <= std::f64::consts::FRAC_PI_2 {
+        (
+            side * a * 0.5 * (n0 + n_star),
+            radius + a * (0.5 * rotation.abs()).sin(),
+        )
+    } else {
+        (DVec3::ZERO, a + radius)
+    }
+}
+
+/// Cell edge over σ above which a delayed rule needs no contact grid.
+/// Equal masses: a member's bounding sphere (see [`member_bound`]) has its
+/// centre at most (σ/2) sin(|φ*|/2) from the member and radius
+/// σ/2 + (σ/2) sin(|φ*|/2) for |φ*| ≤ π/2, i.e. centre offset ≤ 0.354σ and
+/// radius ≤ 0.854σ; else centre offset σ/2 and radius σ. Each member scans
+/// with its own sphere, so a free sphere touching a member's sphere is at
+/// most 0.354 + 0.854 + 0.5 = 1.707σ (composite case 0.5 + 1 + 0.5 = 2σ)
+/// from that member, and two touching bounding spheres of different pairs
+/// have their members at most 2(0.354 + 0.854) = 2.414σ apart (two
+/// composites: the spheres are shared by both members, so the nearer
+/// members count, ≤ √5 σ = 2.236σ apart; a composite against a member
+/// sphere: nearer composite member ≤ √(2.207² + 0.5²) σ = 2.263σ). Below
+/// it, the cells keep edge ≥ σ and pairs in contact are found through a
+/// [`ContactGrid`] (cells per axis a multiple of 3, at least 9).
+pub const DELAYED_CELL_EDGE: f64 = 2.5;
 
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
 /// down to a multiple of 3 for the contact grid) when there are at least 9,
@@ -749,8 +795,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
-    /// [`Self::scan_cell`] for delayed rules: a pair in contact is a
-    /// composite sphere of radius σ around its centre (DESIGN.md §3).
+    /// [`Self::scan_cell`] for delayed rules: a member of a pair in contact
+    /// is its bounding sphere ([`member_bound`], DESIGN.md §3).
     #[inline(always)]
     fn scan_cell_delayed(
         &self,
@@ -765,9 +811,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let me = &items[i];
         let mine = &self.contacts[i];
         let me_in = mine.partner != NONE;
-        let origin = me.position - shift + if me_in { mine.offset } else { DVec3::ZERO };
+        let origin = me.position - shift + if me_in { mine.bound } else { DVec3::ZERO };
         let vi = me.velocity;
-        let sigma = self.geometry.diameter;
+        let half = 0.5 * self.geometry.diameter;
+        let my_radius = if me_in { mine.bound_radius } else { half };
         let mut k = self.cells.head(slot);
         while k != NONE {
             let q = &items[k as usize];
@@ -776,10 +823,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 let q_in = theirs.partner != NONE;
                 let mut r = q.position + q.velocity * (t - q.time) - origin;
                 let dt = if me_in || q_in {
-                    if q_in {
-                        r += theirs.offset;
-                    }
-                    let d = sigma * (1.0 + 0.5 * (me_in as u8 as f64) + 0.5 * (q_in as u8 as f64));
+                    let their_radius = if q_in {
+                        r += theirs.bound;
+                        theirs.bound_radius
+                    } else {
+                        half
+                    };
+                    let d = my_radius + their_radius;
                     composite_time(r, q.velocity - vi, d * d)
                 } else {
                     pair_collision_time(r, q.velocity - vi, self.sigma_sq)
@@ -797,14 +847,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// contact live in the contact grid; improves (`best`, `partner`). A
     /// free particle scans its 27 fine cells as under the constant rule (a
     /// member of a pair met there as a plain sphere is touched no earlier
-    /// than its composite sphere, which contains it) and the composites of
-    /// the 27 coarse cells around it; the first member of a pair scans, for
-    /// its composite, the free particles of the 125 fine cells within 2 (a
-    /// free sphere touching the composite is at most 2σ from it) and the
-    /// other composites of the 27 coarse cells. Only first members are in
-    /// the contact grid: a free sphere touching a composite is at most 3σ
-    /// from its first member, two touching composites have their first
-    /// members at most 3σ apart, and coarse cells have edge ≥ 3σ.
+    /// than its bounding sphere, which contains it) and the members of the
+    /// 27 coarse cells around it; each member of a pair scans, for its own
+    /// bounding sphere ([`member_bound`]), the free particles of the 125
+    /// fine cells within 2 (a free sphere touching it is at most 2σ from
+    /// the member, see [`DELAYED_CELL_EDGE`]) and the other members of the
+    /// 27 coarse cells. Both members are in the contact grid: a free sphere
+    /// touching a member's sphere is at most 2σ from that member, two
+    /// touching member spheres have their members at most 3σ apart, and
+    /// coarse cells have edge ≥ 3σ.
     #[inline(always)]
     fn predict_with_contact_grid(&self, i: usize, t: f64, best: &mut f64, partner: &mut u32) {
         let Some(grid) = self.contact_grid.as_ref() else {
@@ -813,15 +864,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let cell = self.particles.items[i].cell;
         let contact = &self.contacts[i];
         if contact.partner != NONE {
-            if contact.sign > 0.0 {
-                // The second member leaves the composite's events to the
-                // first (same composite sphere); it keeps only the release.
-                return;
-            }
             let me = &self.particles.items[i];
-            let (centre, vi) = (me.position + contact.offset, me.velocity);
+            let (centre, vi) = (me.position + contact.bound, me.velocity);
+            let reach = contact.bound_radius + 0.5 * self.geometry.diameter;
             self.cells.for_block(cell, 2, |slot, shift| {
-                self.scan_free_for_composite(centre, vi, t, slot, shift, best, partner)
+                self.scan_free_for_composite(centre, reach, vi, t, slot, shift, best, partner)
             });
         } else {
             self.cells.for_neighbourhood(cell, |slot, shift| {
@@ -834,15 +881,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
     }
 
-    /// Earliest touch of a composite (centre `centre` at `t`, m; velocity
-    /// `vi`, m/s) with the free particles of fine cell `slot` (image
-    /// shifted by `shift`): centre distance 1.5σ (DESIGN.md §3, default
-    /// conflict policy).
+    /// Earliest touch of a member's bounding sphere (centre `centre` at
+    /// `t`, m; velocity `vi`, m/s) with the free particles of fine cell
+    /// `slot` (image shifted by `shift`): centre distance `reach` (its
+    /// radius + R, m; DESIGN.md §3, conflict policy).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn scan_free_for_composite(
         &self,
         centre: DVec3,
+        reach: f64,
         vi: DVec3,
         t: f64,
         slot: usize,
@@ -856,7 +904,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let items = &self.particles.items;
         let origin = centre - shift;
-        let reach = 1.5 * self.geometry.diameter;
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
@@ -873,9 +920,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     }
 
     /// Earliest touch of particle `i` (state at `t`; free, or a member
-    /// seen as its composite) with the composites whose members are in
-    /// coarse cell `slot` of `grid` (image shifted by `shift`): centre
-    /// distance 1.5σ from a free sphere, 2σ between composites.
+    /// seen as its bounding sphere) with the bounding spheres of the
+    /// members in coarse cell `slot` of `grid` (image shifted by `shift`):
+    /// centre distance = the sum of the two radii.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn scan_composites(
@@ -896,14 +943,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let me = &items[i];
         let mine = &self.contacts[i];
         let me_in = mine.partner != NONE;
-        let origin = me.position - shift + if me_in { mine.offset } else { DVec3::ZERO };
+        let origin = me.position - shift + if me_in { mine.bound } else { DVec3::ZERO };
         let vi = me.velocity;
-        let reach = self.geometry.diameter * if me_in { 2.0 } else { 1.5 };
+        let my_radius = if me_in {
+            mine.bound_radius
+        } else {
+            0.5 * self.geometry.diameter
+        };
         while k != NONE {
             if k as usize != i && k != mine.partner {
                 let q = &items[k as usize];
-                let r = q.position + q.velocity * (t - q.time) + self.contacts[k as usize].offset
-                    - origin;
+                let theirs = &self.contacts[k as usize];
+                let r = q.position + q.velocity * (t - q.time) + theirs.bound - origin;
+                let reach = my_radius + theirs.bound_radius;
                 let dt = composite_time(r, q.velocity - vi, reach * reach);
                 if dt < *best {
                     *best = dt;
@@ -1006,7 +1058,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // A member of a pair in contact: move it in the contact grid and
             // predict afresh (its 125-cell reach has moved; pairs in contact
             // are few and short-lived).
-            if coarse_changed && self.contacts[i].sign < 0.0 {
+            if coarse_changed {
                 grid.remove(i, old_cell);
                 grid.insert(i, new_cell);
             }
@@ -1231,27 +1283,40 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             n0,
             t0,
             rotation: out.release_normal[1].atan2(out.release_normal[0]),
+            ..NO_CONTACT
         };
+        // Release positions: c ∓ (σ/2) n(f) (equal masses, see `release`).
+        let (sin, cos) = common.rotation.sin_cos();
+        let n_star = n0 * cos + t0 * sin;
+        let half = 0.5 * self.geometry.diameter;
+        let bound = |side: f64| member_bound(n0, n_star, common.rotation, half, half, side);
+        let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
+        let (offset_i, offset_j) = (0.5 * distance * n0, -0.5 * distance * n0);
         self.contacts[i] = Contact {
             partner: j as u32,
             sign: -1.0,
-            offset: 0.5 * distance * n0,
+            offset: offset_i,
+            bound: offset_i + bound_i,
+            bound_radius: radius_i,
             incoming: vi,
             ..common
         };
         self.contacts[j] = Contact {
             partner: i as u32,
             sign: 1.0,
-            offset: -0.5 * distance * n0,
+            offset: offset_j,
+            bound: offset_j + bound_j,
+            bound_radius: radius_j,
             incoming: vj,
             ..common
         };
         items[i].velocity = centre_velocity;
         items[j].velocity = centre_velocity;
-        let cell_i = items[i].cell;
+        let (cell_i, cell_j) = (items[i].cell, items[j].cell);
         if let Some(grid) = self.contact_grid.as_mut() {
-            // the first member stands for the pair (see predict_with_contact_grid)
+            // both members, each its own bounding sphere (see predict_with_contact_grid)
             grid.insert(i, cell_i);
+            grid.insert(j, cell_j);
         }
         let counters = &mut self.counters;
         counters.collisions += 1;
@@ -1303,9 +1368,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let r = item.position + offset + sign * half * n;
             item.velocity = centre_velocity + sign * 0.5 * g;
             let old_cell = item.cell;
-            if sign < 0.0
-                && let Some(grid) = self.contact_grid.as_mut()
-            {
+            if let Some(grid) = self.contact_grid.as_mut() {
                 grid.remove(k, old_cell);
             }
             lists::remove(&mut self.cells, &mut self.particles, k);
