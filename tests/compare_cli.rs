@@ -183,17 +183,16 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
     // both (velocities scaled to it), and T drifts alike in both during
     // the N/10 collisions (same C), so the ratio has no drift bias.
     //
-    // Conflicts: the premise "conflict fraction below 0.5%" cannot
-    // hold at φ = 0.001 with the composite-sphere policy of DESIGN.md §3: a
-    // third particle already within 1.5σ of the pair's centre when the
-    // contact starts is a conflict at once. The free volume there is
-    // (4/3)π(1.5σ)³ less the two exclusion spheres of radius σ at ±σ/2
-    // (union 2·(4/3)π − π·5/12 σ³) = 7.069 σ³, so at number density
-    // n = 6φ/(πσ³) the probability is 1 − exp(−7.069·6φ/π) = 1.34%,
-    // independent of temperature and stiffness (measured 2.3–2.9% for
-    // T = 3…60 J); the flight-time part ≈ 2ντ* comes on top. The test
-    // checks that lower bound (σ of the fraction ≈ √(p/K) = 0.05%; 4σ) so
-    // that the premise's failure stays documented by a number.
+    // Conflicts (DESIGN.md §3, one bounding sphere per member): expected
+    // ≈ 2ντ* per contact from third particles arriving during the contact
+    // (`conflicts_in_flight`: 1.3 ν ⟨τ*⟩ = 0.33% here), plus immediate ones:
+    // a member's previous partner, released at distance σ and receding
+    // slowly (ε ≈ 0.01 for this dashpot), still inside the member's
+    // bounding sphere (radius σ/2 + (σ/2) sin(|φ*|/2)) when the member's
+    // next contact starts. Measured 1.25% (old composite policy 2.7%); the
+    // issue's premise "below 0.5%" therefore does not hold for this soft,
+    // very inelastic scene at φ = 0.001, and the test checks the
+    // kinetic-theory lower bound only.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli_phi_0_001");
     let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
@@ -246,14 +245,59 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
         assert!((a / b - 1.0).abs() < 0.03, "{rule}: engine {a}, DSMC {b}");
         if rule == "geometric" {
             let conflicts = engine["conflict_fraction"].as_f64().unwrap();
-            let phi = 0.001f64;
-            let free_volume = 4.0 / 3.0 * std::f64::consts::PI * 1.5f64.powi(3)
-                - (8.0 / 3.0 * std::f64::consts::PI - std::f64::consts::PI * 5.0 / 12.0);
-            let at_once = 1.0 - (-free_volume * 6.0 * phi / std::f64::consts::PI).exp();
+            let low = conflicts_in_flight(0.001, 60.0);
+            // Noise: K = N C/2 = 5·10⁴ contacts, σ = √(p/K) ≈ 0.05%; 4σ.
+            // T falls by ≈ 6% over C = 0.2 (cooling 0.29 per collision), so
+            // ν by ≤ 3%: the lower bound allows 3% less.
+            let noise = 4.0 * (conflicts / 50_000.0).sqrt();
             assert!(
-                conflicts > at_once - 4.0 * (at_once / 50_000.0).sqrt(),
-                "conflict fraction {conflicts}, lower bound {at_once}"
+                conflicts > 0.97 * low - noise,
+                "conflict fraction {conflicts}, kinetic-theory lower bound {low}"
             );
         }
     }
+}
+
+/// Kinetic-theory lower bound on the conflict fraction of the shipped
+/// Fig. 4 dashpot scene (R = 0.1 m, ρ = 1140 kg/m³, k = 1.5e5 N/m,
+/// γ = 1000 kg/s) at packing fraction `phi` and temperature `t` (J): the
+/// conflicts from third particles arriving during the contact. During τ*
+/// the pair moves rigidly with its centre of mass V; third particles
+/// (density n, Enskog g2 ignored: 0.25% at φ = 0.001) arrive with velocity
+/// u − V, isotropic with variance T/m + T/(2m) per component, mean speed
+/// √(3/4)·⟨|g|⟩ (⟨|g|⟩ = √(16T/(πm))). The mean flux of an isotropic gas
+/// onto a convex body is n⟨|u − V|⟩·S/4 (S its surface, Cauchy). A third
+/// particle whose centre enters the union of the two exclusion spheres of
+/// radius σ around the members (capsule of radius σ and length σ, S/4 =
+/// 1.5πσ²) must have touched a member's bounding sphere no later. Averaged
+/// over contacts: |g| with density ∝ v³ exp(−v²/v_s²), v_s² = 4T/m, and
+/// dp/de = 2e, by the midpoint rule (60 × 30 points, each a contact-solver
+/// call for τ*). (The same estimate for the elastic dashpot, τ* ≈ π/ω =
+/// 12.5 ms: 0.39%, matches
+/// the measured conflicts after the start of the contact, 192 of 50 000.)
+fn conflicts_in_flight(phi: f64, t: f64) -> f64 {
+    use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
+    use std::f64::consts::PI;
+    let pair = Pair::equal(0.1, 1140.0).unwrap();
+    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let sigma = 0.2f64;
+    let m = pair.mass1;
+    let n = 6.0 * phi / (PI * sigma.powi(3));
+    let mean_u = (0.75f64).sqrt() * (16.0 * t / (PI * m)).sqrt();
+    let vs = (4.0 * t / m).sqrt();
+    let (nv, ne) = (60, 30);
+    let v_max = 5.0 * vs;
+    let (mut weight, mut sum) = (0.0, 0.0);
+    for a in 0..nv {
+        let v = (a as f64 + 0.5) * v_max / nv as f64;
+        let wv = v.powi(3) * (-(v / vs).powi(2)).exp();
+        for b in 0..ne {
+            let e = (b as f64 + 0.5) / ne as f64;
+            let w = wv * 2.0 * e;
+            let out = solve(&pair, &law, None, v, e, &SolverOptions::default()).unwrap();
+            weight += w;
+            sum += w * n * 1.5 * PI * sigma * sigma * mean_u * out.release_time;
+        }
+    }
+    sum / weight
 }

@@ -477,7 +477,11 @@ fn third_sphere_hits(law: NormalLaw) -> (edgas::engine::RunReport, Watch) {
     assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
     assert!(report.counters.conflicts >= 1, "C hits the pair in contact");
     // No overlap is ever created (1e-9: rounding of positions).
-    let worst = watch.min_separation.iter().cloned().fold(f64::INFINITY, f64::min);
+    let worst = watch
+        .min_separation
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
     assert!(worst >= 1.0 - 1e-9, "min separation {worst}");
     (report, watch)
 }
@@ -503,7 +507,12 @@ fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_dissipat
     let (report, watch) = third_sphere_hits(NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap());
     let e0 = watch.energy[0];
     for w in watch.energy.windows(2) {
-        assert!(w[1] <= w[0] + 1e-12 * e0, "energy rose: {} → {}", w[0], w[1]);
+        assert!(
+            w[1] <= w[0] + 1e-12 * e0,
+            "energy rose: {} → {}",
+            w[0],
+            w[1]
+        );
     }
     let last = *watch.energy.last().unwrap();
     assert!(report.counters.energy_dissipated > 0.0);
