@@ -363,14 +363,16 @@ impl edgas::engine::Observer for Watch {
 /// along +x, centre of mass at rest), and a third sphere C (index 2) on the
 /// z axis through c: at height `h` at `t_c` with velocity −`w` ẑ. Runs until
 /// the pair would have separated by 2l after an isolated release, with 2001
-/// samples. Returns (φ*, τ*, report, watch, initial and final positions and
-/// velocities of C).
+/// samples, with the engine's own cells or (`cells` = Some(n)) n cells per
+/// axis (39: edge 1.03σ, the contact grid). Returns (φ*, τ*, report, watch,
+/// initial and final positions and velocities of C).
 #[allow(clippy::type_complexity)]
 fn three_bodies(
     law: NormalLaw,
     e: f64,
     h: f64,
     w: f64,
+    cells: Option<usize>,
 ) -> (
     f64,
     f64,
@@ -414,7 +416,10 @@ fn three_bodies(
         collisions: 1_000_000,
     };
     let rule = GeometricRule::new(table, fallback);
-    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
+    let mut engine = match cells {
+        None => Engine::new(&positions, &velocities, geometry, rule, storm).unwrap(),
+        Some(n) => Engine::with_cells(&positions, &velocities, geometry, rule, storm, n).unwrap(),
+    };
     let t_end = t_c + exact.release_time + 2.0 * l / v;
     let plan = RunPlan {
         stop: StopAt::Time(t_end),
@@ -451,29 +456,31 @@ fn third_sphere_near_the_pair_but_off_its_release_arcs_is_no_conflict() {
     let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
     let l = 0.2;
     let h = 1.45 * l;
-    let (phi, _, report, watch, c0, c1) = three_bodies(law, 0.5, h, 0.0);
-    assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
-    let x = 0.5 * phi.abs();
-    let gap = (h * h + (0.5 * l * x.cos()).powi(2)).sqrt() - (l + 0.5 * l * x.sin());
-    assert!(gap > 0.01 * l, "C must stay outside both bounding spheres");
-    assert!(h < 1.5 * l, "C is inside the old composite reach");
-    assert_eq!(report.counters.contacts, 1);
-    assert_eq!(report.counters.conflicts, 0, "no conflict: C is never hit");
-    assert_eq!(c1, c0, "C (at rest) is untouched");
-    assert!(watch.min_separation.iter().all(|&s| s >= 1.0 - 1e-9));
+    for cells in [None, Some(39)] {
+        let (phi, _, report, watch, c0, c1) = three_bodies(law, 0.5, h, 0.0, cells);
+        assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
+        let x = 0.5 * phi.abs();
+        let gap = (h * h + (0.5 * l * x.cos()).powi(2)).sqrt() - (l + 0.5 * l * x.sin());
+        assert!(gap > 0.01 * l, "C must stay outside both bounding spheres");
+        assert!(h < 1.5 * l, "C is inside the old composite reach");
+        assert_eq!(report.counters.contacts, 1);
+        assert_eq!(report.counters.conflicts, 0, "no conflict: C is never hit");
+        assert_eq!(c1, c0, "C (at rest) is untouched");
+        assert!(watch.min_separation.iter().all(|&s| s >= 1.0 - 1e-9));
+    }
 }
 
 /// C comes down the z axis onto the pair in contact (`w` = σ/τ*): it
 /// reaches 1.5σ from c at t_c + 0.2 τ* and a member's bounding sphere
 /// ≈ 0.4σ later, i.e. inside the contact (reference: the geometry of
 /// `three_bodies`). Then the pair is released at once and C goes on.
-fn third_sphere_hits(law: NormalLaw) -> (edgas::engine::RunReport, Watch) {
+fn third_sphere_hits(law: NormalLaw, cells: Option<usize>) -> (edgas::engine::RunReport, Watch) {
     let l = 0.2;
     let pair = Pair::equal(0.1, 1140.0).unwrap();
     let exact = solve(&pair, &law, None, 5.0, 0.5, &SolverOptions::default()).unwrap();
     let w = l / exact.release_time;
     let h = 1.5 * l + 0.2 * exact.release_time * w;
-    let (phi, _, report, watch, _, _) = three_bodies(law, 0.5, h, w);
+    let (phi, _, report, watch, _, _) = three_bodies(law, 0.5, h, w, cells);
     assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
     assert!(report.counters.conflicts >= 1, "C hits the pair in contact");
     // No overlap is ever created (1e-9: rounding of positions).
@@ -491,12 +498,15 @@ fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_elastic(
     // Elastic law: |g*| = |g| and the conflict release keeps |g*| (DESIGN.md
     // §3), so the sampled kinetic energy is exactly conserved (1e-12
     // relative: rounding of three velocities) and nothing is dissipated.
-    let (report, watch) = third_sphere_hits(NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap());
-    let e0 = watch.energy[0];
-    for &e in &watch.energy {
-        assert!(((e - e0) / e0).abs() < 1e-12, "energy {e0} → {e}");
+    for cells in [None, Some(39)] {
+        let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+        let (report, watch) = third_sphere_hits(law, cells);
+        let e0 = watch.energy[0];
+        for &e in &watch.energy {
+            assert!(((e - e0) / e0).abs() < 1e-12, "energy {e0} → {e}");
+        }
+        assert!(report.counters.energy_dissipated.abs() < 1e-12 * e0);
     }
-    assert!(report.counters.energy_dissipated.abs() < 1e-12 * e0);
 }
 
 #[test]
@@ -504,17 +514,20 @@ fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_dissipat
     // Dissipative Fig. 4 dashpot (γ = 1000 kg/s): the sampled kinetic energy
     // never rises (energy booked once, at release) and the balance
     // E(t) + dissipated = E(0) holds to rounding (1e-12 relative).
-    let (report, watch) = third_sphere_hits(NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap());
-    let e0 = watch.energy[0];
-    for w in watch.energy.windows(2) {
-        assert!(
-            w[1] <= w[0] + 1e-12 * e0,
-            "energy rose: {} → {}",
-            w[0],
-            w[1]
-        );
+    for cells in [None, Some(39)] {
+        let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+        let (report, watch) = third_sphere_hits(law, cells);
+        let e0 = watch.energy[0];
+        for w in watch.energy.windows(2) {
+            assert!(
+                w[1] <= w[0] + 1e-12 * e0,
+                "energy rose: {} → {}",
+                w[0],
+                w[1]
+            );
+        }
+        let last = *watch.energy.last().unwrap();
+        assert!(report.counters.energy_dissipated > 0.0);
+        assert!(((last + report.counters.energy_dissipated - e0) / e0).abs() < 1e-12);
     }
-    let last = *watch.energy.last().unwrap();
-    assert!(report.counters.energy_dissipated > 0.0);
-    assert!(((last + report.counters.energy_dissipated - e0) / e0).abs() < 1e-12);
 }

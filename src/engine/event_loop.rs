@@ -133,6 +133,12 @@ struct Contact {
     /// its radius, m (see [`member_bound`]).
     bound: DVec3,
     bound_radius: f64,
+    /// the partner's bounding sphere (centre minus own position, m; radius,
+    /// m) and whether the first member scans for both spheres (contact
+    /// grid, when both are within its reach; see `start_contact`).
+    partner_bound: DVec3,
+    partner_bound_radius: f64,
+    single: bool,
     /// own velocity before the contact (for energy at sampling), m/s.
     incoming: DVec3,
     /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
@@ -152,6 +158,9 @@ const NO_CONTACT: Contact = Contact {
     offset: DVec3::ZERO,
     bound: DVec3::ZERO,
     bound_radius: 0.0,
+    partner_bound: DVec3::ZERO,
+    partner_bound_radius: 0.0,
+    single: false,
     incoming: DVec3::ZERO,
     g_in: DVec3::ZERO,
     g_out: DVec3::ZERO,
@@ -864,11 +873,25 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let cell = self.particles.items[i].cell;
         let contact = &self.contacts[i];
         if contact.partner != NONE {
+            if contact.single && contact.sign > 0.0 {
+                // The first member scans for both spheres; this one keeps
+                // only the release.
+                return;
+            }
             let me = &self.particles.items[i];
-            let (centre, vi) = (me.position + contact.bound, me.velocity);
-            let reach = contact.bound_radius + 0.5 * self.geometry.diameter;
+            let half = 0.5 * self.geometry.diameter;
+            let own = (me.position + contact.bound, contact.bound_radius + half);
+            let other = if contact.single {
+                (
+                    me.position + contact.partner_bound,
+                    contact.partner_bound_radius + half,
+                )
+            } else {
+                own
+            };
+            let vi = me.velocity;
             self.cells.for_block(cell, 2, |slot, shift| {
-                self.scan_free_for_composite(centre, reach, vi, t, slot, shift, best, partner)
+                self.scan_free_for_composite(own, other, vi, t, slot, shift, best, partner)
             });
         } else {
             self.cells.for_neighbourhood(cell, |slot, shift| {
@@ -881,16 +904,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
     }
 
-    /// Earliest touch of a member's bounding sphere (centre `centre` at
-    /// `t`, m; velocity `vi`, m/s) with the free particles of fine cell
-    /// `slot` (image shifted by `shift`): centre distance `reach` (its
-    /// radius + R, m; DESIGN.md §3, conflict policy).
+    /// Earliest touch of two bounding spheres of a pair in contact (each
+    /// (centre at `t`, m; touch distance = its radius + R, m), both moving
+    /// with velocity `vi`, m/s; the same sphere twice for one) with the
+    /// free particles of fine cell `slot` (image shifted by `shift`;
+    /// DESIGN.md §3, conflict policy).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn scan_free_for_composite(
         &self,
-        centre: DVec3,
-        reach: f64,
+        (centre, reach): (DVec3, f64),
+        (centre2, reach2): (DVec3, f64),
         vi: DVec3,
         t: f64,
         slot: usize,
@@ -904,12 +928,18 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let items = &self.particles.items;
         let origin = centre - shift;
+        let origin2 = centre2 - shift;
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
             if self.contacts[k as usize].partner == NONE {
-                let r = q.position + q.velocity * (t - q.time) - origin;
-                let dt = composite_time(r, q.velocity - vi, reach * reach);
+                let now = q.position + q.velocity * (t - q.time);
+                let g = q.velocity - vi;
+                let dt = composite_time(now - origin, g, reach * reach).min(composite_time(
+                    now - origin2,
+                    g,
+                    reach2 * reach2,
+                ));
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -950,13 +980,21 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             0.5 * self.geometry.diameter
         };
+        // the partner's sphere too when this first member scans for both
+        let both = me_in && mine.single;
+        let origin2 = me.position - shift + mine.partner_bound;
         while k != NONE {
             if k as usize != i && k != mine.partner {
                 let q = &items[k as usize];
                 let theirs = &self.contacts[k as usize];
-                let r = q.position + q.velocity * (t - q.time) + theirs.bound - origin;
+                let now = q.position + q.velocity * (t - q.time) + theirs.bound;
+                let g = q.velocity - vi;
                 let reach = my_radius + theirs.bound_radius;
-                let dt = composite_time(r, q.velocity - vi, reach * reach);
+                let mut dt = composite_time(now - origin, g, reach * reach);
+                if both {
+                    let reach2 = mine.partner_bound_radius + theirs.bound_radius;
+                    dt = dt.min(composite_time(now - origin2, g, reach2 * reach2));
+                }
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -1292,12 +1330,27 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let bound = |side: f64| member_bound(n0, n_star, common.rotation, half, half, side);
         let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
         let (offset_i, offset_j) = (0.5 * distance * n0, -0.5 * distance * n0);
+        let (own_i, own_j) = (offset_i + bound_i, offset_j + bound_j);
+        // The first member scans for both spheres when both lie within its
+        // reach: a free sphere touching one within 2 fine cells of it (the
+        // block it scans) and another pair's sphere (at most 1.5σ from its
+        // member) within 3 fine cells (one coarse cell). Else each member
+        // scans for its own sphere (reach ≤ 2σ, see DELAYED_CELL_EDGE).
+        let partner_of_i = distance * n0 + own_j;
+        let reach = (own_i.length() + radius_i).max(partner_of_i.length() + radius_j);
+        let width = self.cells.width;
+        let single = self.contact_grid.is_some()
+            && reach + half <= 2.0 * width
+            && reach + 3.0 * half <= 3.0 * width;
         self.contacts[i] = Contact {
             partner: j as u32,
             sign: -1.0,
             offset: offset_i,
-            bound: offset_i + bound_i,
+            bound: own_i,
             bound_radius: radius_i,
+            partner_bound: partner_of_i,
+            partner_bound_radius: radius_j,
+            single,
             incoming: vi,
             ..common
         };
@@ -1305,8 +1358,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             partner: i as u32,
             sign: 1.0,
             offset: offset_j,
-            bound: offset_j + bound_j,
+            bound: own_j,
             bound_radius: radius_j,
+            partner_bound: -distance * n0 + own_i,
+            partner_bound_radius: radius_i,
+            single,
             incoming: vj,
             ..common
         };
