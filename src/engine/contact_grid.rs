@@ -2,12 +2,13 @@
 //! holds only the members of pairs in contact, so that everyone else keeps
 //! the fine cells of edge ≥ σ (DESIGN.md §3, §5).
 //!
-//! Reach: a pair in contact is a composite sphere of radius σ around its
-//! centre (equal masses); a free sphere touches it at 1.5σ from the centre,
-//! i.e. at most 2σ from the nearer member, and two composites touch with
-//! their members at most 3σ apart. A coarse cell is a block of 3 × 3 × 3
-//! fine cells (edge ≥ 3σ), so a member within reach of a particle is always
-//! in one of the 27 coarse cells around the particle's own, and a particle
+//! Reach: each member of a pair in contact is bounded by its own sphere
+//! (`event_loop::member_bound`: centre ≤ σ/2 from the member, radius ≤ σ
+//! for equal masses); a free sphere touches it at most 2σ from the member,
+//! and two members' spheres touch with the members at most 3σ apart. A
+//! coarse cell is a block of 3 × 3 × 3 fine cells (edge ≥ 3σ) and both
+//! members are in it, so a member within reach of a particle is always in
+//! one of the 27 coarse cells around the particle's own, and a particle
 //! changes coarse cell only when it crosses a fine cell (an event the
 //! engine re-predicts at anyway).
 
