@@ -223,7 +223,8 @@ fn dense_soft_gas_has_conflicts_without_overlap_or_energy_creation() {
 }
 
 /// The contact grid (cells of edge ≥ σ for free particles, a coarse grid for
-/// pairs in contact) against the plain grid of cells of edge ≥ 2.25σ that
+/// pairs in contact) against the plain grid of cells of edge ≥ 2.5σ
+/// (`DELAYED_CELL_EDGE`, the reach of the member spheres) that
 /// every particle scans: both are exact event-driven algorithms for the
 /// same dynamics, so they must execute the same contacts (pairs) at the
 /// same times and count the same conflicts. Reference = the plain grid.
@@ -233,7 +234,7 @@ fn dense_soft_gas_has_conflicts_without_overlap_or_energy_creation() {
 /// particle: 1e-9 relative on the times is far above that and far below
 /// any wrong event (a missed or extra contact changes the pair sequence).
 /// Exact ties are the exception: a new pair with two others already inside
-/// its composite sphere has two conflicts at time 0, and the policy
+/// its members' bounding spheres has two conflicts at time 0, and the policy
 /// resolves the first found, which depends on the scan order. At φ = 0.1
 /// that happens within C = 2 (the two grids then release different pairs);
 /// at φ = 0.05 with this seed it does not within C = 4.
@@ -241,9 +242,8 @@ fn dense_soft_gas_has_conflicts_without_overlap_or_energy_creation() {
 fn contact_grid_executes_the_same_contacts_as_large_cells() {
     use rand::SeedableRng;
     // Unit spheres (R = 0.5, m = 1), dissipative dashpot with τ ≈ 1e-2:
-    // at φ = 0.05 and T = 1 about half the contacts have a conflict (a
-    // third sphere within 1.5σ of the pair's centre), so the conflict paths
-    // are exercised.
+    // at φ = 0.05 and T = 1 contacts have conflicts (asserted below), so
+    // the conflict paths are exercised.
     let pair = Pair::equal(0.5, 6.0 / std::f64::consts::PI).unwrap();
     let law = NormalLaw::linear_dashpot(5e4, 20.0).unwrap();
     // A tiny table: every collision goes to the solver (exact, no
@@ -302,7 +302,7 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
     )
     .unwrap();
     // L = 21.9σ: 20 cells of edge ≥ σ (the cap of 8 per particle),
-    // rounded down to 18 for the contact grid; 9 cells of edge ≥ 2.25σ.
+    // rounded down to 18 for the contact grid; 8 cells of edge ≥ 2.5σ.
     assert_eq!(fine.cells_per_axis(), 18);
     let large_cells = (box_edge / edgas::engine::event_loop::DELAYED_CELL_EDGE).floor() as usize;
     let coarse = Engine::with_cells(

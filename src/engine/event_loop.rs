@@ -268,7 +268,7 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// pairs in contact (delayed rules only; empty otherwise).
     contacts: Vec<Contact>,
     /// the coarse grid of pairs in contact, when the cells are too small
-    /// for composites (delayed rules with cells of edge < 2.25σ).
+    /// for member spheres (delayed rules with cells of edge < 2.5σ).
     contact_grid: Option<ContactGrid>,
     collision_watcher: Option<Box<dyn CollisionWatcher>>,
 }
