@@ -381,10 +381,39 @@ pub mod lists {
 mod tests {
     use super::*;
 
-    /// The 27 neighbours of every cell, in order, against a direct
-    /// modular-arithmetic construction (independent of the grid code):
-    /// neighbour (dx, dy, dz) of c is ((c + d) mod n) with image shift −L
-    /// where c + d wrapped below 0 and +L where it wrapped past n − 1.
+    /// The cells within `radius` of cell `c` of an n³ grid of edge `l`, in
+    /// z-y-x order, by direct modular arithmetic (independent of the grid
+    /// code): neighbour d of c is ((c + d) mod n) with image shift −l where
+    /// c + d wrapped below 0 and +l where it wrapped past n − 1.
+    fn modular_block(n: usize, l: f64, c: [usize; 3], radius: isize) -> Vec<(usize, DVec3)> {
+        let mut expected = Vec::new();
+        for dz in -radius..=radius {
+            for dy in -radius..=radius {
+                for dx in -radius..=radius {
+                    let mut slot = [0usize; 3];
+                    let mut shift = [0.0; 3];
+                    for (k, d) in [dx, dy, dz].into_iter().enumerate() {
+                        let m = c[k] as isize + d;
+                        slot[k] = m.rem_euclid(n as isize) as usize;
+                        shift[k] = if m < 0 {
+                            -l
+                        } else if m >= n as isize {
+                            l
+                        } else {
+                            0.0
+                        };
+                    }
+                    expected.push((
+                        slot[0] + n * (slot[1] + n * slot[2]),
+                        DVec3::from_array(shift),
+                    ));
+                }
+            }
+        }
+        expected
+    }
+
+    /// The 27 neighbours of every cell, in order, against [`modular_block`].
     #[test]
     fn neighbourhood_matches_modular_construction() {
         for n in [3usize, 4, 5, 7] {
@@ -393,36 +422,11 @@ mod tests {
             for cz in 0..n {
                 for cy in 0..n {
                     for cx in 0..n {
-                        let mut expected = Vec::new();
-                        for dz in -1isize..=1 {
-                            for dy in -1isize..=1 {
-                                for dx in -1isize..=1 {
-                                    let mut slot = [0usize; 3];
-                                    let mut shift = [0.0; 3];
-                                    for (k, (c, d)) in
-                                        [(cx, dx), (cy, dy), (cz, dz)].into_iter().enumerate()
-                                    {
-                                        let m = c as isize + d;
-                                        slot[k] = m.rem_euclid(n as isize) as usize;
-                                        shift[k] = if m < 0 {
-                                            -l
-                                        } else if m >= n as isize {
-                                            l
-                                        } else {
-                                            0.0
-                                        };
-                                    }
-                                    expected.push((
-                                        slot[0] + n * (slot[1] + n * slot[2]),
-                                        DVec3::from_array(shift),
-                                    ));
-                                }
-                            }
-                        }
                         let mut seen = Vec::new();
                         grid.for_neighbourhood(pack([cx, cy, cz]), |slot, shift| {
                             seen.push((slot, shift))
                         });
+                        let expected = modular_block(n, l, [cx, cy, cz], 1);
                         assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");
                     }
                 }
@@ -430,8 +434,8 @@ mod tests {
         }
     }
 
-    /// The 125 cells within 2 of every cell, against a direct
-    /// modular-arithmetic construction (as for the 27 neighbours above).
+    /// The 125 cells within 2 of every cell, in order, against
+    /// [`modular_block`].
     #[test]
     fn block_of_radius_two_matches_modular_construction() {
         for n in [5usize, 6, 9] {
@@ -440,36 +444,11 @@ mod tests {
             for cz in 0..n {
                 for cy in 0..n {
                     for cx in 0..n {
-                        let mut expected = Vec::new();
-                        for dz in -2isize..=2 {
-                            for dy in -2isize..=2 {
-                                for dx in -2isize..=2 {
-                                    let mut slot = [0usize; 3];
-                                    let mut shift = [0.0; 3];
-                                    for (k, (c, d)) in
-                                        [(cx, dx), (cy, dy), (cz, dz)].into_iter().enumerate()
-                                    {
-                                        let m = c as isize + d;
-                                        slot[k] = m.rem_euclid(n as isize) as usize;
-                                        shift[k] = if m < 0 {
-                                            -l
-                                        } else if m >= n as isize {
-                                            l
-                                        } else {
-                                            0.0
-                                        };
-                                    }
-                                    expected.push((
-                                        slot[0] + n * (slot[1] + n * slot[2]),
-                                        DVec3::from_array(shift),
-                                    ));
-                                }
-                            }
-                        }
                         let mut seen = Vec::new();
                         grid.for_block(pack([cx, cy, cz]), 2, |slot, shift| {
                             seen.push((slot, shift))
                         });
+                        let expected = modular_block(n, l, [cx, cy, cz], 2);
                         assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");
                     }
                 }
