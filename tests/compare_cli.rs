@@ -95,51 +95,28 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_geometric_rule() {
     // Reference: at φ = 0.001 the engine and DSMC solve the same kinetic
     // equation, so their cooling per collision must agree. Measured as
     // −ln(E_end/E_0)/C over C ∈ [0, 2] from each run's timeseries.csv, not
-    // over the first N/10 collisions: the engine starts from a lattice, and
-    // its first collisions are biased to fast pairs (measured: +4.7% against
-    // DSMC over the first N/10 collisions at ε ≈ 0.17). Noise: K = N C/2 =
+    // over the first N/10 collisions (chosen when compare started the engine
+    // from a lattice, whose first collisions are biased to fast pairs:
+    // +4.7% against DSMC over the first N/10 collisions at ε ≈ 0.17; compare
+    // now starts from random placement, and the N/10 measure is tested at
+    // φ = 0.001 below). Noise: K = N C/2 =
     // 10⁵ collisions per run, loss CV ≤ 1.3 (1 for the constant rule,
     // exact) → σ ≤ 0.41% per run, ≤ 0.58% for the ratio; 3% is ≥ 5σ.
     // Conflicts: probability ≈ 2 ν τ* per contact (DESIGN.md §3); the soft
-    // Fig. 4 dashpot (τ* ≈ 0.02 s) gave 2.7% at φ = 0.001 (measured), so the
+    // Fig. 4 dashpot (τ* ≈ 0.02 s) gave 2.7% at φ = 0.001 under the composite
+    // policy and 1.25% under the member spheres (measured), so the
     // test runs at φ = 10⁻⁴ where 2ντ* is ten times smaller, and checks the
     // issue's premise (below 0.5%).
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli_geometric");
-    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args([
-            "compare",
-            "scenarios/compare-dashpot.toml",
-            "--json",
-            "--set",
+    let report = compare_dashpot(
+        "compare_cli_geometric",
+        &[
             "scene.particles=100000",
-            "--set",
             "scene.packing_fraction=0.0001",
-            "--set",
             "run.collisions_per_particle=2.0",
-            "--set",
             "run.samples=3",
-            "--set",
-            &format!("output.dir=\"{}\"", dir.display()),
-        ])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let find = |rule: &str, method: &str| {
-        report["runs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["rule"] == rule && r["method"] == method)
-            .cloned()
-            .unwrap()
-    };
+    let find = |rule: &str, method: &str| find_run(&report, rule, method);
     for rule in ["constant", "geometric"] {
         let engine = find(rule, "event-driven");
         let dsmc = find(rule, "dsmc");
@@ -193,40 +170,15 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
     // issue's premise "below 0.5%" therefore does not hold for this soft,
     // very inelastic scene at φ = 0.001, and the test checks the
     // kinetic-theory lower bound only.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli_phi_0_001");
-    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args([
-            "compare",
-            "scenarios/compare-dashpot.toml",
-            "--json",
-            "--set",
+    let report = compare_dashpot(
+        "compare_cli_phi_0_001",
+        &[
             "scene.particles=500000",
-            "--set",
             "run.collisions_per_particle=0.2",
-            "--set",
             "run.samples=2",
-            "--set",
-            &format!("output.dir=\"{}\"", dir.display()),
-        ])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let find = |rule: &str, method: &str| {
-        report["runs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["rule"] == rule && r["method"] == method)
-            .cloned()
-            .unwrap()
-    };
+    let find = |rule: &str, method: &str| find_run(&report, rule, method);
     for rule in ["constant", "geometric"] {
         let engine = find(rule, "event-driven");
         let dsmc = find(rule, "dsmc");
@@ -300,4 +252,39 @@ fn conflicts_in_flight(phi: f64, t: f64) -> f64 {
         }
     }
     sum / weight
+}
+
+/// `edgas compare scenarios/compare-dashpot.toml --json` with `sets` (each
+/// a `--set` value) and the output in a scratch folder `dir_name`; the
+/// parsed `{"runs": [...], "ratios": {...}}`.
+fn compare_dashpot(dir_name: &str, sets: &[&str]) -> serde_json::Value {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(dir_name);
+    let mut command = Command::new(env!("CARGO_BIN_EXE_edgas"));
+    command.args(["compare", "scenarios/compare-dashpot.toml", "--json"]);
+    for set in sets {
+        command.args(["--set", set]);
+    }
+    let out = command
+        .args(["--set", &format!("output.dir=\"{}\"", dir.display())])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The run of `report` with this rule kind and method.
+fn find_run(report: &serde_json::Value, rule: &str, method: &str) -> serde_json::Value {
+    report["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["rule"] == rule && r["method"] == method)
+        .cloned()
+        .unwrap()
 }
