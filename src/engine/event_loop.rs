@@ -811,6 +811,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
+    /// The sphere that stands for particle `i` in delayed-rule predictions:
+    /// its own when free, its member bounding sphere ([`member_bound`],
+    /// DESIGN.md §3) when in contact. (Offset of the centre from the
+    /// particle's position, m; radius, m.)
+    #[inline(always)]
+    fn prediction_sphere(&self, i: usize) -> (DVec3, f64) {
+        let c = &self.contacts[i];
+        if c.partner != NONE {
+            (c.bound, c.bound_radius)
+        } else {
+            (DVec3::ZERO, 0.5 * self.geometry.diameter)
+        }
+    }
+
     /// [`Self::scan_cell`] for delayed rules: a member of a pair in contact
     /// is its bounding sphere ([`member_bound`], DESIGN.md §3).
     #[inline(always)]
@@ -827,10 +841,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let me = &items[i];
         let mine = &self.contacts[i];
         let me_in = mine.partner != NONE;
-        let origin = me.position - shift + if me_in { mine.bound } else { DVec3::ZERO };
+        let (offset, my_radius) = self.prediction_sphere(i);
+        let origin = me.position - shift + offset;
         let vi = me.velocity;
         let half = 0.5 * self.geometry.diameter;
-        let my_radius = if me_in { mine.bound_radius } else { half };
         let mut k = self.cells.head(slot);
         while k != NONE {
             let q = &items[k as usize];
@@ -980,13 +994,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let me = &items[i];
         let mine = &self.contacts[i];
         let me_in = mine.partner != NONE;
-        let origin = me.position - shift + if me_in { mine.bound } else { DVec3::ZERO };
+        let (offset, my_radius) = self.prediction_sphere(i);
+        let origin = me.position - shift + offset;
         let vi = me.velocity;
-        let my_radius = if me_in {
-            mine.bound_radius
-        } else {
-            0.5 * self.geometry.diameter
-        };
         // the partner's sphere too when this first member scans for both
         let both = me_in && mine.single;
         let origin2 = me.position - shift + mine.partner_bound;
