@@ -9,8 +9,24 @@ use std::sync::Arc;
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
 use edgas::engine::{Engine, GeometricRule, RunPlan, StopAt, StormCriterion, SystemGeometry};
 use edgas::rule::resolved::Fallback;
-use edgas::rule::{BuildOptions, build};
+use edgas::rule::{BuildOptions, RuleTable, build};
 use glam::DVec3;
+
+/// A tiny table (6 × 6 nodes, 1–2 m/s) of `law` for `pair` and its solver
+/// fallback: every collision faster than 2 m/s is a direct solver call
+/// (exact, no interpolation).
+fn tiny_table(pair: Pair, law: NormalLaw) -> (Arc<RuleTable>, Fallback) {
+    let mut options = BuildOptions::new(1.0, 2.0);
+    options.resolution = Some((6, 6));
+    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
+    let fallback = Fallback {
+        pair,
+        law,
+        options: SolverOptions::default(),
+        use_low_speed_limit: true,
+    };
+    (table, fallback)
+}
 
 /// An isolated pair in a box of 40σ: sphere 1 at rest at the centre,
 /// sphere 2 coming along +x with impact parameter b = e·l, touching at
@@ -23,15 +39,7 @@ fn isolated_pair(law: NormalLaw, e: f64) {
     let (radius, density) = (0.1, 1140.0);
     let pair = Pair::equal(radius, density).unwrap();
     let l = 2.0 * radius;
-    let mut options = BuildOptions::new(1.0, 2.0);
-    options.resolution = Some((6, 6));
-    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
-    let fallback = Fallback {
-        pair,
-        law,
-        options: SolverOptions::default(),
-        use_low_speed_limit: true,
-    };
+    let (table, fallback) = tiny_table(pair, law);
     let v = 5.0;
     let box_edge = 40.0 * l;
     let centre = DVec3::splat(0.5 * box_edge);
@@ -248,15 +256,7 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
     let law = NormalLaw::linear_dashpot(5e4, 20.0).unwrap();
     // A tiny table: every collision goes to the solver (exact, no
     // interpolation), as in `isolated_pair`.
-    let mut options = BuildOptions::new(1.0, 2.0);
-    options.resolution = Some((6, 6));
-    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
-    let fallback = Fallback {
-        pair,
-        law,
-        options: SolverOptions::default(),
-        use_low_speed_limit: true,
-    };
+    let (table, fallback) = tiny_table(pair, law);
     let (n, phi) = (1000usize, 0.05);
     let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
@@ -384,15 +384,7 @@ fn three_bodies(
     let (radius, density) = (0.1, 1140.0);
     let pair = Pair::equal(radius, density).unwrap();
     let l = 2.0 * radius;
-    let mut options = BuildOptions::new(1.0, 2.0);
-    options.resolution = Some((6, 6));
-    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
-    let fallback = Fallback {
-        pair,
-        law,
-        options: SolverOptions::default(),
-        use_low_speed_limit: true,
-    };
+    let (table, fallback) = tiny_table(pair, law);
     let v = 5.0;
     let exact = solve(&pair, &law, None, v, e, &SolverOptions::default()).unwrap();
     let box_edge = 40.0 * l;
