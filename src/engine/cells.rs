@@ -168,8 +168,9 @@ impl CellGrid {
         self.head[slot] = particle;
     }
 
-    /// Neighbour along one axis for offset −1, 0, +1: coordinate and image
-    /// shift (add to the neighbour's positions to get the adjacent image).
+    /// Neighbour along one axis for an offset of magnitude < per_axis (−1,
+    /// 0, +1 for the 27-neighbourhood): coordinate and image shift (add to
+    /// the neighbour's positions to get the adjacent image).
     #[inline(always)]
     pub fn axis_neighbour(&self, c: usize, offset: isize) -> (usize, f64) {
         let n = self.per_axis as isize;
@@ -282,7 +283,7 @@ impl CellGrid {
             return;
         }
         let r = radius as isize;
-        let along = |k: usize| (-r..=r).map(move |offset| self.axis_neighbour_far(c[k], offset));
+        let along = |k: usize| (-r..=r).map(move |offset| self.axis_neighbour(c[k], offset));
         for (z, sz) in along(2) {
             for (y, sy) in along(1) {
                 let row = n * (y + n * z);
@@ -290,20 +291,6 @@ impl CellGrid {
                     visit(row + x, DVec3::new(sx, sy, sz));
                 }
             }
-        }
-    }
-
-    /// [`CellGrid::axis_neighbour`] for any offset of magnitude < per_axis.
-    #[inline(always)]
-    fn axis_neighbour_far(&self, c: usize, offset: isize) -> (usize, f64) {
-        let n = self.per_axis as isize;
-        let m = c as isize + offset;
-        if m < 0 {
-            ((m + n) as usize, -self.box_edge)
-        } else if m >= n {
-            ((m - n) as usize, self.box_edge)
-        } else {
-            (m as usize, 0.0)
         }
     }
 
