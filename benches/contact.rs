@@ -170,15 +170,9 @@ fn print_table() {
     }
 }
 
-/// The callgrind workload (see the module docs); false if not asked for.
-fn workload() -> bool {
-    let Ok(spec) = std::env::var("EDGAS_BENCH_WORKLOAD") else {
-        return false;
-    };
-    let parts: Vec<&str> = spec.split(':').collect();
-    let [law, integrator, tol, repeats] = parts[..] else {
-        panic!("EDGAS_BENCH_WORKLOAD={spec}: expected law:integrator:tolerance:repeats");
-    };
+/// The model and integrator named in an environment-variable spec
+/// (`dashpot`|`hertz`, `dp54`|`dop853`).
+fn named_model(law: &str, integrator: &str) -> (Pair, NormalLaw, Integrator) {
     let (_, pair, law) = models()
         .into_iter()
         .find(|(n, _, _)| *n == law)
@@ -188,6 +182,19 @@ fn workload() -> bool {
         .find(|(n, _)| *n == integrator)
         .expect("integrator: dp54 or dop853")
         .1;
+    (pair, law, integrator)
+}
+
+/// The callgrind workload (see the module docs); false if not asked for.
+fn workload() -> bool {
+    let Ok(spec) = std::env::var("EDGAS_BENCH_WORKLOAD") else {
+        return false;
+    };
+    let parts: Vec<&str> = spec.split(':').collect();
+    let [law, integrator, tol, repeats] = parts[..] else {
+        panic!("EDGAS_BENCH_WORKLOAD={spec}: expected law:integrator:tolerance:repeats");
+    };
+    let (pair, law, integrator) = named_model(law, integrator);
     let options = SolverOptions::new(tol.parse().unwrap(), 1_000_000).unwrap();
     let grid = grid();
     for _ in 0..repeats.parse::<u32>().unwrap() {
@@ -209,15 +216,7 @@ fn errors() -> bool {
     let [law, integrator, tols] = parts[..] else {
         panic!("EDGAS_BENCH_ERRORS={spec}: expected law:integrator:tol[,tol...]");
     };
-    let (_, pair, law) = models()
-        .into_iter()
-        .find(|(n, _, _)| *n == law)
-        .expect("law: dashpot or hertz");
-    let integrator = INTEGRATORS
-        .iter()
-        .find(|(n, _)| *n == integrator)
-        .expect("integrator: dp54 or dop853")
-        .1;
+    let (pair, law, integrator) = named_model(law, integrator);
     let grid = grid();
     let exact: Vec<Outcome> = grid.iter().map(|&e| reference(&pair, &law, e)).collect();
     let other: Vec<Outcome> = grid
