@@ -57,6 +57,40 @@ pub fn velocity_change(
     ]
 }
 
+/// [`velocity_change`] with the eccentricity and azimuth given as the
+/// impact point p = e (cos ψ, sin ψ) in the unit disc (`e` = |p| > 0):
+/// e u = p₁ b1 + p₂ b2 is built from p directly, without normalising p.
+/// Returns Δv2 = (g' − g)/2 (m/s); Δv1 = −Δv2 (equal masses).
+#[inline(always)]
+pub fn velocity_change_at_impact(
+    g: [f64; 3],
+    speed: f64,
+    impact: [f64; 2],
+    e: f64,
+    outgoing: [f64; 2],
+) -> [f64; 3] {
+    let inv = 1.0 / speed;
+    let hat = [g[0] * inv, g[1] * inv, g[2] * inv];
+    let (b1, b2) = perpendicular_basis(hat);
+    let [x, y] = impact;
+    // w = e u.
+    let w = [
+        x * b1[0] + y * b2[0],
+        x * b1[1] + y * b2[1],
+        x * b1[2] + y * b2[2],
+    ];
+    let c = (1.0 - e * e).max(0.0).sqrt();
+    let [a, b] = outgoing;
+    // g' = (−a c + b e) g + v (a e + b c) u, and u = w / e.
+    let along = -a * c + b * e - 1.0;
+    let across = speed * (a * e + b * c) / e;
+    [
+        0.5 * (along * g[0] + across * w[0]),
+        0.5 * (along * g[1] + across * w[1]),
+        0.5 * (along * g[2] + across * w[2]),
+    ]
+}
+
 /// The classic rule's outcome (DESIGN.md §3): g' = g − (1 + ε)(g·n0) n0,
 /// i.e. (g'·n0/v, g'·t0/v) = (ε√(1−e²), e).
 #[inline(always)]
@@ -90,6 +124,24 @@ mod tests {
                 (b2, n, 0.0),
             ] {
                 assert!((dot(x, y) - want).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn impact_point_form_equals_the_azimuth_form() {
+        // Reference: velocity_change with e = |p| and (cos ψ, sin ψ) = p/|p|
+        // (the definition of the impact point), for a rule whose outcome
+        // has both components and is not the classic one.
+        let g = [0.3, 1.1, -2.0];
+        let v = dot(g, g).sqrt();
+        for p in [[0.6f64, 0.0], [-0.3, 0.4], [0.01, -0.02], [0.7, 0.7]] {
+            let e = (p[0] * p[0] + p[1] * p[1]).sqrt();
+            let out = [0.4 * (1.0 - e * e).sqrt(), 0.8 * e];
+            let want = velocity_change(g, v, e, (p[0] / e, p[1] / e), out);
+            let got = velocity_change_at_impact(g, v, p, e, out);
+            for k in 0..3 {
+                assert!((got[k] - want[k]).abs() < 1e-14, "{got:?} vs {want:?}");
             }
         }
     }

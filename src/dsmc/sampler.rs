@@ -27,7 +27,7 @@ use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use super::kernel::velocity_change;
+use super::kernel::velocity_change_at_impact;
 
 /// A collision rule as DSMC sees it: the outgoing relative velocity
 /// (g'·n0/v, g'·t0/v) for eccentricity `e` and impact speed `v` (m/s).
@@ -123,19 +123,55 @@ fn uniform(rng: &mut Pcg64Mcg) -> f64 {
 /// Uniform integer in [0, n) by a 64×64 → 128-bit multiply (Lemire); the
 /// bias is below n / 2⁶⁴.
 #[inline(always)]
-fn index_below(rng: &mut Pcg64Mcg, n: u64) -> usize {
-    ((rng.next_u64() as u128 * n as u128) >> 64) as usize
+fn index_below(rng: &mut Pcg64Mcg, n: u64) -> u32 {
+    ((rng.next_u64() as u128 * n as u128) >> 64) as u32
 }
 
 /// A uniform pair i ≠ j of `n` ≥ 2 particles.
 #[inline(always)]
-fn uniform_pair(rng: &mut Pcg64Mcg, n: u64) -> (u32, u32) {
-    let i = index_below(rng, n);
-    let mut j = index_below(rng, n - 1);
+fn uniform_pair(rng: &mut Pcg64Mcg, n: u32) -> (u32, u32) {
+    let i = index_below(rng, n as u64);
+    let mut j = index_below(rng, n as u64 - 1);
     if j >= i {
         j += 1;
     }
-    (i as u32, j as u32)
+    (i, j)
+}
+
+/// |v − V|² of one slot (m²/s²), V = `centre`.
+#[inline(always)]
+fn peculiar_sq(slot: &Slot, centre: [f64; 3]) -> f64 {
+    let v = &slot.0;
+    let c = [v[0] - centre[0], v[1] - centre[1], v[2] - centre[2]];
+    c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+}
+
+/// The strict majorant 2 max_k |v_k − V| (1 + 1e-12) (m/s) of every
+/// relative speed, from max_k |v_k − V|² (m²/s²).
+#[inline(always)]
+fn majorant(max_peculiar_sq: f64) -> f64 {
+    2.0 * max_peculiar_sq.sqrt() * (1.0 + 1e-12)
+}
+
+/// The impact point p = e (cos ψ, sin ψ) of a collision and its
+/// eccentricity e = |p|: p uniform in the unit disc, by rejection from the
+/// square (acceptance π/4), both coordinates from one 64-bit draw (32 bits
+/// each, on the grid (k + ½) 2⁻³¹, so p ≠ 0). A point uniform in the disc
+/// has P(|p| < e) = e², i.e. dp/de = 2e (molecular chaos in 3-D), and a
+/// uniform azimuth ψ independent of e: one draw and one square root give
+/// both, with no trigonometry and no normalisation.
+#[inline(always)]
+fn impact_point(rng: &mut Pcg64Mcg) -> ([f64; 2], f64) {
+    const SCALE: f64 = 1.0 / (1u64 << 31) as f64;
+    loop {
+        let bits = rng.next_u64();
+        let x = ((bits >> 32) as u32 as i32 as f64 + 0.5) * SCALE;
+        let y = (bits as u32 as i32 as f64 + 0.5) * SCALE;
+        let r_sq = x * x + y * y;
+        if r_sq < 1.0 {
+            return ([x, y], r_sq.sqrt());
+        }
+    }
 }
 
 impl Dsmc {
@@ -173,7 +209,7 @@ impl Dsmc {
         };
         if n >= 2 {
             for k in 0..LOOKAHEAD {
-                dsmc.ahead[k] = uniform_pair(&mut dsmc.rng, n as u64);
+                dsmc.ahead[k] = uniform_pair(&mut dsmc.rng, n as u32);
             }
         }
         dsmc.rescan_bound();
@@ -201,28 +237,15 @@ impl Dsmc {
         std::mem::size_of::<Slot>() as f64
     }
 
-    #[inline(always)]
-    fn peculiar_sq(&self, i: usize) -> f64 {
-        let v = &self.v[i].0;
-        let c = [
-            v[0] - self.centre[0],
-            v[1] - self.centre[1],
-            v[2] - self.centre[2],
-        ];
-        c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
-    }
-
-    fn set_bound(&mut self, max_peculiar_sq: f64) {
-        self.max_peculiar_sq = max_peculiar_sq;
-        self.g_max = 2.0 * max_peculiar_sq.sqrt() * (1.0 + 1e-12);
-    }
-
     /// Recompute the majorant from all particles.
     fn rescan_bound(&mut self) {
-        let m = (0..self.len())
-            .map(|i| self.peculiar_sq(i))
+        let m = self
+            .v
+            .iter()
+            .map(|s| peculiar_sq(s, self.centre))
             .fold(0.0, f64::max);
-        self.set_bound(m);
+        self.max_peculiar_sq = m;
+        self.g_max = majorant(m);
     }
 
     /// Run until `collisions_target` collisions in total or simulated time
@@ -237,58 +260,83 @@ impl Dsmc {
             }
             return;
         }
+        let n32 = n as u32;
         let quarter_mass = 0.25 * self.mass;
-        let mut dt = 1.0 / (self.rate_per_speed * self.g_max);
-        while self.counters.collisions < collisions_target {
-            if self.time + dt > time_limit {
-                self.time = time_limit;
-                return;
+        let centre = self.centre;
+        let rate_per_speed = self.rate_per_speed;
+        // The hot state lives in locals (registers) during the loop and is
+        // written back once at the end.
+        let mut rng = self.rng.clone();
+        let mut time = self.time;
+        let mut candidates = self.counters.candidates;
+        let mut collisions = self.counters.collisions;
+        let mut energy_dissipated = self.counters.energy_dissipated;
+        let mut histogram = self.counters.eccentricity_histogram;
+        let mut next = self.next;
+        let mut max_sq = self.max_peculiar_sq;
+        let mut g_max = self.g_max;
+        let mut dt = 1.0 / (rate_per_speed * g_max);
+        // The bound is rescanned after every collision whose count is a
+        // multiple of N; this counts down to the next one.
+        let mut until_rescan = n - collisions % n;
+        while collisions < collisions_target {
+            if time + dt > time_limit {
+                time = time_limit;
+                break;
             }
-            self.time += dt;
-            self.counters.candidates += 1;
-            let (i, j) = self.ahead[self.next];
-            let fresh = uniform_pair(&mut self.rng, n);
+            time += dt;
+            candidates += 1;
+            let (i, j) = self.ahead[next];
+            let fresh = uniform_pair(&mut rng, n32);
             prefetch(&self.v[fresh.0 as usize]);
             prefetch(&self.v[fresh.1 as usize]);
-            self.ahead[self.next] = fresh;
-            self.next = (self.next + 1) % LOOKAHEAD;
+            self.ahead[next] = fresh;
+            next = (next + 1) % LOOKAHEAD;
             let (i, j) = (i as usize, j as usize);
             let (a, b) = (self.v[i].0, self.v[j].0);
             let g = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-            let threshold = uniform(&mut self.rng) * self.g_max;
+            let threshold = uniform(&mut rng) * g_max;
             if threshold * threshold >= g_sq {
                 continue;
             }
             let speed = g_sq.sqrt();
-            // e = √U: dp/de = 2e (molecular chaos in 3-D).
-            let e = uniform(&mut self.rng).sqrt();
-            let azimuth = loop {
-                let x = 2.0 * uniform(&mut self.rng) - 1.0;
-                let y = 2.0 * uniform(&mut self.rng) - 1.0;
-                let r_sq = x * x + y * y;
-                if r_sq <= 1.0 && r_sq > 1e-200 {
-                    let inv = 1.0 / r_sq.sqrt();
-                    break (x * inv, y * inv);
-                }
-            };
+            let (impact, e) = impact_point(&mut rng);
             let out = rule.outgoing(e, speed);
-            let dv = velocity_change(g, speed, e, azimuth, out);
-            self.v[i] = Slot([a[0] - dv[0], a[1] - dv[1], a[2] - dv[2], 0.0]);
-            self.v[j] = Slot([b[0] + dv[0], b[1] + dv[1], b[2] + dv[2], 0.0]);
-            self.counters.energy_dissipated +=
-                quarter_mass * g_sq * (1.0 - out[0] * out[0] - out[1] * out[1]);
-            self.counters.eccentricity_histogram[((e * 20.0) as usize).min(19)] += 1;
-            self.counters.collisions += 1;
-            let fastest = self.peculiar_sq(i).max(self.peculiar_sq(j));
-            if fastest > self.max_peculiar_sq {
-                self.set_bound(fastest);
-                dt = 1.0 / (self.rate_per_speed * self.g_max);
+            let dv = velocity_change_at_impact(g, speed, impact, e, out);
+            let new_a = Slot([a[0] - dv[0], a[1] - dv[1], a[2] - dv[2], 0.0]);
+            let new_b = Slot([b[0] + dv[0], b[1] + dv[1], b[2] + dv[2], 0.0]);
+            self.v[i] = new_a;
+            self.v[j] = new_b;
+            energy_dissipated += quarter_mass * g_sq * (1.0 - out[0] * out[0] - out[1] * out[1]);
+            histogram[((e * 20.0) as usize).min(19)] += 1;
+            collisions += 1;
+            let fastest = peculiar_sq(&new_a, centre).max(peculiar_sq(&new_b, centre));
+            if fastest > max_sq {
+                max_sq = fastest;
+                g_max = majorant(max_sq);
+                dt = 1.0 / (rate_per_speed * g_max);
             }
-            if self.counters.collisions.is_multiple_of(n) {
-                self.rescan_bound();
-                dt = 1.0 / (self.rate_per_speed * self.g_max);
+            until_rescan -= 1;
+            if until_rescan == 0 {
+                until_rescan = n;
+                max_sq = self
+                    .v
+                    .iter()
+                    .map(|s| peculiar_sq(s, centre))
+                    .fold(0.0, f64::max);
+                g_max = majorant(max_sq);
+                dt = 1.0 / (rate_per_speed * g_max);
             }
         }
+        self.rng = rng;
+        self.time = time;
+        self.counters.candidates = candidates;
+        self.counters.collisions = collisions;
+        self.counters.energy_dissipated = energy_dissipated;
+        self.counters.eccentricity_histogram = histogram;
+        self.next = next;
+        self.max_peculiar_sq = max_sq;
+        self.g_max = g_max;
     }
 }
