@@ -120,18 +120,31 @@ fn uniform(rng: &mut Pcg64Mcg) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// Uniform integer in [0, n) by a 64×64 → 128-bit multiply (Lemire); the
-/// bias is below n / 2⁶⁴.
+/// Uniform integer in [0, n) (n ≥ 1) from the 32 random bits `x`, exactly:
+/// Lemire's multiply-shift, (x·n) >> 32, with his rejection of the
+/// 2³² mod n values of x that would make some results more likely than
+/// others (D. Lemire, "Fast random integer generation in an interval",
+/// ACM TOMACS 29 (2019) 3). The rejection test costs a compare; the
+/// remainder and a fresh draw happen with probability below n / 2³².
 #[inline(always)]
-fn index_below(rng: &mut Pcg64Mcg, n: u64) -> u32 {
-    ((rng.next_u64() as u128 * n as u128) >> 64) as u32
+fn index_below(rng: &mut Pcg64Mcg, x: u32, n: u32) -> u32 {
+    let mut m = x as u64 * n as u64;
+    if (m as u32) < n {
+        let threshold = n.wrapping_neg() % n;
+        while (m as u32) < threshold {
+            m = (rng.next_u64() >> 32) * n as u64;
+        }
+    }
+    (m >> 32) as u32
 }
 
-/// A uniform pair i ≠ j of `n` ≥ 2 particles.
+/// A uniform pair i ≠ j of `n` ≥ 2 particles (n < 2³²) from one 64-bit
+/// draw: i from its high 32 bits, j from its low 32 bits.
 #[inline(always)]
 fn uniform_pair(rng: &mut Pcg64Mcg, n: u32) -> (u32, u32) {
-    let i = index_below(rng, n as u64);
-    let mut j = index_below(rng, n as u64 - 1);
+    let bits = rng.next_u64();
+    let i = index_below(rng, (bits >> 32) as u32, n);
+    let mut j = index_below(rng, bits as u32, n - 1);
     if j >= i {
         j += 1;
     }
