@@ -77,15 +77,16 @@ struct Slot([f64; 4]);
 /// their slots prefetched.
 const LOOKAHEAD: usize = 16;
 
-/// Hint the cache to fetch the line holding `slot` (no effect on results).
+/// Hint the cache to fetch the line holding `slot` (no effect on results;
+/// the address is not dereferenced, so it needs no bounds check).
 #[inline(always)]
-fn prefetch(slot: &Slot) {
+fn prefetch(slot: *const Slot) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        // SAFETY: SSE is part of the x86_64 baseline; a prefetch never
-        // faults and the pointer comes from a live reference.
-        unsafe { _mm_prefetch::<_MM_HINT_T0>((slot as *const Slot).cast::<i8>()) };
+        // SAFETY: SSE is part of the x86_64 baseline and a prefetch never
+        // faults, whatever the address.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(slot.cast::<i8>()) };
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = slot;
@@ -301,12 +302,15 @@ impl Dsmc {
             candidates += 1;
             let (i, j) = self.ahead[next];
             let fresh = uniform_pair(&mut rng, n32);
-            prefetch(&self.v[fresh.0 as usize]);
-            prefetch(&self.v[fresh.1 as usize]);
+            prefetch(self.v.as_ptr().wrapping_add(fresh.0 as usize));
+            prefetch(self.v.as_ptr().wrapping_add(fresh.1 as usize));
             self.ahead[next] = fresh;
             next = (next + 1) % LOOKAHEAD;
             let (i, j) = (i as usize, j as usize);
-            let (a, b) = (self.v[i].0, self.v[j].0);
+            debug_assert!(i < self.v.len() && j < self.v.len() && i != j);
+            // SAFETY: i ≠ j < n = self.v.len() by construction
+            // (uniform_pair(n)), and n does not change here.
+            let (a, b) = unsafe { (self.v.get_unchecked(i).0, self.v.get_unchecked(j).0) };
             let g = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
             let threshold = uniform(&mut rng) * g_max;
@@ -319,8 +323,11 @@ impl Dsmc {
             let dv = velocity_change_at_impact(g, speed, impact, e, out);
             let new_a = Slot([a[0] - dv[0], a[1] - dv[1], a[2] - dv[2], 0.0]);
             let new_b = Slot([b[0] + dv[0], b[1] + dv[1], b[2] + dv[2], 0.0]);
-            self.v[i] = new_a;
-            self.v[j] = new_b;
+            // SAFETY: as for the loads above.
+            unsafe {
+                *self.v.get_unchecked_mut(i) = new_a;
+                *self.v.get_unchecked_mut(j) = new_b;
+            }
             energy_dissipated += quarter_mass * g_sq * (1.0 - out[0] * out[0] - out[1] * out[1]);
             histogram[((e * 20.0) as usize).min(19)] += 1;
             collisions += 1;
