@@ -116,10 +116,8 @@ pub struct Dsmc {
     next: usize,
 }
 
-#[inline(always)]
-fn uniform(rng: &mut Pcg64Mcg) -> f64 {
-    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
+/// 2⁻⁵³: a uniform in [0, 1) is the top 53 bits of a draw times this.
+const UNIT_53: f64 = 1.0 / (1u64 << 53) as f64;
 
 /// Uniform integer in [0, n) (n ≥ 1) from the 32 random bits `x`, exactly:
 /// Lemire's multiply-shift, (x·n) >> 32, with his rejection of the
@@ -287,9 +285,14 @@ impl Dsmc {
         let mut energy_dissipated = self.counters.energy_dissipated;
         let mut histogram = self.counters.eccentricity_histogram;
         let mut next = self.next;
+        let mut ahead = self.ahead;
         let mut max_sq = self.max_peculiar_sq;
         let mut g_max = self.g_max;
         let mut dt = 1.0 / (rate_per_speed * g_max);
+        // g_max 2⁻⁵³: the acceptance threshold U g_max from the 53 bits of
+        // U in one multiplication (by a power of two: exact).
+        let mut threshold_scale = g_max * UNIT_53;
+        let slots = &mut self.v[..];
         // The bound is rescanned after every collision whose count is a
         // multiple of N; this counts down to the next one.
         let mut until_rescan = n - collisions % n;
@@ -300,20 +303,20 @@ impl Dsmc {
             }
             time += dt;
             candidates += 1;
-            let (i, j) = self.ahead[next];
+            let (i, j) = ahead[next % LOOKAHEAD];
             let fresh = uniform_pair(&mut rng, n32);
-            prefetch(self.v.as_ptr().wrapping_add(fresh.0 as usize));
-            prefetch(self.v.as_ptr().wrapping_add(fresh.1 as usize));
-            self.ahead[next] = fresh;
+            prefetch(slots.as_ptr().wrapping_add(fresh.0 as usize));
+            prefetch(slots.as_ptr().wrapping_add(fresh.1 as usize));
+            ahead[next % LOOKAHEAD] = fresh;
             next = (next + 1) % LOOKAHEAD;
             let (i, j) = (i as usize, j as usize);
-            debug_assert!(i < self.v.len() && j < self.v.len() && i != j);
-            // SAFETY: i ≠ j < n = self.v.len() by construction
-            // (uniform_pair(n)), and n does not change here.
-            let (a, b) = unsafe { (self.v.get_unchecked(i).0, self.v.get_unchecked(j).0) };
+            debug_assert!(i < slots.len() && j < slots.len() && i != j);
+            // SAFETY: i ≠ j < n = slots.len() by construction
+            // (uniform_pair(n)).
+            let (a, b) = unsafe { (slots.get_unchecked(i).0, slots.get_unchecked(j).0) };
             let g = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-            let threshold = uniform(&mut rng) * g_max;
+            let threshold = (rng.next_u64() >> 11) as f64 * threshold_scale;
             if threshold * threshold >= g_sq {
                 continue;
             }
@@ -325,27 +328,31 @@ impl Dsmc {
             let new_b = Slot([b[0] + dv[0], b[1] + dv[1], b[2] + dv[2], 0.0]);
             // SAFETY: as for the loads above.
             unsafe {
-                *self.v.get_unchecked_mut(i) = new_a;
-                *self.v.get_unchecked_mut(j) = new_b;
+                *slots.get_unchecked_mut(i) = new_a;
+                *slots.get_unchecked_mut(j) = new_b;
             }
             energy_dissipated += quarter_mass * g_sq * (1.0 - out[0] * out[0] - out[1] * out[1]);
-            histogram[((e * 20.0) as usize).min(19)] += 1;
+            // SAFETY: 0 < e < 1 (impact_point), so 20 e is finite and in
+            // range.
+            let bin: u32 = unsafe { (e * 20.0).to_int_unchecked() };
+            histogram[(bin as usize).min(19)] += 1;
             collisions += 1;
-            let fastest = peculiar_sq(&new_a, centre).max(peculiar_sq(&new_b, centre));
-            if fastest > max_sq {
-                max_sq = fastest;
+            let (pa, pb) = (peculiar_sq(&new_a, centre), peculiar_sq(&new_b, centre));
+            if pa > max_sq || pb > max_sq {
+                max_sq = if pa > pb { pa } else { pb };
                 g_max = majorant(max_sq);
+                threshold_scale = g_max * UNIT_53;
                 dt = 1.0 / (rate_per_speed * g_max);
             }
             until_rescan -= 1;
             if until_rescan == 0 {
                 until_rescan = n;
-                max_sq = self
-                    .v
+                max_sq = slots
                     .iter()
                     .map(|s| peculiar_sq(s, centre))
                     .fold(0.0, f64::max);
                 g_max = majorant(max_sq);
+                threshold_scale = g_max * UNIT_53;
                 dt = 1.0 / (rate_per_speed * g_max);
             }
         }
@@ -356,6 +363,7 @@ impl Dsmc {
         self.counters.energy_dissipated = energy_dissipated;
         self.counters.eccentricity_histogram = histogram;
         self.next = next;
+        self.ahead = ahead;
         self.max_peculiar_sq = max_sq;
         self.g_max = g_max;
     }
