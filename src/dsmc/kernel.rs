@@ -133,15 +133,21 @@ mod tests {
         // Reference: velocity_change with e = |p| and (cos ψ, sin ψ) = p/|p|
         // (the definition of the impact point), for a rule whose outcome
         // has both components and is not the classic one.
-        let g = [0.3, 1.1, -2.0];
-        let v = dot(g, g).sqrt();
-        for p in [[0.6f64, 0.0], [-0.3, 0.4], [0.01, -0.02], [0.7, 0.7]] {
+        for (g, p) in [
+            ([0.3, 1.1, -2.0], [0.6f64, 0.0]),
+            ([0.3, 1.1, -2.0], [-0.3, 0.4]),
+            ([-1.5, 0.2, 0.7], [0.01, -0.02]),
+            ([0.4, -0.9, 0.0], [0.7, 0.7]),
+            ([0.0, 0.0, -3.0], [-0.5, 0.1]),
+            ([0.0, 0.0, 2.0], [0.2, -0.9]),
+        ] {
+            let v = dot(g, g).sqrt();
             let e = (p[0] * p[0] + p[1] * p[1]).sqrt();
             let out = [0.4 * (1.0 - e * e).sqrt(), 0.8 * e];
             let want = velocity_change(g, v, e, (p[0] / e, p[1] / e), out);
             let got = velocity_change_at_impact(g, v, p, e, out);
             for k in 0..3 {
-                assert!((got[k] - want[k]).abs() < 1e-14, "{got:?} vs {want:?}");
+                assert!((got[k] - want[k]).abs() < 1e-14 * v, "{got:?} vs {want:?}");
             }
         }
     }

@@ -24,9 +24,8 @@
 //! partners per particle as in a periodic box of N spheres.
 
 use glam::DVec3;
-use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64Mcg;
 
+use super::generator::Lehmer64;
 use super::kernel::velocity_change_at_impact;
 
 /// A collision rule as DSMC sees it: the outgoing relative velocity
@@ -108,7 +107,7 @@ pub struct Dsmc {
     /// simulated time, s.
     pub time: f64,
     pub counters: DsmcCounters,
-    rng: Pcg64Mcg,
+    rng: Lehmer64,
     /// the next LOOKAHEAD candidate pairs, drawn in order: uniform pairs do
     /// not depend on the state, so drawing them early changes nothing but
     /// the memory latency; `next` is the oldest.
@@ -126,7 +125,7 @@ const UNIT_53: f64 = 1.0 / (1u64 << 53) as f64;
 /// ACM TOMACS 29 (2019) 3). The rejection test costs a compare; the
 /// remainder and a fresh draw happen with probability below n / 2³².
 #[inline(always)]
-fn index_below(rng: &mut Pcg64Mcg, x: u32, n: u32) -> u32 {
+fn index_below(rng: &mut Lehmer64, x: u32, n: u32) -> u32 {
     let mut m = x as u64 * n as u64;
     if (m as u32) < n {
         let threshold = n.wrapping_neg() % n;
@@ -140,7 +139,7 @@ fn index_below(rng: &mut Pcg64Mcg, x: u32, n: u32) -> u32 {
 /// A uniform pair i ≠ j of `n` ≥ 2 particles (n < 2³²) from one 64-bit
 /// draw: i from its high 32 bits, j from its low 32 bits.
 #[inline(always)]
-fn uniform_pair(rng: &mut Pcg64Mcg, n: u32) -> (u32, u32) {
+fn uniform_pair(rng: &mut Lehmer64, n: u32) -> (u32, u32) {
     let bits = rng.next_u64();
     let i = index_below(rng, (bits >> 32) as u32, n);
     let mut j = index_below(rng, bits as u32, n - 1);
@@ -173,7 +172,7 @@ fn majorant(max_peculiar_sq: f64) -> f64 {
 /// uniform azimuth ψ independent of e: one draw and one square root give
 /// both, with no trigonometry and no normalisation.
 #[inline(always)]
-fn impact_point(rng: &mut Pcg64Mcg) -> ([f64; 2], f64) {
+fn impact_point(rng: &mut Lehmer64) -> ([f64; 2], f64) {
     const SCALE: f64 = 1.0 / (1u64 << 31) as f64;
     loop {
         let bits = rng.next_u64();
@@ -215,7 +214,7 @@ impl Dsmc {
             g_max: 0.0,
             time: 0.0,
             counters: DsmcCounters::default(),
-            rng: Pcg64Mcg::seed_from_u64(seed),
+            rng: Lehmer64::seed_from_u64(seed),
             ahead: [(0, 0); LOOKAHEAD],
             next: 0,
         };
