@@ -16,6 +16,13 @@
 //! speed-class majorant with acceptance ≈ 0.62 instead of 0.21 was tried,
 //! commit 49899b1, and was slower: keeping the classes and their prefix
 //! sums costs more than the rejected candidates; see BENCHMARKS.md.)
+//! Per candidate: one 64-bit draw gives both partners (two 32-bit halves,
+//! exact Lemire reduction) and a second the acceptance uniform, compared
+//! as (U g_max)² with g² (no square root). Per collision: one impact
+//! point uniform in the unit disc gives e and the azimuth together
+//! (`impact_point`); the bookkeeping is the energy sum, the
+//! eccentricity histogram and the bound check. Random numbers come from
+//! [`Lehmer64`] (see src/dsmc/generator.rs for why not rand_pcg here).
 //!
 //! Time: each candidate advances time by 1/Λ with
 //! Λ = (N(N−1)/2) π σ² g2 g_max / V, so that the collision rate per pair is
