@@ -10,6 +10,7 @@
 //! - [`rebuild`]: the outgoing state from the tabulated quantities.
 //! - [`limit`]: law scales and the v → 0 limits used below VMIN.
 //! - [`table`]: the table type and its lookup.
+//! - [`nodes`]: the node values' storage (huge pages where granted).
 //! - [`build`]: parallel build with refinement to a target error.
 //! - [`check`]: comparison with fresh solver runs, timings.
 //! - [`file`]: the versioned JSON file.
@@ -27,6 +28,7 @@ pub mod file;
 pub mod grid;
 pub mod limit;
 pub mod material_spec;
+pub mod nodes;
 pub mod rebuild;
 pub mod resolved;
 pub mod table;

@@ -3,6 +3,7 @@
 
 use super::grid::{LogLinearAxis, half_angle, weights};
 use super::limit::LawScales;
+use super::nodes::NodeValues;
 use super::rebuild::{Outgoing, rebuild};
 use crate::contact::{NormalLaw, Pair};
 use crate::{Error, Result};
@@ -234,7 +235,7 @@ pub struct RuleTable {
     pub provenance: Provenance,
     pub grid: GridSpec,
     /// Per node (eccentricity fastest): p, q, ε*, τ*/time_unit.
-    pub(crate) values: Vec<[f64; 4]>,
+    pub(crate) values: NodeValues,
     /// Per node: ε_n (diagnostic only).
     pub(crate) eps_n: Vec<f64>,
     // Derived, for the lookup.
@@ -313,7 +314,7 @@ impl RuleTable {
             speed_max,
             provenance,
             grid,
-            values,
+            values: NodeValues::new(values),
             eps_n,
         })
     }
