@@ -72,7 +72,12 @@ impl LogLinearAxis {
         }
         let m = self.per_binade as i64;
         let s = frac * m as f64;
-        let cell = (s as i64).min(m - 1);
+        // The cell is ⌊s⌋ capped at m − 1. Clamping s first (NaN → 0)
+        // makes the truncation exact and in range, so it needs none of the
+        // saturation code of `as` (two compares and moves fewer).
+        let clamped = s.max(0.0).min((m - 1) as f64);
+        // SAFETY: clamped is finite and in [0, m − 1], m ≤ 2^16: it fits i64.
+        let cell = unsafe { clamped.to_int_unchecked::<i64>() };
         let start = (cell - (P as i64 / 2 - 1)).max(0).min(m + 1 - P as i64);
         ((k * m + start) as usize, s - start as f64)
     }
