@@ -3,7 +3,10 @@
 //!
 //! A lookup at a random point reads six rows of the grid, each in another
 //! 4 KiB page of a 2–5 MB table, so on 4 KiB pages most rows miss the
-//! first-level TLB. With 2 MiB pages the whole table is 1–3 TLB entries.
+//! first-level TLB. With 2 MiB pages the whole table is 1–3 TLB entries
+//! (only whole huge pages are advised: tables below 2 MiB stay on the heap
+//! and the tail beyond the last whole huge page uses base pages, so no
+//! memory is spent on rounding up).
 //! The kernel's setting `transparent_hugepage/enabled = madvise` (common)
 //! grants huge pages only to mappings marked with `madvise(MADV_HUGEPAGE)`,
 //! which a `Vec`'s allocation is not; hence this buffer. If the mapping or
@@ -56,9 +59,10 @@ impl Drop for Mapping {
 #[cfg(target_os = "linux")]
 const HUGE_PAGE: usize = 2 << 20;
 
-/// Tables below this size gain nothing from huge pages (they fit the TLB).
+/// Base page size (4 KiB on x86-64 Linux; a larger one only makes the
+/// rounding below coarser than needed).
 #[cfg(target_os = "linux")]
-const MIN_MAPPED_BYTES: usize = 256 << 10;
+const PAGE: usize = 4 << 10;
 
 impl NodeValues {
     /// Store `values`.
@@ -88,10 +92,14 @@ impl NodeValues {
 impl Mapping {
     fn new(values: &[[f64; 4]]) -> Option<Mapping> {
         let bytes = std::mem::size_of_val(values);
-        if bytes < MIN_MAPPED_BYTES {
+        // Only whole huge pages are advised; the tail (and a table below
+        // 2 MiB, which stays on the heap) uses base pages, so the resident
+        // memory is the table's size, not its size rounded up to 2 MiB.
+        let advised = bytes / HUGE_PAGE * HUGE_PAGE;
+        if advised == 0 {
             return None;
         }
-        let rounded = bytes.div_ceil(HUGE_PAGE) * HUGE_PAGE;
+        let rounded = bytes.div_ceil(PAGE) * PAGE;
         let mapped = rounded + HUGE_PAGE;
         // SAFETY: an anonymous private mapping; no pointer is passed in.
         let base = unsafe {
@@ -108,13 +116,13 @@ impl Mapping {
             return None;
         }
         let offset = (HUGE_PAGE - base as usize % HUGE_PAGE) % HUGE_PAGE;
-        // SAFETY: offset < HUGE_PAGE and offset + rounded <= mapped.
+        // SAFETY: offset < HUGE_PAGE, so offset + rounded <= mapped.
         let aligned = unsafe { base.cast::<u8>().add(offset) };
         // The advice must precede the first touch: pages are then faulted
         // in as huge pages. Its failure only costs speed.
-        // SAFETY: [aligned, aligned + rounded) lies inside the mapping.
+        // SAFETY: [aligned, aligned + advised) lies inside the mapping.
         unsafe {
-            libc::madvise(aligned.cast(), rounded, libc::MADV_HUGEPAGE);
+            libc::madvise(aligned.cast(), advised, libc::MADV_HUGEPAGE);
         }
         let data = aligned.cast::<[f64; 4]>();
         // SAFETY: the destination holds rounded >= bytes writable bytes,
@@ -174,8 +182,9 @@ mod tests {
     #[test]
     fn stored_values_read_back_unchanged() {
         // Reference: the input itself (storage must not alter a bit), for a
-        // small table (heap) and one above the mapping threshold.
-        for n in [10usize, 20_000] {
+        // small table (heap) and one above the mapping threshold (2 MiB =
+        // 65 536 nodes), whose tail lies beyond the advised huge page.
+        for n in [10usize, 70_000] {
             let values: Vec<[f64; 4]> = (0..n)
                 .map(|i| {
                     let x = i as f64;
@@ -186,6 +195,17 @@ mod tests {
             assert_eq!(&*stored, &values[..]);
             assert_eq!(&*stored.clone(), &values[..]);
             assert_eq!(stored, stored.clone());
+            #[cfg(target_os = "linux")]
+            assert_eq!(stored.huge_page_advised(), n >= 65_536);
         }
+    }
+
+    #[test]
+    fn tables_stay_shareable_between_threads() {
+        // Reference: the engine and DSMC hold tables in `Arc`s across rayon
+        // threads, which needs Send + Sync (checked at compile time).
+        fn shareable<T: Send + Sync>() {}
+        shareable::<NodeValues>();
+        shareable::<crate::rule::RuleTable>();
     }
 }
