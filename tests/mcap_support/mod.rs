@@ -23,19 +23,17 @@ impl std::ops::Deref for Scratch {
 impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
-        // The per-process parent goes once its last test is done (removing
-        // a non-empty folder fails, harmlessly).
-        if let Some(parent) = self.0.parent() {
-            let _ = std::fs::remove_dir(parent);
-        }
     }
 }
 
 /// A fresh scratch folder for one test (emptied first if it exists).
+///
+/// One folder directly under the temp dir per process and test, with no
+/// shared parent: a shared parent removed by one test's cleanup could
+/// vanish while another test's `create_dir_all` was creating its child
+/// (seen once as a NotFound failure when tests ran in parallel).
 pub fn scratch(test: &str) -> Scratch {
-    let dir = std::env::temp_dir()
-        .join(format!("edgas-mcap-tests-{}", std::process::id()))
-        .join(test);
+    let dir = std::env::temp_dir().join(format!("edgas-mcap-tests-{}-{test}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     Scratch(dir)
