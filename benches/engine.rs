@@ -120,11 +120,11 @@ fn cell_size(c: &mut Criterion) {
     group.finish();
 }
 
-/// The two queues on the same gas: indexed 4-ary heap against the calendar
-/// queue (the default).
+/// The queues on the same gas: indexed 4-ary heap, the block queue (the
+/// default: a heap over blocks of 16 particles) and the calendar queue.
 fn queues(c: &mut Criterion) {
     use edgas::engine::calendar::CalendarQueue;
-    use edgas::engine::queue::{EventQueue, Scheduler};
+    use edgas::engine::queue::{BlockQueue, EventQueue, Scheduler};
     fn engine<Q: Scheduler>(n: usize, phi: f64) -> Engine<ConstantRestitution, Q> {
         let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
@@ -182,6 +182,7 @@ fn queues(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(4));
     for n in [32_000, 100_000] {
         bench::<EventQueue>(&mut group, "heap4", n);
+        bench::<BlockQueue>(&mut group, "block16", n);
         bench::<CalendarQueue>(&mut group, "calendar", n);
     }
     group.finish();

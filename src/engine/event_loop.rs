@@ -10,8 +10,7 @@ use super::cells::{CellGrid, lists, unpack};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
-use super::queue::EventQueue;
-use super::queue::Scheduler;
+use super::queue::{BlockQueue, Scheduler};
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
 
@@ -289,7 +288,7 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
 
 /// The queue the engine uses unless told otherwise (chosen by measurement,
 /// BENCHMARKS.md "queue").
-pub type DefaultQueue = EventQueue;
+pub type DefaultQueue = BlockQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
     /// An engine for particles at `positions` (in `[0, L)³`, m) with

@@ -4,8 +4,9 @@
 //! - [`state`]: struct-of-arrays particle state with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
 //! - [`contact_grid`]: the coarse grid of pairs in contact (delayed rules);
-//! - [`queue`], [`calendar`]: one entry per particle, in an indexed 4-ary
-//!   heap (the default) or a calendar queue (measured: BENCHMARKS.md);
+//! - [`queue`], [`calendar`]: one entry per particle, in a heap over
+//!   blocks of 16 particles (the default), an indexed 4-ary heap or a
+//!   calendar queue (measured: BENCHMARKS.md);
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
 //! - [`rule`]: collision rules, generic (constant ε with the TC model);
 //! - [`observer`]: the snapshot observers see at each sample;
