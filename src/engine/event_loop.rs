@@ -616,6 +616,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     "no collision in {events_without_collision} events at t = {t} s: the collision target cannot be reached (are all particles moving together?)"
                 )));
             }
+            self.prefetch_upcoming();
             let prediction = self.predictions[i];
             if prediction.crossing_time <= prediction.collision_time {
                 self.cross(i, t);
@@ -755,6 +756,28 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
         }
         min_sq.sqrt() / self.geometry.diameter
+    }
+
+    /// Ask the memory system for the records and predictions of the
+    /// particles likely to hold the next events (the root's children in the
+    /// queue), so that their cache misses overlap this event's work.
+    #[inline(always)]
+    fn prefetch_upcoming(&self) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let items = self.particles.items.as_ptr();
+            let predictions = self.predictions.as_ptr();
+            self.queue.upcoming(|k| {
+                // SAFETY: k < N (a particle id from the queue); prefetching
+                // never faults and only reads the address.
+                #[allow(unused_unsafe)]
+                unsafe {
+                    _mm_prefetch(items.add(k) as *const i8, _MM_HINT_T0);
+                    _mm_prefetch(predictions.add(k) as *const i8, _MM_HINT_T0);
+                }
+            });
+        }
     }
 
     #[inline]

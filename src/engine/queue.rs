@@ -26,6 +26,12 @@ pub trait Scheduler {
     fn update(&mut self, particle: usize, time: f64);
     /// Bytes of memory per particle.
     fn bytes_per_particle(&self) -> f64;
+    /// Call `hint` with particles likely to hold one of the next few events
+    /// (for prefetching their state); none by default.
+    #[inline(always)]
+    fn upcoming(&self, hint: impl FnMut(usize)) {
+        let _ = hint;
+    }
 }
 
 impl Scheduler for EventQueue {
@@ -45,6 +51,10 @@ impl Scheduler for EventQueue {
     }
     fn bytes_per_particle(&self) -> f64 {
         Self::BYTES_PER_PARTICLE as f64
+    }
+    #[inline(always)]
+    fn upcoming(&self, mut hint: impl FnMut(usize)) {
+        self.children_of_root(|k| hint(k));
     }
 }
 
@@ -162,6 +172,15 @@ impl EventQueue {
             self.sift_up(k);
         } else {
             self.sift_down(k);
+        }
+    }
+
+    /// The particles in the root's children (the next minimum is among
+    /// them unless an update moves another entry up).
+    #[inline(always)]
+    pub fn children_of_root(&self, mut visit: impl FnMut(usize)) {
+        for k in 1..self.len.min(ARITY + 1) {
+            visit(self.entry(k).particle as usize);
         }
     }
 
@@ -345,6 +364,12 @@ impl Scheduler for BlockQueue {
                 self.heap.update(b, t);
             }
         }
+    }
+
+    #[inline(always)]
+    fn upcoming(&self, mut hint: impl FnMut(usize)) {
+        self.heap
+            .children_of_root(|b| hint(self.block_arg[b] as usize));
     }
 
     fn bytes_per_particle(&self) -> f64 {
