@@ -53,8 +53,8 @@ impl Scheduler for EventQueue {
         Self::BYTES_PER_PARTICLE as f64
     }
     #[inline(always)]
-    fn upcoming(&self, mut hint: impl FnMut(usize)) {
-        self.children_of_root(|k| hint(k));
+    fn upcoming(&self, hint: impl FnMut(usize)) {
+        self.children_of_root(hint);
     }
 }
 
