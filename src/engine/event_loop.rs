@@ -286,8 +286,8 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
     })
 }
 
-/// The queue the engine uses unless told otherwise (chosen by measurement,
-/// BENCHMARKS.md "queue").
+/// The queue the engine uses unless told otherwise (chosen by measurement:
+/// BENCHMARKS.md "queue" and "Engine pass, third session").
 pub type DefaultQueue = BlockQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
