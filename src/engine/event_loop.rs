@@ -10,8 +10,7 @@ use super::cells::{CellGrid, lists, unpack};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
-use super::queue::EventQueue;
-use super::queue::Scheduler;
+use super::queue::{BlockQueue, Scheduler};
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
 
@@ -287,9 +286,9 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
     })
 }
 
-/// The queue the engine uses unless told otherwise (chosen by measurement,
-/// BENCHMARKS.md "queue").
-pub type DefaultQueue = EventQueue;
+/// The queue the engine uses unless told otherwise (chosen by measurement:
+/// BENCHMARKS.md "queue" and "Engine pass, third session").
+pub type DefaultQueue = BlockQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
     /// An engine for particles at `positions` (in `[0, L)³`, m) with
@@ -617,6 +616,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     "no collision in {events_without_collision} events at t = {t} s: the collision target cannot be reached (are all particles moving together?)"
                 )));
             }
+            self.prefetch_upcoming();
             let prediction = self.predictions[i];
             if prediction.crossing_time <= prediction.collision_time {
                 self.cross(i, t);
@@ -756,6 +756,28 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
         }
         min_sq.sqrt() / self.geometry.diameter
+    }
+
+    /// Ask the memory system for the records and predictions of the
+    /// particles likely to hold the next events (the root's children in the
+    /// queue), so that their cache misses overlap this event's work.
+    #[inline(always)]
+    fn prefetch_upcoming(&self) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let items = self.particles.items.as_ptr();
+            let predictions = self.predictions.as_ptr();
+            self.queue.upcoming(|k| {
+                // SAFETY: k < N (a particle id from the queue); prefetching
+                // never faults and only reads the address.
+                #[allow(unused_unsafe)]
+                unsafe {
+                    _mm_prefetch(items.add(k) as *const i8, _MM_HINT_T0);
+                    _mm_prefetch(predictions.add(k) as *const i8, _MM_HINT_T0);
+                }
+            });
+        }
     }
 
     #[inline]
