@@ -11,6 +11,15 @@
 //! one of the 27 coarse cells around the particle's own, and a particle
 //! changes coarse cell only when it crosses a fine cell (an event the
 //! engine re-predicts at anyway).
+//!
+//! Reach flags: each fine cell counts the members whose fine cell is
+//! within 2 cells of it along every axis (the 125-cell block a member
+//! scans). A free sphere touching a member's bounding sphere is at most
+//! 2σ from the member, i.e. in such a cell (cells have edge ≥ σ), so a
+//! free particle in a cell whose count is 0 has no member within reach
+//! and skips the coarse scan; one that crosses into a cell with a count
+//! scans the coarse cells again (a member may have come within reach
+//! since its last scan).
 
 use super::cells::{CellGrid, pack, unpack};
 use super::state::NONE;
@@ -24,6 +33,8 @@ pub struct ContactGrid {
     pub grid: CellGrid,
     next: Vec<u32>,
     prev: Vec<u32>,
+    /// per fine cell (by slot): members within 2 fine cells.
+    near: Vec<u16>,
 }
 
 impl ContactGrid {
@@ -35,6 +46,25 @@ impl ContactGrid {
             grid: CellGrid::new(box_edge, fine_per_axis / BLOCK),
             next: vec![NONE; n],
             prev: vec![NONE; n],
+            near: vec![0; fine_per_axis.pow(3)],
+        }
+    }
+
+    /// Whether a member of a pair in contact sits within 2 fine cells of
+    /// the fine cell at slot `slot` of `cells` (see the module doc).
+    #[inline(always)]
+    pub fn near(&self, slot: usize) -> bool {
+        self.near[slot] != 0
+    }
+
+    /// Count a member in fine cell `fine` of `cells` (`arrive`) or stop
+    /// counting it, in the reach flags of the 125 cells around it.
+    pub fn mark(&mut self, cells: &CellGrid, fine: u32, arrive: bool) {
+        let near = &mut self.near;
+        if arrive {
+            cells.for_block(fine, 2, |slot, _| near[slot] += 1);
+        } else {
+            cells.for_block(fine, 2, |slot, _| near[slot] -= 1);
         }
     }
 
@@ -85,9 +115,11 @@ impl ContactGrid {
         self.prev[i] = NONE;
     }
 
-    /// Bytes of this grid (heads and links).
+    /// Bytes of this grid (heads, links and reach flags).
     pub fn bytes(&self) -> usize {
-        self.grid.bytes() + 4 * (self.next.capacity() + self.prev.capacity())
+        self.grid.bytes()
+            + 4 * (self.next.capacity() + self.prev.capacity())
+            + 2 * self.near.capacity()
     }
 }
 
@@ -122,5 +154,35 @@ mod tests {
         g.remove(0, a);
         g.remove(3, a);
         assert!(collect(&g, a).is_empty());
+    }
+
+    #[test]
+    fn reach_flags_cover_the_block_of_each_member() {
+        // Reference: a cell is flagged iff some marked cell is within 2
+        // along every axis (periodic, 9 cells per axis), by direct count.
+        let cells = CellGrid::new(9.0, 9);
+        let mut g = ContactGrid::new(9.0, 9, 4);
+        let (a, b) = (pack([0, 0, 0]), pack([4, 4, 4]));
+        g.mark(&cells, a, true);
+        g.mark(&cells, b, true);
+        g.mark(&cells, b, true);
+        g.mark(&cells, b, false);
+        let within = |x: usize, c: usize| {
+            let d = x.abs_diff(c);
+            d.min(9 - d) <= 2
+        };
+        for x in 0..9 {
+            for y in 0..9 {
+                for z in 0..9 {
+                    let near =
+                        |c: [usize; 3]| within(x, c[0]) && within(y, c[1]) && within(z, c[2]);
+                    let expected = near([0, 0, 0]) || near([4, 4, 4]);
+                    assert_eq!(g.near(cells.slot(pack([x, y, z]))), expected, "{x} {y} {z}");
+                }
+            }
+        }
+        g.mark(&cells, a, false);
+        g.mark(&cells, b, false);
+        assert!((0..729).all(|s| !g.near(s)));
     }
 }

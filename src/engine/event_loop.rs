@@ -7,6 +7,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::cells::{CellGrid, lists, unpack};
+use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
@@ -681,9 +682,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let n = self.particles.len();
         let (mut positions, mut velocities) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for (i, p) in self.particles.items.iter_mut().enumerate() {
+        for p in self.particles.items.iter_mut() {
             p.advance(t);
-            positions.push(p.position);
+        }
+        for (i, p) in self.particles.items.iter().enumerate() {
+            if R::DELAYED {
+                positions.push(p.position + self.arc_displacement(i, t));
+            } else {
+                positions.push(p.position);
+            }
             // Energy is booked at release: a pair in contact counts with its
             // incoming velocities (DESIGN.md §3).
             if R::DELAYED && self.contacts[i].partner != NONE {
@@ -692,7 +699,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 velocities.push(p.velocity);
             }
         }
-        let min_separation = self.min_separation();
+        let min_separation = if R::DELAYED {
+            self.min_separation_delayed(t)
+        } else {
+            self.min_separation()
+        };
         let snapshot = Snapshot {
             time: t,
             positions: &positions,
@@ -758,6 +769,75 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         min_sq.sqrt() / self.geometry.diameter
     }
 
+    /// Where member `i` of a pair in contact stands at `t` (its state at
+    /// `t`) on its release arc (DESIGN.md §3; where a conflict at `t` would
+    /// release it), minus its rigidly moved position, m; zero when free.
+    fn arc_displacement(&self, i: usize, t: f64) -> DVec3 {
+        let c = &self.contacts[i];
+        if c.partner == NONE || c.release <= c.start {
+            return DVec3::ZERO;
+        }
+        let fraction = ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0);
+        let (sin, cos) = (c.rotation * fraction).sin_cos();
+        let n = c.n0 * cos + c.t0 * sin;
+        c.sign * 0.5 * self.geometry.diameter * (n - c.n0)
+    }
+
+    /// [`Self::min_separation`] for delayed rules (particles synchronised
+    /// at `t`): members of pairs in contact at their places on the release
+    /// arc ([`Self::arc_displacement`], at most σ from their rigid
+    /// positions, so a member's partners within σ are within 3σ of its
+    /// rigid position).
+    fn min_separation_delayed(&self, t: f64) -> f64 {
+        let items = &self.particles.items;
+        let in_contact = |k: usize| self.contacts[k].partner != NONE;
+        let sigma = self.geometry.diameter;
+        let radius = (3.0 * sigma / self.cells.width).ceil() as usize;
+        let whole_box = 2 * radius + 1 > self.cells.per_axis;
+        let mut min_sq = f64::INFINITY;
+        for (i, p) in items.iter().enumerate() {
+            if !in_contact(i) {
+                self.cells.for_neighbourhood(p.cell, |slot, shift| {
+                    let mut k = self.cells.head(slot);
+                    while k != NONE {
+                        let q = &items[k as usize];
+                        if (k as usize) > i && !in_contact(k as usize) {
+                            min_sq = min_sq.min((q.position + shift - p.position).length_squared());
+                        }
+                        k = q.next;
+                    }
+                });
+                continue;
+            }
+            let here = p.position + self.arc_displacement(i, t);
+            let mut visit = |k: usize, shift: DVec3| {
+                // pairs of two members once (k > i), member–free pairs here
+                if k != i && (k > i || !in_contact(k)) {
+                    let there = items[k].position + self.arc_displacement(k, t) + shift;
+                    min_sq = min_sq.min((there - here).length_squared());
+                }
+            };
+            if whole_box {
+                let l = self.geometry.box_edge;
+                for k in 0..items.len() {
+                    // nearest image
+                    let d = items[k].position - here;
+                    let shift = -(d / l).round() * l;
+                    visit(k, shift);
+                }
+            } else {
+                self.cells.for_block(p.cell, radius, |slot, shift| {
+                    let mut k = self.cells.head(slot);
+                    while k != NONE {
+                        visit(k as usize, shift);
+                        k = items[k as usize].next;
+                    }
+                });
+            }
+        }
+        min_sq.sqrt() / self.geometry.diameter
+    }
+
     #[inline]
     fn requeue(&mut self, i: usize) {
         let p = &self.predictions[i];
@@ -811,6 +891,37 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
+    /// [`Self::scan_cell`] for a free particle `i` when pairs in contact
+    /// live in the contact grid: members are skipped (their conflicts with
+    /// `i` are found through the contact grid, on their release arcs).
+    #[inline(always)]
+    fn scan_cell_free(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        let (origin, vi) = (me.position - shift, me.velocity);
+        let mut k = self.cells.head(slot);
+        while k != NONE {
+            let q = &items[k as usize];
+            if k as usize != i && self.contacts[k as usize].partner == NONE {
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
     /// The sphere that stands for particle `i` in delayed-rule predictions:
     /// its own when free, its member bounding sphere ([`member_bound`],
     /// DESIGN.md §3) when in contact. (Offset of the centre from the
@@ -823,6 +934,50 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             (DVec3::ZERO, 0.5 * self.geometry.diameter)
         }
+    }
+
+    /// Earliest conflict (s from `t`) of a free sphere with the member on
+    /// `side` of the pair in contact whose record (either member's) is
+    /// `contact` (DESIGN.md §3, conflict policy): vectors from the free
+    /// sphere's centre at `t` to the member's bounding-sphere centre
+    /// (`ball`, m; radius from `contact` by side) and to the pair's centre
+    /// of mass (`centre`, m); `g` = pair velocity − free velocity, m/s. The
+    /// bounding-sphere time ([`member_bound`]), refined within the contact
+    /// by [`member_touch_time`] (the member moving on its release arc).
+    #[inline(always)]
+    fn free_member_time(
+        &self,
+        ball: DVec3,
+        centre: DVec3,
+        g: DVec3,
+        contact: &Contact,
+        side: f64,
+        t: f64,
+    ) -> f64 {
+        let half = 0.5 * self.geometry.diameter;
+        let ball_radius = if side == contact.sign {
+            contact.bound_radius
+        } else {
+            contact.partner_bound_radius
+        };
+        let reach = ball_radius + half;
+        let from = composite_time(ball, g, reach * reach);
+        let window = contact.release - t;
+        if from >= window {
+            // after the release, when both members are predicted afresh
+            return from;
+        }
+        let duration = contact.release - contact.start;
+        let rate = contact.rotation / duration;
+        let arc = MemberArc {
+            n0: contact.n0,
+            t0: contact.t0,
+            side,
+            radius: half,
+            angle: rate * (t - contact.start),
+            rate,
+        };
+        member_touch_time(-centre, -g, &arc, self.geometry.diameter, from, window)
     }
 
     /// [`Self::scan_cell`] for delayed rules: a member of a pair in contact
@@ -844,23 +999,38 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let (offset, my_radius) = self.prediction_sphere(i);
         let origin = me.position - shift + offset;
         let vi = me.velocity;
-        let half = 0.5 * self.geometry.diameter;
         let mut k = self.cells.head(slot);
         while k != NONE {
             let q = &items[k as usize];
             if k as usize != i && !(me_in && k == mine.partner) {
                 let theirs = &self.contacts[k as usize];
                 let q_in = theirs.partner != NONE;
-                let mut r = q.position + q.velocity * (t - q.time) - origin;
-                let dt = if me_in || q_in {
-                    let their_radius = if q_in {
-                        r += theirs.bound;
-                        theirs.bound_radius
-                    } else {
-                        half
-                    };
-                    let d = my_radius + their_radius;
-                    composite_time(r, q.velocity - vi, d * d)
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = if me_in && q_in {
+                    // two pairs in contact: their bounding spheres
+                    let d = my_radius + theirs.bound_radius;
+                    composite_time(r + theirs.bound, q.velocity - vi, d * d)
+                } else if q_in {
+                    // free `i` against member `k` (vectors from `i`)
+                    self.free_member_time(
+                        r + theirs.bound,
+                        r + theirs.offset,
+                        q.velocity - vi,
+                        theirs,
+                        theirs.sign,
+                        t,
+                    )
+                } else if me_in {
+                    // member `i` against free `k` (vectors from `k`; `r`
+                    // is from `i`'s bounding-sphere centre)
+                    self.free_member_time(
+                        -r,
+                        mine.offset - mine.bound - r,
+                        vi - q.velocity,
+                        mine,
+                        mine.sign,
+                        t,
+                    )
                 } else {
                     pair_collision_time(r, q.velocity - vi, self.sigma_sq)
                 };
@@ -875,10 +1045,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Collision candidates of particle `i` (state at `t`) when pairs in
     /// contact live in the contact grid; improves (`best`, `partner`). A
-    /// free particle scans its 27 fine cells as under the constant rule (a
-    /// member of a pair met there as a plain sphere is touched no earlier
-    /// than its bounding sphere, which contains it) and the members of the
-    /// 27 coarse cells around it; each member of a pair scans, for its own
+    /// free particle scans the free particles of its 27 fine cells as under
+    /// the constant rule and, when its cell is flagged as within reach of
+    /// a member (contact_grid.rs), the members of the 27 coarse cells
+    /// around it; each member of a pair scans, for its own
     /// bounding sphere ([`member_bound`]), the free particles of the 125
     /// fine cells within 2 (a free sphere touching it is at most 2σ from
     /// the member, see [`DELAYED_CELL_EDGE`]) and the other members of the
@@ -900,24 +1070,23 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 return;
             }
             let me = &self.particles.items[i];
-            let half = 0.5 * self.geometry.diameter;
-            let own = (me.position + contact.bound, contact.bound_radius + half);
-            let other = if contact.single {
-                (
-                    me.position + contact.partner_bound,
-                    contact.partner_bound_radius + half,
-                )
-            } else {
-                own
-            };
-            let vi = me.velocity;
+            let own = (me.position + contact.bound, contact.sign);
+            let other = (
+                me.position + contact.partner_bound,
+                if contact.single { -contact.sign } else { 0.0 },
+            );
+            let centre = me.position + contact.offset;
             self.cells.for_block(cell, 2, |slot, shift| {
-                self.scan_free_for_composite(own, other, vi, t, slot, shift, best, partner)
+                self.scan_free_for_composite(i, own, other, centre, t, slot, shift, best, partner)
             });
         } else {
             self.cells.for_neighbourhood(cell, |slot, shift| {
-                self.scan_cell(i, t, slot, shift, best, partner)
+                self.scan_cell_free(i, t, slot, shift, best, partner)
             });
+            if !grid.near(self.cells.slot(cell)) {
+                // no member within reach (reach flags, contact_grid.rs)
+                return;
+            }
         }
         grid.grid
             .for_neighbourhood(ContactGrid::coarse_cell(cell), |slot, shift| {
@@ -925,18 +1094,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
     }
 
-    /// Earliest touch of two bounding spheres of a pair in contact (each
-    /// (centre at `t`, m; touch distance = its radius + R, m), both moving
-    /// with velocity `vi`, m/s; the same sphere twice for one) with the
-    /// free particles of fine cell `slot` (image shifted by `shift`;
-    /// DESIGN.md §3, conflict policy).
+    /// Earliest conflict of member `i` of a pair in contact — and of its
+    /// partner when `other`'s side is ±1 (0: not) — with the free
+    /// particles of fine cell `slot` (image shifted by `shift`; DESIGN.md
+    /// §3, conflict policy): each member given by its bounding-sphere
+    /// centre at `t` (m) and its side, the pair by its centre of mass
+    /// `centre` at `t` (m).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn scan_free_for_composite(
         &self,
-        (centre, reach): (DVec3, f64),
-        (centre2, reach2): (DVec3, f64),
-        vi: DVec3,
+        i: usize,
+        (ball, side): (DVec3, f64),
+        (ball2, side2): (DVec3, f64),
+        centre: DVec3,
         t: f64,
         slot: usize,
         shift: DVec3,
@@ -948,19 +1119,26 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return;
         }
         let items = &self.particles.items;
-        let origin = centre - shift;
-        let origin2 = centre2 - shift;
+        let contact = &self.contacts[i];
+        let vi = items[i].velocity;
+        let (ball, ball2, centre) = (ball - shift, ball2 - shift, centre - shift);
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
             if self.contacts[k as usize].partner == NONE {
                 let now = q.position + q.velocity * (t - q.time);
-                let g = q.velocity - vi;
-                let dt = composite_time(now - origin, g, reach * reach).min(composite_time(
-                    now - origin2,
-                    g,
-                    reach2 * reach2,
-                ));
+                let g = vi - q.velocity;
+                let mut dt = self.free_member_time(ball - now, centre - now, g, contact, side, t);
+                if side2 != 0.0 {
+                    dt = dt.min(self.free_member_time(
+                        ball2 - now,
+                        centre - now,
+                        g,
+                        contact,
+                        side2,
+                        t,
+                    ));
+                }
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -1004,8 +1182,26 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if k as usize != i && k != mine.partner {
                 let q = &items[k as usize];
                 let theirs = &self.contacts[k as usize];
-                let now = q.position + q.velocity * (t - q.time) + theirs.bound;
+                let now = q.position + q.velocity * (t - q.time);
                 let g = q.velocity - vi;
+                if !me_in {
+                    // free `i` against member `k` (vectors from `i`)
+                    let dt = self.free_member_time(
+                        now + theirs.bound - origin,
+                        now + theirs.offset - origin,
+                        g,
+                        theirs,
+                        theirs.sign,
+                        t,
+                    );
+                    if dt < *best {
+                        *best = dt;
+                        *partner = k;
+                    }
+                    k = grid.next(k);
+                    continue;
+                }
+                let now = now + theirs.bound;
                 let reach = my_radius + theirs.bound_radius;
                 let mut dt = composite_time(now - origin, g, reach * reach);
                 if both {
@@ -1117,6 +1313,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 grid.remove(i, old_cell);
                 grid.insert(i, new_cell);
             }
+            grid.mark(&self.cells, old_cell, false);
+            grid.mark(&self.cells, new_cell, true);
             self.predict(i, t);
             self.requeue(i);
             return;
@@ -1136,16 +1334,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 && let Some(grid) = self.contact_grid.as_ref()
             {
                 // A free particle: the new fine layer as under the constant
-                // rule, and the new coarse layer if it entered a new block.
+                // rule (free particles only), and the members if in reach.
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
-                        self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                        self.scan_cell_free(i, t, slot, shift, &mut best, &mut partner)
                     });
-                if coarse_changed {
-                    grid.grid.for_new_layer(
+                if grid.near(self.cells.slot(new_cell)) {
+                    // A member may have come within reach since the last
+                    // scan (reach flags, contact_grid.rs): all 27 coarse cells.
+                    grid.grid.for_neighbourhood(
                         ContactGrid::coarse_cell(new_cell),
-                        axis,
-                        sign,
                         |slot, shift| {
                             self.scan_composites(grid, i, t, slot, shift, &mut best, &mut partner)
                         },
@@ -1390,6 +1588,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // both members, each its own bounding sphere (see predict_with_contact_grid)
             grid.insert(i, cell_i);
             grid.insert(j, cell_j);
+            grid.mark(&self.cells, cell_i, true);
+            grid.mark(&self.cells, cell_j, true);
         }
         let counters = &mut self.counters;
         counters.collisions += 1;
@@ -1458,6 +1658,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let old_cell = item.cell;
             if let Some(grid) = self.contact_grid.as_mut() {
                 grid.remove(k, old_cell);
+                grid.mark(&self.cells, old_cell, false);
             }
             lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(

@@ -4,6 +4,7 @@
 //! - [`state`]: struct-of-arrays particle state with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
 //! - [`contact_grid`]: the coarse grid of pairs in contact (delayed rules);
+//! - [`conflict`]: when a third sphere touches a member of a pair in contact;
 //! - [`queue`], [`calendar`]: one entry per particle, in an indexed 4-ary
 //!   heap (the default) or a calendar queue (measured: BENCHMARKS.md);
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
@@ -13,6 +14,7 @@
 
 pub mod calendar;
 pub mod cells;
+pub mod conflict;
 pub mod contact_grid;
 pub mod event_loop;
 pub mod observer;
