@@ -462,6 +462,42 @@ fn third_sphere_near_the_pair_but_off_its_release_arcs_is_no_conflict() {
     }
 }
 
+#[test]
+fn third_sphere_inside_a_bounding_sphere_but_off_the_release_arcs_is_no_conflict() {
+    // C at rest on the normal of the collision plane through the pair's
+    // centre c, at 0.9σ: inside both members' bounding spheres when the
+    // contact starts (checked below from the solver's φ*: centre distance
+    // √(0.9² + (cos(φ*/2)/2)²) σ < σ + (σ/2) sin(|φ*|/2)), which the
+    // bounding-sphere policy counted as a conflict at once. But every
+    // release position c ± (σ/2) n(f), n(f) in the collision plane, is at
+    // √(0.9² + 0.5²) σ = 1.03σ from C, so the member on its arc never
+    // touches C (conflict.rs, exact test): no conflict, C untouched. The
+    // members approach c along x with impact parameter σ/2 (e = 0.5) and
+    // are ≥ σ/2 from c in the plane before and after the contact, so C is
+    // never touched then either. Elastic Fig. 4 dashpot.
+    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let l = 0.2;
+    let h = 0.9 * l;
+    for cells in [None, Some(39)] {
+        let (phi, _, report, watch, c0, c1) = three_bodies(law, 0.5, h, 0.0, cells);
+        assert!(phi.abs() <= std::f64::consts::FRAC_PI_2, "φ* = {phi}");
+        let x = 0.5 * phi.abs();
+        let inside = (h * h + (0.5 * l * x.cos()).powi(2)).sqrt() - (l + 0.5 * l * x.sin());
+        assert!(
+            inside < -0.01 * l,
+            "C must start inside the bounding spheres"
+        );
+        assert!(
+            (h * h + 0.25 * l * l).sqrt() > 1.02 * l,
+            "C is off the arcs"
+        );
+        assert_eq!(report.counters.contacts, 1);
+        assert_eq!(report.counters.conflicts, 0, "no conflict: C is never hit");
+        assert_eq!(c1, c0, "C (at rest) is untouched");
+        assert!(watch.min_separation.iter().all(|&s| s >= 1.0 - 1e-9));
+    }
+}
+
 /// C comes down the z axis onto the pair in contact (`w` = σ/τ*): it
 /// reaches 1.5σ from c at t_c + 0.2 τ* and a member's bounding sphere
 /// ≈ 0.4σ later, i.e. inside the contact (reference: the geometry of
