@@ -12,16 +12,18 @@
 //! changes coarse cell only when it crosses a fine cell (an event the
 //! engine re-predicts at anyway).
 //!
-//! Reach flags: each fine cell counts the members whose fine cell is
-//! within 2 cells of it along every axis (the 125-cell block a member
-//! scans). A free sphere touching a member's bounding sphere is at most
-//! 2σ from the member, i.e. in such a cell (cells have edge ≥ σ), so a
-//! free particle in a cell whose count is 0 has no member within reach
-//! and skips the coarse scan; one that crosses into a cell with a count
-//! scans the coarse cells again (a member may have come within reach
-//! since its last scan).
+//! Reach flags: each fine cell counts the pairs in contact whose box
+//! (the cells where a free sphere can touch either member's bounding
+//! sphere during the whole contact, `event_loop::Contact::scan_box`)
+//! contains it. A free particle in a cell whose count is 0 cannot touch a
+//! member while there and skips the coarse scan; one that crosses into a
+//! cell with a count scans the coarse cells again (a pair may have started
+//! since its last scan). The first member of a pair scans its box for free
+//! particles at the contact's start; members re-predict only when they
+//! change coarse cell.
 
 use super::cells::{CellGrid, pack, unpack};
+use super::event_loop::for_box;
 use super::state::NONE;
 
 /// Fine cells per coarse cell along each axis.
@@ -57,14 +59,16 @@ impl ContactGrid {
         self.near[slot] != 0
     }
 
-    /// Count a member in fine cell `fine` of `cells` (`arrive`) or stop
-    /// counting it, in the reach flags of the 125 cells around it.
-    pub fn mark(&mut self, cells: &CellGrid, fine: u32, arrive: bool) {
+    /// Count a pair in contact (`arrive`) or stop counting it in the reach
+    /// flags of the cells of its box (`scan_box` of the engine's contact
+    /// record: x, y, z from–to, unwrapped) in a fine grid of `per_axis`
+    /// cells per axis.
+    pub fn mark(&mut self, per_axis: usize, scan_box: &[i32; 6], arrive: bool) {
         let near = &mut self.near;
         if arrive {
-            cells.for_block(fine, 2, |slot, _| near[slot] += 1);
+            for_box(per_axis, scan_box, |slot| near[slot] += 1);
         } else {
-            cells.for_block(fine, 2, |slot, _| near[slot] -= 1);
+            for_box(per_axis, scan_box, |slot| near[slot] -= 1);
         }
     }
 
@@ -157,32 +161,31 @@ mod tests {
     }
 
     #[test]
-    fn reach_flags_cover_the_block_of_each_member() {
-        // Reference: a cell is flagged iff some marked cell is within 2
-        // along every axis (periodic, 9 cells per axis), by direct count.
+    fn reach_flags_cover_each_box() {
+        // Reference: a cell is flagged iff it lies in a marked box (periodic,
+        // 9 cells per axis), by direct count of the wrapped coordinates.
         let cells = CellGrid::new(9.0, 9);
         let mut g = ContactGrid::new(9.0, 9, 4);
-        let (a, b) = (pack([0, 0, 0]), pack([4, 4, 4]));
-        g.mark(&cells, a, true);
-        g.mark(&cells, b, true);
-        g.mark(&cells, b, true);
-        g.mark(&cells, b, false);
-        let within = |x: usize, c: usize| {
-            let d = x.abs_diff(c);
-            d.min(9 - d) <= 2
+        // a: wraps below 0 on x and y; b: wraps above 8 on z
+        let a = [-1, -2, 3, 1, 0, 4];
+        let b = [4, 4, 7, 6, 5, 9];
+        g.mark(9, &a, true);
+        g.mark(9, &b, true);
+        g.mark(9, &b, true);
+        g.mark(9, &b, false);
+        let inside = |c: [usize; 3], bx: &[i32; 6]| {
+            (0..3).all(|k| (bx[k]..=bx[k + 3]).any(|u| u.rem_euclid(9) as usize == c[k]))
         };
         for x in 0..9 {
             for y in 0..9 {
                 for z in 0..9 {
-                    let near =
-                        |c: [usize; 3]| within(x, c[0]) && within(y, c[1]) && within(z, c[2]);
-                    let expected = near([0, 0, 0]) || near([4, 4, 4]);
+                    let expected = inside([x, y, z], &a) || inside([x, y, z], &b);
                     assert_eq!(g.near(cells.slot(pack([x, y, z]))), expected, "{x} {y} {z}");
                 }
             }
         }
-        g.mark(&cells, a, false);
-        g.mark(&cells, b, false);
+        g.mark(9, &a, false);
+        g.mark(9, &b, false);
         assert!((0..729).all(|s| !g.near(s)));
     }
 }

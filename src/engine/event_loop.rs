@@ -140,6 +140,12 @@ struct Contact {
     partner_bound: DVec3,
     partner_bound_radius: f64,
     single: bool,
+    /// the fine cells (x, y, z from–to, unwrapped) where a free sphere can
+    /// touch either member's bounding sphere during the contact (both
+    /// spheres moving with the pair from t0 to the release); the first
+    /// member scans them for free particles and they carry the reach
+    /// flags of the contact grid.
+    scan_box: [i32; 6],
     /// own velocity before the contact (for energy at sampling), m/s.
     incoming: DVec3,
     /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
@@ -162,6 +168,7 @@ const NO_CONTACT: Contact = Contact {
     partner_bound: DVec3::ZERO,
     partner_bound_radius: 0.0,
     single: false,
+    scan_box: [0; 6],
     incoming: DVec3::ZERO,
     g_in: DVec3::ZERO,
     g_out: DVec3::ZERO,
@@ -178,6 +185,23 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
         0.0
     } else {
         pair_collision_time(r, g, d_sq)
+    }
+}
+
+/// Call `visit(slot)` for every fine cell of a pair's box (`scan_box` of
+/// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
+/// per axis (x fastest).
+#[inline(always)]
+pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMut(usize)) {
+    let n = per_axis as i32;
+    for z in scan_box[2]..=scan_box[5] {
+        let z = z.rem_euclid(n) as usize;
+        for y in scan_box[1]..=scan_box[4] {
+            let row = per_axis * (y.rem_euclid(n) as usize + per_axis * z);
+            for x in scan_box[0]..=scan_box[3] {
+                visit(row + x.rem_euclid(n) as usize);
+            }
+        }
     }
 }
 
@@ -819,11 +843,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             };
             if whole_box {
                 let l = self.geometry.box_edge;
-                for k in 0..items.len() {
+                for (k, q) in items.iter().enumerate() {
                     // nearest image
-                    let d = items[k].position - here;
-                    let shift = -(d / l).round() * l;
-                    visit(k, shift);
+                    let d = q.position - here;
+                    visit(k, -(d / l).round() * l);
                 }
             } else {
                 self.cells.for_block(p.cell, radius, |slot, shift| {
@@ -1064,21 +1087,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let cell = self.particles.items[i].cell;
         let contact = &self.contacts[i];
         if contact.partner != NONE {
-            if contact.single && contact.sign > 0.0 {
-                // The first member scans for both spheres; this one keeps
-                // only the release.
+            if contact.sign < 0.0 {
+                // The first member scans the pair's box for free particles,
+                // for both members' spheres.
+                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+                    self.scan_free_for_composite(i, t, slot, best, partner)
+                });
+            } else if contact.single {
+                // The first member also scans for both spheres in the
+                // contact grid; this one keeps only the release.
                 return;
             }
-            let me = &self.particles.items[i];
-            let own = (me.position + contact.bound, contact.sign);
-            let other = (
-                me.position + contact.partner_bound,
-                if contact.single { -contact.sign } else { 0.0 },
-            );
-            let centre = me.position + contact.offset;
-            self.cells.for_block(cell, 2, |slot, shift| {
-                self.scan_free_for_composite(i, own, other, centre, t, slot, shift, best, partner)
-            });
         } else {
             self.cells.for_neighbourhood(cell, |slot, shift| {
                 self.scan_cell_free(i, t, slot, shift, best, partner)
@@ -1094,23 +1113,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
     }
 
-    /// Earliest conflict of member `i` of a pair in contact — and of its
-    /// partner when `other`'s side is ±1 (0: not) — with the free
-    /// particles of fine cell `slot` (image shifted by `shift`; DESIGN.md
-    /// §3, conflict policy): each member given by its bounding-sphere
-    /// centre at `t` (m) and its side, the pair by its centre of mass
-    /// `centre` at `t` (m).
+    /// Earliest conflict of first member `i` of a pair in contact, or of
+    /// its partner, with the free particles of fine cell `slot` (nearest
+    /// image; DESIGN.md §3, conflict policy).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn scan_free_for_composite(
         &self,
         i: usize,
-        (ball, side): (DVec3, f64),
-        (ball2, side2): (DVec3, f64),
-        centre: DVec3,
         t: f64,
         slot: usize,
-        shift: DVec3,
         best: &mut f64,
         partner: &mut u32,
     ) {
@@ -1120,25 +1131,35 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let items = &self.particles.items;
         let contact = &self.contacts[i];
-        let vi = items[i].velocity;
-        let (ball, ball2, centre) = (ball - shift, ball2 - shift, centre - shift);
+        let me = &items[i];
+        let vi = me.velocity;
+        let l = self.geometry.box_edge;
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
             if self.contacts[k as usize].partner == NONE {
-                let now = q.position + q.velocity * (t - q.time);
+                let d = q.position + q.velocity * (t - q.time) - me.position;
+                // from the free sphere (nearest image) to i's sphere, its
+                // partner's, and the centre of mass
+                let d = d - (d / l).round() * l;
                 let g = vi - q.velocity;
-                let mut dt = self.free_member_time(ball - now, centre - now, g, contact, side, t);
-                if side2 != 0.0 {
-                    dt = dt.min(self.free_member_time(
-                        ball2 - now,
-                        centre - now,
-                        g,
-                        contact,
-                        side2,
-                        t,
-                    ));
-                }
+                let own = self.free_member_time(
+                    contact.bound - d,
+                    contact.offset - d,
+                    g,
+                    contact,
+                    contact.sign,
+                    t,
+                );
+                let other = self.free_member_time(
+                    contact.partner_bound - d,
+                    contact.offset - d,
+                    g,
+                    contact,
+                    -contact.sign,
+                    t,
+                );
+                let dt = own.min(other);
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -1309,13 +1330,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // A member of a pair in contact: move it in the contact grid and
             // predict afresh (its 125-cell reach has moved; pairs in contact
             // are few and short-lived).
+            // Its box and the reach flags hold for the whole contact, so
+            // only a new coarse cell (other pairs' members in reach, see
+            // `predict_with_contact_grid`) calls for a new prediction.
             if coarse_changed {
                 grid.remove(i, old_cell);
                 grid.insert(i, new_cell);
+                self.predict(i, t);
+            } else {
+                self.predictions[i].crossing_time = self.crossing_time(i, t);
             }
-            grid.mark(&self.cells, old_cell, false);
-            grid.mark(&self.cells, new_cell, true);
-            self.predict(i, t);
             self.requeue(i);
             return;
         }
@@ -1554,9 +1578,30 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let partner_of_i = distance * n0 + own_j;
         let reach = (own_i.length() + radius_i).max(partner_of_i.length() + radius_j);
         let width = self.cells.width;
-        let single = self.contact_grid.is_some()
-            && reach + half <= 2.0 * width
-            && reach + 3.0 * half <= 3.0 * width;
+        let single = self.contact_grid.is_some() && reach + 3.0 * half <= 3.0 * width;
+        // The pair's box (see `Contact::scan_box`): both spheres, dilated by
+        // a free sphere's radius, from t0 to the release (moving with the
+        // centre of mass), in cells of the first member's image.
+        let motion = centre_velocity * out.release_time;
+        let mut scan_box = [0i32; 6];
+        let n = self.cells.per_axis as i32;
+        for axis in 0..3 {
+            let p = items[i].position[axis];
+            let spheres = [(own_i[axis], radius_i), (partner_of_i[axis], radius_j)];
+            let lo = spheres
+                .iter()
+                .map(|&(c, r)| p + c + motion[axis].min(0.0) - r - half)
+                .fold(f64::INFINITY, f64::min);
+            let hi = spheres
+                .iter()
+                .map(|&(c, r)| p + c + motion[axis].max(0.0) + r + half)
+                .fold(f64::NEG_INFINITY, f64::max);
+            // a rounding margin of 1e-9 cell; at most all cells once
+            let lo = (lo / width - 1e-9).floor() as i32;
+            let hi = ((hi / width + 1e-9).floor() as i32).min(lo + n - 1);
+            scan_box[axis] = lo;
+            scan_box[axis + 3] = hi;
+        }
         self.contacts[i] = Contact {
             partner: j as u32,
             sign: -1.0,
@@ -1566,6 +1611,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             partner_bound: partner_of_i,
             partner_bound_radius: radius_j,
             single,
+            scan_box,
             incoming: vi,
             ..common
         };
@@ -1578,6 +1624,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             partner_bound: -distance * n0 + own_i,
             partner_bound_radius: radius_i,
             single,
+            scan_box,
             incoming: vj,
             ..common
         };
@@ -1588,8 +1635,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // both members, each its own bounding sphere (see predict_with_contact_grid)
             grid.insert(i, cell_i);
             grid.insert(j, cell_j);
-            grid.mark(&self.cells, cell_i, true);
-            grid.mark(&self.cells, cell_j, true);
+            grid.mark(self.cells.per_axis, &scan_box, true);
         }
         let counters = &mut self.counters;
         counters.collisions += 1;
@@ -1658,7 +1704,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let old_cell = item.cell;
             if let Some(grid) = self.contact_grid.as_mut() {
                 grid.remove(k, old_cell);
-                grid.mark(&self.cells, old_cell, false);
+                if k == first {
+                    grid.mark(self.cells.per_axis, &c.scan_box, false);
+                }
             }
             lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(
