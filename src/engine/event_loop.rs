@@ -194,12 +194,30 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
 #[inline(always)]
 pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMut(usize)) {
     let n = per_axis as i32;
+    // a box spans at most `per_axis` cells from ≥ −per_axis: one fold each
+    let wrap = |c: i32| {
+        (if c < 0 {
+            c + n
+        } else if c >= n {
+            c - n
+        } else {
+            c
+        }) as usize
+    };
+    let (x0, x1) = (scan_box[0], scan_box[3]);
+    let inside = x0 >= 0 && x1 < n;
     for z in scan_box[2]..=scan_box[5] {
-        let z = z.rem_euclid(n) as usize;
+        let z = wrap(z);
         for y in scan_box[1]..=scan_box[4] {
-            let row = per_axis * (y.rem_euclid(n) as usize + per_axis * z);
-            for x in scan_box[0]..=scan_box[3] {
-                visit(row + x.rem_euclid(n) as usize);
+            let row = per_axis * (wrap(y) + per_axis * z);
+            if inside {
+                for x in x0 as usize..=x1 as usize {
+                    visit(row + x);
+                }
+            } else {
+                for x in x0..=x1 {
+                    visit(row + wrap(x));
+                }
             }
         }
     }
@@ -1596,9 +1614,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 .iter()
                 .map(|&(c, r)| p + c + motion[axis].max(0.0) + r + half)
                 .fold(f64::NEG_INFINITY, f64::max);
-            // a rounding margin of 1e-9 cell; at most all cells once
-            let lo = (lo / width - 1e-9).floor() as i32;
-            let hi = ((hi / width + 1e-9).floor() as i32).min(lo + n - 1);
+            // a rounding margin of 1e-9 cell; at most all cells once (then
+            // lo ≥ −n and hi < 2n, as `for_box` needs: the spheres are
+            // within 3σ of the member, which lies in [0, L))
+            let (lo, hi) = ((lo / width - 1e-9).floor(), (hi / width + 1e-9).floor());
+            let (lo, hi) = if hi - lo + 1.0 >= n as f64 {
+                (0, n - 1)
+            } else {
+                (lo as i32, hi as i32)
+            };
             scan_box[axis] = lo;
             scan_box[axis + 3] = hi;
         }
