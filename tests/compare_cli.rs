@@ -104,7 +104,8 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_geometric_rule() {
     // exact) → σ ≤ 0.41% per run, ≤ 0.58% for the ratio; 3% is ≥ 5σ.
     // Conflicts: probability ≈ 2 ν τ* per contact (DESIGN.md §3); the soft
     // Fig. 4 dashpot (τ* ≈ 0.02 s) gave 2.7% at φ = 0.001 under the composite
-    // policy and 1.25% under the member spheres (measured), so the
+    // policy, 1.25% under the member spheres and 0.58% under the exact
+    // test (measured), so the
     // test runs at φ = 10⁻⁴ where 2ντ* is ten times smaller, and checks the
     // issue's premise (below 0.5%).
     let report = compare_dashpot(
@@ -160,16 +161,21 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
     // both (velocities scaled to it), and T drifts alike in both during
     // the N/10 collisions (same C), so the ratio has no drift bias.
     //
-    // Conflicts (DESIGN.md §3, one bounding sphere per member): expected
-    // ≈ 2ντ* per contact from third particles arriving during the contact
-    // (`conflicts_in_flight`: 1.3 ν ⟨τ*⟩ = 0.33% here), plus immediate ones:
-    // a member's previous partner, released at distance σ and receding
-    // slowly (ε ≈ 0.01 for this dashpot), still inside the member's
-    // bounding sphere (radius σ/2 + (σ/2) sin(|φ*|/2)) when the member's
-    // next contact starts. Measured 1.25% (old composite policy 2.7%); the
-    // issue's premise "below 0.5%" therefore does not hold for this soft,
-    // very inelastic scene at φ = 0.001, and the test checks the
-    // kinetic-theory lower bound only.
+    // Conflicts (DESIGN.md §3, exact policy: a third sphere is a conflict
+    // only if it meets a member on its release arc, src/engine/conflict.rs):
+    // expected ≈ 2ντ* per contact from third particles arriving during the
+    // contact (`conflicts_in_flight`: 1.3 ν ⟨τ*⟩ = 0.33% here), plus
+    // conflicts with a member's previous partner, released at distance σ
+    // and receding slowly (ε ≈ 0.01 for this dashpot), that the member's
+    // new motion runs into. Measured 0.58% (a debug count over these
+    // 50 000 contacts: 179 with other spheres, 109 with the previous
+    // partner, 102 of them in the first tenth of the contact; most likely
+    // follow-ups of a conflict, whose released member touches the third
+    // sphere and starts a contact with it at once — not verified). The
+    // bounding-sphere policy gave 1.25%, the
+    // composite policy 2.7%. The premise "below 0.5%" therefore
+    // does not hold for this soft, very inelastic scene at φ = 0.001, and
+    // the test checks the kinetic-theory lower bound only.
     let report = compare_dashpot(
         "compare_cli_phi_0_001",
         &[
