@@ -1152,14 +1152,25 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let me = &items[i];
         let vi = me.velocity;
         let l = self.geometry.box_edge;
+        let half_box = 0.5 * l;
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
             if self.contacts[k as usize].partner == NONE {
                 let d = q.position + q.velocity * (t - q.time) - me.position;
-                // from the free sphere (nearest image) to i's sphere, its
-                // partner's, and the centre of mass
-                let d = d - (d / l).round() * l;
+                // from the free sphere (nearest image: positions lie within
+                // a cell of [0, L), so one fold per axis) to i's sphere,
+                // its partner's, and the centre of mass
+                let fold = |x: f64| {
+                    if x > half_box {
+                        x - l
+                    } else if x < -half_box {
+                        x + l
+                    } else {
+                        x
+                    }
+                };
+                let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
                 let g = vi - q.velocity;
                 let own = self.free_member_time(
                     contact.bound - d,
