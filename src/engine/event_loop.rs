@@ -1153,6 +1153,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let vi = me.velocity;
         let l = self.geometry.box_edge;
         let half_box = 0.5 * l;
+        // Both bounding spheres lie in the sphere of radius `hull` about the
+        // centre of mass (mirror images of each other): a free sphere that
+        // does not reach it before the release meets neither.
+        let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+        let hull_reach = hull + 0.5 * self.geometry.diameter;
+        let window = contact.release - t;
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
@@ -1172,6 +1178,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 };
                 let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
                 let g = vi - q.velocity;
+                if composite_time(contact.offset - d, g, hull_reach * hull_reach) >= window {
+                    k = q.next;
+                    continue;
+                }
                 let own = self.free_member_time(
                     contact.bound - d,
                     contact.offset - d,
