@@ -471,14 +471,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.collision_watcher.take()
     }
 
-    /// Positions at the current time, wrapped into `[0, L)³`, m.
+    /// Positions at the current time, wrapped into `[0, L)³`, m (members
+    /// of pairs in contact on their release arcs, as sampled).
     pub fn positions(&self) -> Vec<DVec3> {
         let l = self.geometry.box_edge;
         self.particles
             .items
             .iter()
-            .map(|p| {
-                let r = p.position_at(self.now);
+            .enumerate()
+            .map(|(i, p)| {
+                let mut r = p.position_at(self.now);
+                if R::DELAYED {
+                    r += self.arc_displacement(i, self.now);
+                }
                 DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l))
             })
             .collect()
@@ -773,7 +778,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let items = &self.particles.items;
         let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
         positions.clear();
-        positions.extend(items.iter().map(|p| p.position_at(t)));
+        if R::DELAYED {
+            // members of pairs in contact on their release arcs, as sampled
+            positions.extend(
+                items
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| p.position_at(t) + self.arc_displacement(i, t)),
+            );
+        } else {
+            positions.extend(items.iter().map(|p| p.position_at(t)));
+        }
         velocities.clear();
         velocities.extend(items.iter().map(|p| p.velocity));
         let snapshot = Snapshot {
