@@ -9,8 +9,8 @@
 //! coarse cell is a block of 3 × 3 × 3 fine cells (edge ≥ 3σ) and both
 //! members are in it, so a member within reach of a particle is always in
 //! one of the 27 coarse cells around the particle's own, and a particle
-//! changes coarse cell only when it crosses a fine cell (an event the
-//! engine re-predicts at anyway).
+//! changes coarse cell only when it crosses a fine cell (where the engine
+//! updates the lists, and a member re-predicts).
 //!
 //! Reach flags: each fine cell counts the pairs in contact whose box
 //! (the cells where a free sphere can touch either member's bounding

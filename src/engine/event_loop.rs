@@ -135,8 +135,9 @@ struct Contact {
     bound: DVec3,
     bound_radius: f64,
     /// the partner's bounding sphere (centre minus own position, m; radius,
-    /// m) and whether the first member scans for both spheres (contact
-    /// grid, when both are within its reach; see `start_contact`).
+    /// m) and whether the first member scans the coarse cells for both
+    /// spheres (contact grid, when both are within its coarse reach; see
+    /// `start_contact`).
     partner_bound: DVec3,
     partner_bound_radius: f64,
     single: bool,
@@ -1104,11 +1105,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// free particle scans the free particles of its 27 fine cells as under
     /// the constant rule and, when its cell is flagged as within reach of
     /// a member (contact_grid.rs), the members of the 27 coarse cells
-    /// around it; each member of a pair scans, for its own
-    /// bounding sphere ([`member_bound`]), the free particles of the 125
-    /// fine cells within 2 (a free sphere touching it is at most 2σ from
-    /// the member, see [`DELAYED_CELL_EDGE`]) and the other members of the
-    /// 27 coarse cells. Both members are in the contact grid: a free sphere
+    /// around it; the first member of a pair scans the free particles of
+    /// the pair's box (`Contact::scan_box`) for both members' spheres
+    /// (exact conflict times, [`member_touch_time`]), and a member scans
+    /// the other members of the 27 coarse cells for its own bounding
+    /// sphere ([`member_bound`]; the first for both when `single`). Both
+    /// members are in the contact grid: a free sphere
     /// touching a member's sphere is at most 2σ from that member, two
     /// touching member spheres have their members at most 3σ apart, and
     /// coarse cells have edge ≥ 3σ.
@@ -1381,9 +1383,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             && self.contacts[i].partner != NONE
             && let Some(grid) = self.contact_grid.as_mut()
         {
-            // A member of a pair in contact: move it in the contact grid and
-            // predict afresh (its 125-cell reach has moved; pairs in contact
-            // are few and short-lived).
+            // A member of a pair in contact: move it in the contact grid.
             // Its box and the reach flags hold for the whole contact, so
             // only a new coarse cell (other pairs' members in reach, see
             // `predict_with_contact_grid`) calls for a new prediction.
@@ -1624,11 +1624,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
         let (offset_i, offset_j) = (0.5 * distance * n0, -0.5 * distance * n0);
         let (own_i, own_j) = (offset_i + bound_i, offset_j + bound_j);
-        // The first member scans for both spheres when both lie within its
-        // reach: a free sphere touching one within 2 fine cells of it (the
-        // block it scans) and another pair's sphere (at most 1.5σ from its
-        // member) within 3 fine cells (one coarse cell). Else each member
-        // scans for its own sphere (reach ≤ 2σ, see DELAYED_CELL_EDGE).
+        // The first member scans the pair's box for free particles (both
+        // spheres), and the coarse cells for other pairs' members for both
+        // spheres when another pair's sphere (at most 1.5σ from its member)
+        // touching either lies within 3 fine cells (one coarse cell) of
+        // it; else each member scans the coarse cells for its own sphere.
         let partner_of_i = distance * n0 + own_j;
         let reach = (own_i.length() + radius_i).max(partner_of_i.length() + radius_j);
         let width = self.cells.width;
