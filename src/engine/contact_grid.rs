@@ -9,10 +9,21 @@
 //! coarse cell is a block of 3 × 3 × 3 fine cells (edge ≥ 3σ) and both
 //! members are in it, so a member within reach of a particle is always in
 //! one of the 27 coarse cells around the particle's own, and a particle
-//! changes coarse cell only when it crosses a fine cell (an event the
-//! engine re-predicts at anyway).
+//! changes coarse cell only when it crosses a fine cell (where the engine
+//! updates the lists, and a member re-predicts).
+//!
+//! Reach flags: each fine cell counts the pairs in contact whose box
+//! (the cells where a free sphere can touch either member's bounding
+//! sphere during the whole contact, `event_loop::Contact::scan_box`)
+//! contains it. A free particle in a cell whose count is 0 cannot touch a
+//! member while there and skips the coarse scan; one that crosses into a
+//! cell with a count scans the coarse cells again (a pair may have started
+//! since its last scan). The first member of a pair scans its box for free
+//! particles at the contact's start; members re-predict only when they
+//! change coarse cell.
 
 use super::cells::{CellGrid, pack, unpack};
+use super::event_loop::for_box;
 use super::state::NONE;
 
 /// Fine cells per coarse cell along each axis.
@@ -24,6 +35,8 @@ pub struct ContactGrid {
     pub grid: CellGrid,
     next: Vec<u32>,
     prev: Vec<u32>,
+    /// per fine cell (by slot): members within 2 fine cells.
+    near: Vec<u16>,
 }
 
 impl ContactGrid {
@@ -35,6 +48,27 @@ impl ContactGrid {
             grid: CellGrid::new(box_edge, fine_per_axis / BLOCK),
             next: vec![NONE; n],
             prev: vec![NONE; n],
+            near: vec![0; fine_per_axis.pow(3)],
+        }
+    }
+
+    /// Whether a member of a pair in contact sits within 2 fine cells of
+    /// the fine cell at slot `slot` of `cells` (see the module doc).
+    #[inline(always)]
+    pub fn near(&self, slot: usize) -> bool {
+        self.near[slot] != 0
+    }
+
+    /// Count a pair in contact (`arrive`) or stop counting it in the reach
+    /// flags of the cells of its box (`scan_box` of the engine's contact
+    /// record: x, y, z from–to, unwrapped) in a fine grid of `per_axis`
+    /// cells per axis.
+    pub fn mark(&mut self, per_axis: usize, scan_box: &[i32; 6], arrive: bool) {
+        let near = &mut self.near;
+        if arrive {
+            for_box(per_axis, scan_box, |slot| near[slot] += 1);
+        } else {
+            for_box(per_axis, scan_box, |slot| near[slot] -= 1);
         }
     }
 
@@ -85,9 +119,11 @@ impl ContactGrid {
         self.prev[i] = NONE;
     }
 
-    /// Bytes of this grid (heads and links).
+    /// Bytes of this grid (heads, links and reach flags).
     pub fn bytes(&self) -> usize {
-        self.grid.bytes() + 4 * (self.next.capacity() + self.prev.capacity())
+        self.grid.bytes()
+            + 4 * (self.next.capacity() + self.prev.capacity())
+            + 2 * self.near.capacity()
     }
 }
 
@@ -122,5 +158,34 @@ mod tests {
         g.remove(0, a);
         g.remove(3, a);
         assert!(collect(&g, a).is_empty());
+    }
+
+    #[test]
+    fn reach_flags_cover_each_box() {
+        // Reference: a cell is flagged iff it lies in a marked box (periodic,
+        // 9 cells per axis), by direct count of the wrapped coordinates.
+        let cells = CellGrid::new(9.0, 9);
+        let mut g = ContactGrid::new(9.0, 9, 4);
+        // a: wraps below 0 on x and y; b: wraps above 8 on z
+        let a = [-1, -2, 3, 1, 0, 4];
+        let b = [4, 4, 7, 6, 5, 9];
+        g.mark(9, &a, true);
+        g.mark(9, &b, true);
+        g.mark(9, &b, true);
+        g.mark(9, &b, false);
+        let inside = |c: [usize; 3], bx: &[i32; 6]| {
+            (0..3).all(|k| (bx[k]..=bx[k + 3]).any(|u| u.rem_euclid(9) as usize == c[k]))
+        };
+        for x in 0..9 {
+            for y in 0..9 {
+                for z in 0..9 {
+                    let expected = inside([x, y, z], &a) || inside([x, y, z], &b);
+                    assert_eq!(g.near(cells.slot(pack([x, y, z]))), expected, "{x} {y} {z}");
+                }
+            }
+        }
+        g.mark(9, &a, false);
+        g.mark(9, &b, false);
+        assert!((0..729).all(|s| !g.near(s)));
     }
 }

@@ -7,6 +7,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::cells::{CellGrid, lists, unpack};
+use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
@@ -133,11 +134,18 @@ struct Contact {
     bound: DVec3,
     bound_radius: f64,
     /// the partner's bounding sphere (centre minus own position, m; radius,
-    /// m) and whether the first member scans for both spheres (contact
-    /// grid, when both are within its reach; see `start_contact`).
+    /// m) and whether the first member scans the coarse cells for both
+    /// spheres (contact grid, when both are within its coarse reach; see
+    /// `start_contact`).
     partner_bound: DVec3,
     partner_bound_radius: f64,
     single: bool,
+    /// the fine cells (x, y, z from–to, unwrapped) where a free sphere can
+    /// touch either member's bounding sphere during the contact (both
+    /// spheres moving with the pair from t0 to the release); the first
+    /// member scans them for free particles and they carry the reach
+    /// flags of the contact grid.
+    scan_box: [i32; 6],
     /// own velocity before the contact (for energy at sampling), m/s.
     incoming: DVec3,
     /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
@@ -160,6 +168,7 @@ const NO_CONTACT: Contact = Contact {
     partner_bound: DVec3::ZERO,
     partner_bound_radius: 0.0,
     single: false,
+    scan_box: [0; 6],
     incoming: DVec3::ZERO,
     g_in: DVec3::ZERO,
     g_out: DVec3::ZERO,
@@ -176,6 +185,41 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
         0.0
     } else {
         pair_collision_time(r, g, d_sq)
+    }
+}
+
+/// Call `visit(slot)` for every fine cell of a pair's box (`scan_box` of
+/// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
+/// per axis (x fastest).
+#[inline(always)]
+pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMut(usize)) {
+    let n = per_axis as i32;
+    // a box spans at most `per_axis` cells from ≥ −per_axis: one fold each
+    let wrap = |c: i32| {
+        (if c < 0 {
+            c + n
+        } else if c >= n {
+            c - n
+        } else {
+            c
+        }) as usize
+    };
+    let (x0, x1) = (scan_box[0], scan_box[3]);
+    let inside = x0 >= 0 && x1 < n;
+    for z in scan_box[2]..=scan_box[5] {
+        let z = wrap(z);
+        for y in scan_box[1]..=scan_box[4] {
+            let row = per_axis * (wrap(y) + per_axis * z);
+            if inside {
+                for x in x0 as usize..=x1 as usize {
+                    visit(row + x);
+                }
+            } else {
+                for x in x0..=x1 {
+                    visit(row + wrap(x));
+                }
+            }
+        }
     }
 }
 
@@ -427,14 +471,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.collision_watcher.take()
     }
 
-    /// Positions at the current time, wrapped into `[0, L)³`, m.
+    /// Positions at the current time, wrapped into `[0, L)³`, m (members
+    /// of pairs in contact on their release arcs, as sampled).
     pub fn positions(&self) -> Vec<DVec3> {
         let l = self.geometry.box_edge;
         self.particles
             .items
             .iter()
-            .map(|p| {
-                let r = p.position_at(self.now);
+            .enumerate()
+            .map(|(i, p)| {
+                let mut r = p.position_at(self.now);
+                if R::DELAYED {
+                    r += self.arc_displacement(i, self.now);
+                }
                 DVec3::new(wrap(r.x, l), wrap(r.y, l), wrap(r.z, l))
             })
             .collect()
@@ -681,9 +730,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let n = self.particles.len();
         let (mut positions, mut velocities) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for (i, p) in self.particles.items.iter_mut().enumerate() {
+        for p in self.particles.items.iter_mut() {
             p.advance(t);
-            positions.push(p.position);
+        }
+        for (i, p) in self.particles.items.iter().enumerate() {
+            if R::DELAYED {
+                positions.push(p.position + self.arc_displacement(i, t));
+            } else {
+                positions.push(p.position);
+            }
             // Energy is booked at release: a pair in contact counts with its
             // incoming velocities (DESIGN.md §3).
             if R::DELAYED && self.contacts[i].partner != NONE {
@@ -692,7 +747,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 velocities.push(p.velocity);
             }
         }
-        let min_separation = self.min_separation();
+        let min_separation = if R::DELAYED {
+            self.min_separation_delayed(t)
+        } else {
+            self.min_separation()
+        };
         let snapshot = Snapshot {
             time: t,
             positions: &positions,
@@ -720,7 +779,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let items = &self.particles.items;
         let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
         positions.clear();
-        positions.extend(items.iter().map(|p| p.position_at(t)));
+        if R::DELAYED {
+            // members of pairs in contact on their release arcs, as sampled
+            positions.extend(
+                items
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| p.position_at(t) + self.arc_displacement(i, t)),
+            );
+        } else {
+            positions.extend(items.iter().map(|p| p.position_at(t)));
+        }
         velocities.clear();
         velocities.extend(items.iter().map(|p| p.velocity));
         let snapshot = Snapshot {
@@ -780,6 +849,74 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
+    /// Where member `i` of a pair in contact stands at `t` (its state at
+    /// `t`) on its release arc (DESIGN.md §3; where a conflict at `t` would
+    /// release it), minus its rigidly moved position, m; zero when free.
+    fn arc_displacement(&self, i: usize, t: f64) -> DVec3 {
+        let c = &self.contacts[i];
+        if c.partner == NONE || c.release <= c.start {
+            return DVec3::ZERO;
+        }
+        let fraction = ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0);
+        let (sin, cos) = (c.rotation * fraction).sin_cos();
+        let n = c.n0 * cos + c.t0 * sin;
+        c.sign * 0.5 * self.geometry.diameter * (n - c.n0)
+    }
+
+    /// [`Self::min_separation`] for delayed rules (particles synchronised
+    /// at `t`): members of pairs in contact at their places on the release
+    /// arc ([`Self::arc_displacement`], at most σ from their rigid
+    /// positions, so a member's partners within σ are within 3σ of its
+    /// rigid position).
+    fn min_separation_delayed(&self, t: f64) -> f64 {
+        let items = &self.particles.items;
+        let in_contact = |k: usize| self.contacts[k].partner != NONE;
+        let sigma = self.geometry.diameter;
+        let radius = (3.0 * sigma / self.cells.width).ceil() as usize;
+        let whole_box = 2 * radius + 1 > self.cells.per_axis;
+        let mut min_sq = f64::INFINITY;
+        for (i, p) in items.iter().enumerate() {
+            if !in_contact(i) {
+                self.cells.for_neighbourhood(p.cell, |slot, shift| {
+                    let mut k = self.cells.head(slot);
+                    while k != NONE {
+                        let q = &items[k as usize];
+                        if (k as usize) > i && !in_contact(k as usize) {
+                            min_sq = min_sq.min((q.position + shift - p.position).length_squared());
+                        }
+                        k = q.next;
+                    }
+                });
+                continue;
+            }
+            let here = p.position + self.arc_displacement(i, t);
+            let mut visit = |k: usize, shift: DVec3| {
+                // pairs of two members once (k > i), member–free pairs here
+                if k != i && (k > i || !in_contact(k)) {
+                    let there = items[k].position + self.arc_displacement(k, t) + shift;
+                    min_sq = min_sq.min((there - here).length_squared());
+                }
+            };
+            if whole_box {
+                let l = self.geometry.box_edge;
+                for (k, q) in items.iter().enumerate() {
+                    // nearest image
+                    let d = q.position - here;
+                    visit(k, -(d / l).round() * l);
+                }
+            } else {
+                self.cells.for_block(p.cell, radius, |slot, shift| {
+                    let mut k = self.cells.head(slot);
+                    while k != NONE {
+                        visit(k as usize, shift);
+                        k = items[k as usize].next;
+                    }
+                });
+            }
+        }
+        min_sq.sqrt() / self.geometry.diameter
+    }
+
     #[inline]
     fn requeue(&mut self, i: usize) {
         let p = &self.predictions[i];
@@ -833,6 +970,37 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
+    /// [`Self::scan_cell`] for a free particle `i` when pairs in contact
+    /// live in the contact grid: members are skipped (their conflicts with
+    /// `i` are found through the contact grid, on their release arcs).
+    #[inline(always)]
+    fn scan_cell_free(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        let (origin, vi) = (me.position - shift, me.velocity);
+        let mut k = self.cells.head(slot);
+        while k != NONE {
+            let q = &items[k as usize];
+            if k as usize != i && self.contacts[k as usize].partner == NONE {
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
     /// The sphere that stands for particle `i` in delayed-rule predictions:
     /// its own when free, its member bounding sphere ([`member_bound`],
     /// DESIGN.md §3) when in contact. (Offset of the centre from the
@@ -845,6 +1013,50 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             (DVec3::ZERO, 0.5 * self.geometry.diameter)
         }
+    }
+
+    /// Earliest conflict (s from `t`) of a free sphere with the member on
+    /// `side` of the pair in contact whose record (either member's) is
+    /// `contact` (DESIGN.md §3, conflict policy): vectors from the free
+    /// sphere's centre at `t` to the member's bounding-sphere centre
+    /// (`ball`, m; radius from `contact` by side) and to the pair's centre
+    /// of mass (`centre`, m); `g` = pair velocity − free velocity, m/s. The
+    /// bounding-sphere time ([`member_bound`]), refined within the contact
+    /// by [`member_touch_time`] (the member moving on its release arc).
+    #[inline(always)]
+    fn free_member_time(
+        &self,
+        ball: DVec3,
+        centre: DVec3,
+        g: DVec3,
+        contact: &Contact,
+        side: f64,
+        t: f64,
+    ) -> f64 {
+        let half = 0.5 * self.geometry.diameter;
+        let ball_radius = if side == contact.sign {
+            contact.bound_radius
+        } else {
+            contact.partner_bound_radius
+        };
+        let reach = ball_radius + half;
+        let from = composite_time(ball, g, reach * reach);
+        let window = contact.release - t;
+        if from >= window {
+            // after the release, when both members are predicted afresh
+            return from;
+        }
+        let duration = contact.release - contact.start;
+        let rate = contact.rotation / duration;
+        let arc = MemberArc {
+            n0: contact.n0,
+            t0: contact.t0,
+            side,
+            radius: half,
+            angle: rate * (t - contact.start),
+            rate,
+        };
+        member_touch_time(-centre, -g, &arc, self.geometry.diameter, from, window)
     }
 
     /// [`Self::scan_cell`] for delayed rules: a member of a pair in contact
@@ -866,23 +1078,38 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let (offset, my_radius) = self.prediction_sphere(i);
         let origin = me.position - shift + offset;
         let vi = me.velocity;
-        let half = 0.5 * self.geometry.diameter;
         let mut k = self.cells.head(slot);
         while k != NONE {
             let q = &items[k as usize];
             if k as usize != i && !(me_in && k == mine.partner) {
                 let theirs = &self.contacts[k as usize];
                 let q_in = theirs.partner != NONE;
-                let mut r = q.position + q.velocity * (t - q.time) - origin;
-                let dt = if me_in || q_in {
-                    let their_radius = if q_in {
-                        r += theirs.bound;
-                        theirs.bound_radius
-                    } else {
-                        half
-                    };
-                    let d = my_radius + their_radius;
-                    composite_time(r, q.velocity - vi, d * d)
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = if me_in && q_in {
+                    // two pairs in contact: their bounding spheres
+                    let d = my_radius + theirs.bound_radius;
+                    composite_time(r + theirs.bound, q.velocity - vi, d * d)
+                } else if q_in {
+                    // free `i` against member `k` (vectors from `i`)
+                    self.free_member_time(
+                        r + theirs.bound,
+                        r + theirs.offset,
+                        q.velocity - vi,
+                        theirs,
+                        theirs.sign,
+                        t,
+                    )
+                } else if me_in {
+                    // member `i` against free `k` (vectors from `k`; `r`
+                    // is from `i`'s bounding-sphere centre)
+                    self.free_member_time(
+                        -r,
+                        mine.offset - mine.bound - r,
+                        vi - q.velocity,
+                        mine,
+                        mine.sign,
+                        t,
+                    )
                 } else {
                     pair_collision_time(r, q.velocity - vi, self.sigma_sq)
                 };
@@ -897,14 +1124,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Collision candidates of particle `i` (state at `t`) when pairs in
     /// contact live in the contact grid; improves (`best`, `partner`). A
-    /// free particle scans its 27 fine cells as under the constant rule (a
-    /// member of a pair met there as a plain sphere is touched no earlier
-    /// than its bounding sphere, which contains it) and the members of the
-    /// 27 coarse cells around it; each member of a pair scans, for its own
-    /// bounding sphere ([`member_bound`]), the free particles of the 125
-    /// fine cells within 2 (a free sphere touching it is at most 2σ from
-    /// the member, see [`DELAYED_CELL_EDGE`]) and the other members of the
-    /// 27 coarse cells. Both members are in the contact grid: a free sphere
+    /// free particle scans the free particles of its 27 fine cells as under
+    /// the constant rule and, when its cell is flagged as within reach of
+    /// a member (contact_grid.rs), the members of the 27 coarse cells
+    /// around it; the first member of a pair scans the free particles of
+    /// the pair's box (`Contact::scan_box`) for both members' spheres
+    /// (exact conflict times, [`member_touch_time`]), and a member scans
+    /// the other members of the 27 coarse cells for its own bounding
+    /// sphere ([`member_bound`]; the first for both when `single`). Both
+    /// members are in the contact grid: a free sphere
     /// touching a member's sphere is at most 2σ from that member, two
     /// touching member spheres have their members at most 3σ apart, and
     /// coarse cells have edge ≥ 3σ.
@@ -916,30 +1144,25 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let cell = self.particles.items[i].cell;
         let contact = &self.contacts[i];
         if contact.partner != NONE {
-            if contact.single && contact.sign > 0.0 {
-                // The first member scans for both spheres; this one keeps
-                // only the release.
+            if contact.sign < 0.0 {
+                // The first member scans the pair's box for free particles,
+                // for both members' spheres.
+                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+                    self.scan_free_for_composite(i, t, slot, best, partner)
+                });
+            } else if contact.single {
+                // The first member also scans for both spheres in the
+                // contact grid; this one keeps only the release.
                 return;
             }
-            let me = &self.particles.items[i];
-            let half = 0.5 * self.geometry.diameter;
-            let own = (me.position + contact.bound, contact.bound_radius + half);
-            let other = if contact.single {
-                (
-                    me.position + contact.partner_bound,
-                    contact.partner_bound_radius + half,
-                )
-            } else {
-                own
-            };
-            let vi = me.velocity;
-            self.cells.for_block(cell, 2, |slot, shift| {
-                self.scan_free_for_composite(own, other, vi, t, slot, shift, best, partner)
-            });
         } else {
             self.cells.for_neighbourhood(cell, |slot, shift| {
-                self.scan_cell(i, t, slot, shift, best, partner)
+                self.scan_cell_free(i, t, slot, shift, best, partner)
             });
+            if !grid.near(self.cells.slot(cell)) {
+                // no member within reach (reach flags, contact_grid.rs)
+                return;
+            }
         }
         grid.grid
             .for_neighbourhood(ContactGrid::coarse_cell(cell), |slot, shift| {
@@ -947,21 +1170,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
     }
 
-    /// Earliest touch of two bounding spheres of a pair in contact (each
-    /// (centre at `t`, m; touch distance = its radius + R, m), both moving
-    /// with velocity `vi`, m/s; the same sphere twice for one) with the
-    /// free particles of fine cell `slot` (image shifted by `shift`;
-    /// DESIGN.md §3, conflict policy).
+    /// Earliest conflict of first member `i` of a pair in contact, or of
+    /// its partner, with the free particles of fine cell `slot` (nearest
+    /// image; DESIGN.md §3, conflict policy).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn scan_free_for_composite(
         &self,
-        (centre, reach): (DVec3, f64),
-        (centre2, reach2): (DVec3, f64),
-        vi: DVec3,
+        i: usize,
         t: f64,
         slot: usize,
-        shift: DVec3,
         best: &mut f64,
         partner: &mut u32,
     ) {
@@ -970,19 +1187,57 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return;
         }
         let items = &self.particles.items;
-        let origin = centre - shift;
-        let origin2 = centre2 - shift;
+        let contact = &self.contacts[i];
+        let me = &items[i];
+        let vi = me.velocity;
+        let l = self.geometry.box_edge;
+        let half_box = 0.5 * l;
+        // Both bounding spheres lie in the sphere of radius `hull` about the
+        // centre of mass (mirror images of each other): a free sphere that
+        // does not reach it before the release meets neither.
+        let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+        let hull_reach = hull + 0.5 * self.geometry.diameter;
+        let window = contact.release - t;
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
             if self.contacts[k as usize].partner == NONE {
-                let now = q.position + q.velocity * (t - q.time);
-                let g = q.velocity - vi;
-                let dt = composite_time(now - origin, g, reach * reach).min(composite_time(
-                    now - origin2,
+                let d = q.position + q.velocity * (t - q.time) - me.position;
+                // from the free sphere (nearest image: positions lie within
+                // a cell of [0, L), so one fold per axis) to i's sphere,
+                // its partner's, and the centre of mass
+                let fold = |x: f64| {
+                    if x > half_box {
+                        x - l
+                    } else if x < -half_box {
+                        x + l
+                    } else {
+                        x
+                    }
+                };
+                let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
+                let g = vi - q.velocity;
+                if composite_time(contact.offset - d, g, hull_reach * hull_reach) >= window {
+                    k = q.next;
+                    continue;
+                }
+                let own = self.free_member_time(
+                    contact.bound - d,
+                    contact.offset - d,
                     g,
-                    reach2 * reach2,
-                ));
+                    contact,
+                    contact.sign,
+                    t,
+                );
+                let other = self.free_member_time(
+                    contact.partner_bound - d,
+                    contact.offset - d,
+                    g,
+                    contact,
+                    -contact.sign,
+                    t,
+                );
+                let dt = own.min(other);
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -1026,8 +1281,26 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if k as usize != i && k != mine.partner {
                 let q = &items[k as usize];
                 let theirs = &self.contacts[k as usize];
-                let now = q.position + q.velocity * (t - q.time) + theirs.bound;
+                let now = q.position + q.velocity * (t - q.time);
                 let g = q.velocity - vi;
+                if !me_in {
+                    // free `i` against member `k` (vectors from `i`)
+                    let dt = self.free_member_time(
+                        now + theirs.bound - origin,
+                        now + theirs.offset - origin,
+                        g,
+                        theirs,
+                        theirs.sign,
+                        t,
+                    );
+                    if dt < *best {
+                        *best = dt;
+                        *partner = k;
+                    }
+                    k = grid.next(k);
+                    continue;
+                }
+                let now = now + theirs.bound;
                 let reach = my_radius + theirs.bound_radius;
                 let mut dt = composite_time(now - origin, g, reach * reach);
                 if both {
@@ -1132,14 +1405,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             && self.contacts[i].partner != NONE
             && let Some(grid) = self.contact_grid.as_mut()
         {
-            // A member of a pair in contact: move it in the contact grid and
-            // predict afresh (its 125-cell reach has moved; pairs in contact
-            // are few and short-lived).
+            // A member of a pair in contact: move it in the contact grid.
+            // Its box and the reach flags hold for the whole contact, so
+            // only a new coarse cell (other pairs' members in reach, see
+            // `predict_with_contact_grid`) calls for a new prediction.
             if coarse_changed {
                 grid.remove(i, old_cell);
                 grid.insert(i, new_cell);
+                self.predict(i, t);
+            } else {
+                self.predictions[i].crossing_time = self.crossing_time(i, t);
             }
-            self.predict(i, t);
             self.requeue(i);
             return;
         }
@@ -1158,16 +1434,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 && let Some(grid) = self.contact_grid.as_ref()
             {
                 // A free particle: the new fine layer as under the constant
-                // rule, and the new coarse layer if it entered a new block.
+                // rule (free particles only), and the members if in reach.
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
-                        self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                        self.scan_cell_free(i, t, slot, shift, &mut best, &mut partner)
                     });
-                if coarse_changed {
-                    grid.grid.for_new_layer(
+                if grid.near(self.cells.slot(new_cell)) {
+                    // A member may have come within reach since the last
+                    // scan (reach flags, contact_grid.rs): all 27 coarse cells.
+                    grid.grid.for_neighbourhood(
                         ContactGrid::coarse_cell(new_cell),
-                        axis,
-                        sign,
                         |slot, shift| {
                             self.scan_composites(grid, i, t, slot, shift, &mut best, &mut partner)
                         },
@@ -1370,17 +1646,44 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
         let (offset_i, offset_j) = (0.5 * distance * n0, -0.5 * distance * n0);
         let (own_i, own_j) = (offset_i + bound_i, offset_j + bound_j);
-        // The first member scans for both spheres when both lie within its
-        // reach: a free sphere touching one within 2 fine cells of it (the
-        // block it scans) and another pair's sphere (at most 1.5σ from its
-        // member) within 3 fine cells (one coarse cell). Else each member
-        // scans for its own sphere (reach ≤ 2σ, see DELAYED_CELL_EDGE).
+        // The first member scans the pair's box for free particles (both
+        // spheres), and the coarse cells for other pairs' members for both
+        // spheres when another pair's sphere (at most 1.5σ from its member)
+        // touching either lies within 3 fine cells (one coarse cell) of
+        // it; else each member scans the coarse cells for its own sphere.
         let partner_of_i = distance * n0 + own_j;
         let reach = (own_i.length() + radius_i).max(partner_of_i.length() + radius_j);
         let width = self.cells.width;
-        let single = self.contact_grid.is_some()
-            && reach + half <= 2.0 * width
-            && reach + 3.0 * half <= 3.0 * width;
+        let single = self.contact_grid.is_some() && reach + 3.0 * half <= 3.0 * width;
+        // The pair's box (see `Contact::scan_box`): both spheres, dilated by
+        // a free sphere's radius, from t0 to the release (moving with the
+        // centre of mass), in cells of the first member's image.
+        let motion = centre_velocity * out.release_time;
+        let mut scan_box = [0i32; 6];
+        let n = self.cells.per_axis as i32;
+        for axis in 0..3 {
+            let p = items[i].position[axis];
+            let spheres = [(own_i[axis], radius_i), (partner_of_i[axis], radius_j)];
+            let lo = spheres
+                .iter()
+                .map(|&(c, r)| p + c + motion[axis].min(0.0) - r - half)
+                .fold(f64::INFINITY, f64::min);
+            let hi = spheres
+                .iter()
+                .map(|&(c, r)| p + c + motion[axis].max(0.0) + r + half)
+                .fold(f64::NEG_INFINITY, f64::max);
+            // a rounding margin of 1e-9 cell; at most all cells once (then
+            // lo ≥ −n and hi < 2n, as `for_box` needs: the spheres are
+            // within 3σ of the member, which lies in [0, L))
+            let (lo, hi) = ((lo / width - 1e-9).floor(), (hi / width + 1e-9).floor());
+            let (lo, hi) = if hi - lo + 1.0 >= n as f64 {
+                (0, n - 1)
+            } else {
+                (lo as i32, hi as i32)
+            };
+            scan_box[axis] = lo;
+            scan_box[axis + 3] = hi;
+        }
         self.contacts[i] = Contact {
             partner: j as u32,
             sign: -1.0,
@@ -1390,6 +1693,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             partner_bound: partner_of_i,
             partner_bound_radius: radius_j,
             single,
+            scan_box,
             incoming: vi,
             ..common
         };
@@ -1402,6 +1706,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             partner_bound: -distance * n0 + own_i,
             partner_bound_radius: radius_i,
             single,
+            scan_box,
             incoming: vj,
             ..common
         };
@@ -1412,6 +1717,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // both members, each its own bounding sphere (see predict_with_contact_grid)
             grid.insert(i, cell_i);
             grid.insert(j, cell_j);
+            grid.mark(self.cells.per_axis, &scan_box, true);
         }
         let counters = &mut self.counters;
         counters.collisions += 1;
@@ -1480,6 +1786,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let old_cell = item.cell;
             if let Some(grid) = self.contact_grid.as_mut() {
                 grid.remove(k, old_cell);
+                if k == first {
+                    grid.mark(self.cells.per_axis, &c.scan_box, false);
+                }
             }
             lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(
