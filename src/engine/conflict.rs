@@ -65,9 +65,10 @@ impl MemberArc {
 /// the contact. +∞ if there is no touch before `window`.
 ///
 /// Method: h(τ) = |x + g τ − p(τ)|² − reach², p the member on its arc,
-/// has |h''| ≤ M = 2|g|² + 2a(2|ω||g| + ω² Y) with Y ≥ |x + g τ| on the
-/// rest of the window (|x + g τ| is convex in τ, so Y is its larger end
-/// value). From τ with h(τ) ≥ 0, h stays ≥ 0 for a further
+/// has |h''| ≤ M = 2|g|² + 2a(2|ω||g| + ω² (Y + a)) with Y ≥ |x + g τ| on
+/// the rest of the window (|x + g τ| is convex in τ, so Y is its larger end
+/// value): with d = y − p and p'' = −ω² p, h''/2 = |g − p'|² + ω²(y·p − a²)
+/// lies between −a ω² (Y + a) and |g|² + 2a|ω||g| + a ω² Y. From τ with h(τ) ≥ 0, h stays ≥ 0 for a further
 /// s = (h' + √(h'² + 2 M h)) / M (the root of the lower bound
 /// h + h' s − M s²/2), so the search steps by s until h ≤ the tolerance
 /// while approaching (touch), τ reaches the window (no touch), or
@@ -100,7 +101,7 @@ pub fn member_touch_time(
             return tau;
         }
         let y_max = y.length().max(far_end);
-        let m = 2.0 * g_sq + 2.0 * a * (2.0 * w * g_len + w * w * y_max);
+        let m = 2.0 * g_sq + 2.0 * a * (2.0 * w * g_len + w * w * (y_max + a));
         let h = h.max(0.0);
         let root = (dh * dh + 2.0 * m * h).sqrt();
         let step = if dh < 0.0 {
