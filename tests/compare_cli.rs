@@ -174,8 +174,9 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
     // sphere and starts a contact with it at once — not verified). The
     // bounding-sphere policy gave 1.25%, the
     // composite policy 2.7%. The issue's premise "below 0.5%" therefore
-    // does not hold for this soft, very inelastic scene at φ = 0.001, and
-    // the test checks the kinetic-theory lower bound only.
+    // does not hold for this soft, very inelastic scene at φ = 0.001 and
+    // T0 = 60 J; this test checks the kinetic-theory lower bound, and the
+    // next one the premise in the same scene at T0 = 15 J.
     let report = compare_dashpot(
         "compare_cli_phi_0_001",
         &[
@@ -207,6 +208,55 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
             // Noise: K = N C/2 = 5·10⁴ contacts, σ = √(p/K) ≈ 0.05%; 4σ.
             // T falls by ≈ 6% over C = 0.2 (cooling 0.29 per collision), so
             // ν by ≤ 3%: the lower bound allows 3% less.
+            let noise = 4.0 * (conflicts / 50_000.0).sqrt();
+            assert!(
+                conflicts > 0.97 * low - noise,
+                "conflict fraction {conflicts}, kinetic-theory lower bound {low}"
+            );
+        }
+    }
+}
+
+#[test]
+fn engine_and_dsmc_agree_at_phi_0_001_where_conflicts_stay_below_half_a_percent() {
+    // Issue 6, as worded: "engine against DSMC at φ = 0.001 (conflict
+    // fraction below 0.5%): cooling per collision agrees within 3% under
+    // the constant and the geometric rule". The shipped Fig. 4 dashpot at
+    // T0 = 60 J has 0.58% conflicts at φ = 0.001 (test above), so this test
+    // takes the same scene four times cooler, T0 = 15 J: the conflicts
+    // per contact scale as 2ντ*, with ν ∝ √T at fixed φ and τ* of the
+    // linear dashpot (Eq. 21) close to its central-collision value, which
+    // does not depend on the impact speed (Eq. 22: τ = π√(m_eff/k) for
+    // γ = 0), so the in-flight part about halves; the previous-partner part
+    // shrinks with the rotation φ*, which grows with the tangential speed
+    // (Eq. 17). Measured at 15 J: 0.34%; at 30 J: 0.46%. Reference for the cooling: both methods solve
+    // the same kinetic equation at φ = 0.001 (g2 = 1.0025). Noise as in the
+    // test above: σ ≤ 0.82% for the ratio of the N/10 measures, 3% ≥ 3.6σ.
+    // Conflict threshold: K = 5·10⁴ contacts, σ = √(p/K) ≤ √(0.005/K) =
+    // 0.032%, so a true fraction of 0.37% or less passes the 0.5% bound at
+    // ≥ 4σ; the lower bound is the kinetic-theory flux at 15 J.
+    let t0 = 15.0;
+    let report = compare_dashpot(
+        "compare_cli_phi_0_001_cool",
+        &[
+            "scene.particles=500000",
+            "run.collisions_per_particle=0.2",
+            "run.samples=2",
+            &format!("initial.temperature={t0:.1}"),
+        ],
+    );
+    for rule in ["constant", "geometric"] {
+        let engine = find_run(&report, rule, "event-driven");
+        let dsmc = find_run(&report, rule, "dsmc");
+        let (a, b) = (
+            engine["cooling_per_collision"].as_f64().unwrap(),
+            dsmc["cooling_per_collision"].as_f64().unwrap(),
+        );
+        assert!((a / b - 1.0).abs() < 0.03, "{rule}: engine {a}, DSMC {b}");
+        if rule == "geometric" {
+            let conflicts = engine["conflict_fraction"].as_f64().unwrap();
+            assert!(conflicts < 0.005, "conflict fraction {conflicts}");
+            let low = conflicts_in_flight(0.001, t0);
             let noise = 4.0 * (conflicts / 50_000.0).sqrt();
             assert!(
                 conflicts > 0.97 * low - noise,
