@@ -950,24 +950,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        let items = &self.particles.items;
-        let me = &items[i];
-        // the centre particle seen from the neighbour cell's image
-        let (origin, vi) = (me.position - shift, me.velocity);
-        let mut k = self.cells.head(slot);
-        while k != NONE {
-            // SAFETY: cell lists only hold particle indices < items.len().
-            let q = unsafe { items.get_unchecked(k as usize) };
-            if k as usize != i {
-                let r = q.position + q.velocity * (t - q.time) - origin;
-                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
-                if dt < *best {
-                    *best = dt;
-                    *partner = k;
-                }
-            }
-            k = q.next;
-        }
+        self.scan_cell_skipping::<false>(i, t, slot, shift, best, partner)
     }
 
     /// [`Self::scan_cell`] for a free particle `i` when pairs in contact
@@ -983,13 +966,30 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
+        self.scan_cell_skipping::<true>(i, t, slot, shift, best, partner)
+    }
+
+    /// The scan of [`Self::scan_cell`]; with `SKIP_MEMBERS` members of
+    /// pairs in contact are passed over ([`Self::scan_cell_free`]).
+    #[inline(always)]
+    fn scan_cell_skipping<const SKIP_MEMBERS: bool>(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
         let items = &self.particles.items;
         let me = &items[i];
+        // the centre particle seen from the neighbour cell's image
         let (origin, vi) = (me.position - shift, me.velocity);
         let mut k = self.cells.head(slot);
         while k != NONE {
-            let q = &items[k as usize];
-            if k as usize != i && self.contacts[k as usize].partner == NONE {
+            // SAFETY: cell lists only hold particle indices < items.len().
+            let q = unsafe { items.get_unchecked(k as usize) };
+            if k as usize != i && !(SKIP_MEMBERS && self.contacts[k as usize].partner != NONE) {
                 let r = q.position + q.velocity * (t - q.time) - origin;
                 let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
                 if dt < *best {
