@@ -185,36 +185,7 @@ fn engine_and_dsmc_cooling_per_collision_agree_at_phi_0_001() {
             "run.samples=2",
         ],
     );
-    let find = |rule: &str, method: &str| find_run(&report, rule, method);
-    for rule in ["constant", "geometric"] {
-        let engine = find(rule, "event-driven");
-        let dsmc = find(rule, "dsmc");
-        let summary: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(
-                Path::new(engine["output_dir"].as_str().unwrap()).join("summary.json"),
-            )
-            .unwrap(),
-        )
-        .unwrap();
-        assert_eq!(summary["packing_fraction"].as_f64(), Some(0.001));
-        let (a, b) = (
-            engine["cooling_per_collision"].as_f64().unwrap(),
-            dsmc["cooling_per_collision"].as_f64().unwrap(),
-        );
-        assert!((a / b - 1.0).abs() < 0.03, "{rule}: engine {a}, DSMC {b}");
-        if rule == "geometric" {
-            let conflicts = engine["conflict_fraction"].as_f64().unwrap();
-            let low = conflicts_in_flight(0.001, 60.0);
-            // Noise: K = N C/2 = 5·10⁴ contacts, σ = √(p/K) ≈ 0.05%; 4σ.
-            // T falls by ≈ 6% over C = 0.2 (cooling 0.29 per collision), so
-            // ν by ≤ 3%: the lower bound allows 3% less.
-            let noise = 4.0 * (conflicts / 50_000.0).sqrt();
-            assert!(
-                conflicts > 0.97 * low - noise,
-                "conflict fraction {conflicts}, kinetic-theory lower bound {low}"
-            );
-        }
-    }
+    engine_and_dsmc_agree_at_phi_0_001(&report, 60.0);
 }
 
 #[test]
@@ -245,18 +216,39 @@ fn engine_and_dsmc_agree_at_phi_0_001_where_conflicts_stay_below_half_a_percent(
             &format!("initial.temperature={t0:.1}"),
         ],
     );
+    let conflicts = engine_and_dsmc_agree_at_phi_0_001(&report, t0);
+    assert!(conflicts < 0.005, "conflict fraction {conflicts}");
+}
+
+/// The checks shared by the φ = 0.001 tests on a compare `report` of the
+/// Fig. 4 dashpot at initial temperature `t0` (J), N = 5·10⁵, C = 0.2: the
+/// engine ran at φ = 0.001; engine and DSMC `cooling_per_collision` agree
+/// within 3% for both rules; the geometric engine run's conflict fraction,
+/// returned, is at least the kinetic-theory flux (`conflicts_in_flight`).
+fn engine_and_dsmc_agree_at_phi_0_001(report: &serde_json::Value, t0: f64) -> f64 {
+    let mut conflicts = f64::NAN;
     for rule in ["constant", "geometric"] {
-        let engine = find_run(&report, rule, "event-driven");
-        let dsmc = find_run(&report, rule, "dsmc");
+        let engine = find_run(report, rule, "event-driven");
+        let dsmc = find_run(report, rule, "dsmc");
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(
+                Path::new(engine["output_dir"].as_str().unwrap()).join("summary.json"),
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary["packing_fraction"].as_f64(), Some(0.001));
         let (a, b) = (
             engine["cooling_per_collision"].as_f64().unwrap(),
             dsmc["cooling_per_collision"].as_f64().unwrap(),
         );
         assert!((a / b - 1.0).abs() < 0.03, "{rule}: engine {a}, DSMC {b}");
         if rule == "geometric" {
-            let conflicts = engine["conflict_fraction"].as_f64().unwrap();
-            assert!(conflicts < 0.005, "conflict fraction {conflicts}");
+            conflicts = engine["conflict_fraction"].as_f64().unwrap();
             let low = conflicts_in_flight(0.001, t0);
+            // Noise: K = N C/2 = 5·10⁴ contacts, σ = √(p/K) ≤ 0.05%; 4σ.
+            // T falls by ≈ 6% over C = 0.2 (cooling 0.29 per collision), so
+            // ν by ≤ 3%: the lower bound allows 3% less.
             let noise = 4.0 * (conflicts / 50_000.0).sqrt();
             assert!(
                 conflicts > 0.97 * low - noise,
@@ -264,6 +256,7 @@ fn engine_and_dsmc_agree_at_phi_0_001_where_conflicts_stay_below_half_a_percent(
             );
         }
     }
+    conflicts
 }
 
 /// Kinetic-theory lower bound on the conflict fraction of the shipped

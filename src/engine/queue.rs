@@ -404,6 +404,15 @@ mod tests {
         }
     }
 
+    /// Reference for the queue tests: the smallest key and the first
+    /// particle holding it, by a linear search.
+    fn linear_minimum(keys: &[f64]) -> (f64, usize) {
+        keys.iter().enumerate().fold(
+            (f64::INFINITY, 0),
+            |b, (k, &t)| if t < b.0 { (t, k) } else { b },
+        )
+    }
+
     #[test]
     fn matches_a_linear_search_under_random_updates() {
         // Reference: the minimum of the same keys by a linear search, for a
@@ -416,11 +425,7 @@ mod tests {
         q.rebuild(|i| keys[i]);
         for _ in 0..20_000 {
             let (t, i) = q.peek().unwrap();
-            let reference =
-                keys.iter().enumerate().fold(
-                    (f64::INFINITY, 0),
-                    |b, (k, &t)| if t < b.0 { (t, k) } else { b },
-                );
+            let reference = linear_minimum(&keys);
             assert_eq!((t, i), reference);
             keys[i] = t + rng.random_range(0.0..1.0);
             q.update(i, keys[i]);
@@ -430,6 +435,7 @@ mod tests {
             assert_eq!(q.time_of(other), keys[other]);
         }
     }
+
     #[test]
     fn block_queue_matches_a_linear_search_under_random_updates() {
         // Reference: the minimum of the same keys by a linear search; on
@@ -446,11 +452,7 @@ mod tests {
         q.rebuild(|i| keys[i]);
         for _ in 0..20_000 {
             let (t, i) = q.peek().unwrap();
-            let reference =
-                keys.iter().enumerate().fold(
-                    (f64::INFINITY, 0),
-                    |b, (k, &t)| if t < b.0 { (t, k) } else { b },
-                );
+            let reference = linear_minimum(&keys);
             assert_eq!(t, reference.0);
             assert_eq!(keys[i], t, "particle {i} does not hold the minimum");
             keys[i] = t + coarse(rng.random_range(0.0..1.0));
