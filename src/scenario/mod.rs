@@ -218,7 +218,9 @@ pub const MAX_PARTICLES: i64 = 100_000_000;
 const TOP_KEYS: &[&str] = &[
     "version", "scene", "material", "species", "initial", "rule", "run", "output",
 ];
-const FUTURE_SECTIONS: &[&str] = &["compare"];
+/// Sections that belong to another subcommand: `[compare]` is read by
+/// `edgas compare`, which removes it before each run.
+const COMPARE_ONLY_SECTIONS: &[&str] = &["compare"];
 const SECTION_KEYS: &[(&str, &[&str])] = &[
     (
         "scene",
@@ -354,13 +356,14 @@ pub fn load_variant(
     Ok(scenario)
 }
 
-/// Reject unknown keys and sections that are not supported yet.
+/// Reject unknown keys and sections of another subcommand.
 fn check_keys(doc: &Document) -> Result<()> {
     for (key, value) in doc.root() {
-        if FUTURE_SECTIONS.contains(&key.as_str()) {
+        if COMPARE_ONLY_SECTIONS.contains(&key.as_str()) {
             return Err(doc.error(
                 &[key],
-                "this section is not yet supported by this version of edgas",
+                "this section is read by `edgas compare FILE`, not by `edgas run`; \
+                 use `edgas compare`, or remove the section to run the scene once",
             ));
         }
         if !TOP_KEYS.contains(&key.as_str()) {
