@@ -11,6 +11,45 @@ use super::state::NONE;
 /// Most cells per axis (10 bits per packed coordinate).
 pub const MAX_CELLS_PER_AXIS: usize = 1024;
 
+/// The occupied cells among those a neighbourhood iterator visits (at most
+/// `N`), gathered so that a scan too large to inline is only called for
+/// cells that hold particles (in dilute gases most cells are empty).
+pub struct OccupiedCells<const N: usize> {
+    cells: [(usize, DVec3); N],
+    len: usize,
+}
+
+impl<const N: usize> OccupiedCells<N> {
+    /// None yet.
+    #[inline(always)]
+    pub fn new() -> Self {
+        OccupiedCells {
+            cells: [(0, DVec3::ZERO); N],
+            len: 0,
+        }
+    }
+
+    /// Keep cell `slot` (image shift `shift`, m) of `grid` if it holds a
+    /// particle. At most `N` calls.
+    #[inline(always)]
+    pub fn push(&mut self, grid: &CellGrid, slot: usize, shift: DVec3) {
+        self.cells[self.len] = (slot, shift);
+        self.len += (grid.head(slot) != NONE) as usize;
+    }
+
+    /// The occupied cells kept, in visiting order.
+    #[inline(always)]
+    pub fn as_slice(&self) -> &[(usize, DVec3)] {
+        &self.cells[..self.len]
+    }
+}
+
+impl<const N: usize> Default for OccupiedCells<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Cell grid over the periodic cube `[0, L)³`.
 pub struct CellGrid {
     /// cells per axis (≥ 3, so that the 27 neighbours are distinct).

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::cells::{CellGrid, lists, unpack};
+use super::cells::{CellGrid, OccupiedCells, lists, unpack};
 use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
@@ -1071,6 +1071,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
+        let mut k = self.cells.head(slot);
+        if k == NONE {
+            // Most cells are empty in the dilute gases this path serves
+            // (cells of edge ≥ 2.5σ): skip the set-up below.
+            return;
+        }
         let items = &self.particles.items;
         let me = &items[i];
         let mine = &self.contacts[i];
@@ -1078,7 +1084,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let (offset, my_radius) = self.prediction_sphere(i);
         let origin = me.position - shift + offset;
         let vi = me.velocity;
-        let mut k = self.cells.head(slot);
         while k != NONE {
             let q = &items[k as usize];
             if k as usize != i && !(me_in && k == mine.partner) {
@@ -1450,10 +1455,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     );
                 }
             } else if R::DELAYED {
+                // Only occupied cells cost a call of the (not inlined) scan
+                // (with the early return above: −18% instructions per
+                // collision at φ = 0.001, tools/bench-geometric-ir.sh).
+                let mut layer = OccupiedCells::<9>::new();
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
-                        self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
+                        layer.push(&self.cells, slot, shift)
                     });
+                for &(slot, shift) in layer.as_slice() {
+                    self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner);
+                }
             } else {
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
