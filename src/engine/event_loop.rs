@@ -1325,18 +1325,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     fn predict(&mut self, i: usize, t: f64) {
         let mut best = f64::INFINITY;
         let mut partner = NO_PARTNER;
-        if R::DELAYED && self.contact_grid.is_some() {
-            self.predict_with_contact_grid(i, t, &mut best, &mut partner);
-            let c = &self.contacts[i];
-            if c.partner != NONE && c.release - t <= best {
-                best = (c.release - t).max(0.0);
-                partner = c.partner;
+        if R::DELAYED {
+            if self.contact_grid.is_some() {
+                self.predict_with_contact_grid(i, t, &mut best, &mut partner);
+            } else {
+                self.cells
+                    .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                        self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
+                    });
             }
-        } else if R::DELAYED {
-            self.cells
-                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
-                    self.scan_cell_delayed(i, t, slot, shift, &mut best, &mut partner)
-                });
+            // A member's release is its event unless a conflict comes first.
             let c = &self.contacts[i];
             if c.partner != NONE && c.release - t <= best {
                 best = (c.release - t).max(0.0);
