@@ -24,42 +24,11 @@ pub fn perpendicular_basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 }
 
 /// Change of the velocity of particle 2 (particle 1 gets the opposite) in
-/// a collision with relative velocity `g` (m/s, |g| = `speed` > 0),
-/// eccentricity `e` ∈ [0, 1], azimuth direction `(cos ψ, sin ψ)` around ĝ,
-/// and rule outcome `outgoing` = (g'·n0/v, g'·t0/v).
-/// Returns Δv2 = (g' − g)/2 (m/s); Δv1 = −Δv2 (equal masses).
-#[inline(always)]
-pub fn velocity_change(
-    g: [f64; 3],
-    speed: f64,
-    e: f64,
-    azimuth: (f64, f64),
-    outgoing: [f64; 2],
-) -> [f64; 3] {
-    let inv = 1.0 / speed;
-    let hat = [g[0] * inv, g[1] * inv, g[2] * inv];
-    let (b1, b2) = perpendicular_basis(hat);
-    let (cos_psi, sin_psi) = azimuth;
-    let u = [
-        cos_psi * b1[0] + sin_psi * b2[0],
-        cos_psi * b1[1] + sin_psi * b2[1],
-        cos_psi * b1[2] + sin_psi * b2[2],
-    ];
-    let c = (1.0 - e * e).max(0.0).sqrt();
-    let [a, b] = outgoing;
-    // g' = v (a n0 + b t0) = (−a c + b e) g + v (a e + b c) u.
-    let along = -a * c + b * e - 1.0;
-    let across = speed * (a * e + b * c);
-    [
-        0.5 * (along * g[0] + across * u[0]),
-        0.5 * (along * g[1] + across * u[1]),
-        0.5 * (along * g[2] + across * u[2]),
-    ]
-}
-
-/// [`velocity_change`] with the eccentricity and azimuth given as the
-/// impact point p = e (cos ψ, sin ψ) in the unit disc (`e` = |p| > 0):
-/// e u = p₁ b1 + p₂ b2 is built from p directly, without normalising p.
+/// a collision with relative velocity `g` (m/s, |g| = `speed` > 0), impact
+/// point `impact` p = e (cos ψ, sin ψ) in the unit disc (`e` = |p| > 0: the
+/// eccentricity and the azimuth around ĝ together) and rule outcome
+/// `outgoing` = (g'·n0/v, g'·t0/v). e u = p₁ b1 + p₂ b2 is built from p
+/// directly, without normalising p.
 /// Returns Δv2 = (g' − g)/2 (m/s); Δv1 = −Δv2 (equal masses).
 #[inline(always)]
 pub fn velocity_change_at_impact(
@@ -101,6 +70,38 @@ pub fn constant_outgoing(restitution: f64, e: f64) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reference for the tests: [`velocity_change_at_impact`] in the azimuth
+    /// form, e ∈ [0, 1] and the unit direction `(cos ψ, sin ψ)` around ĝ
+    /// given apart (the form the sampler used before it drew impact
+    /// points). Returns Δv2 (m/s).
+    fn velocity_change(
+        g: [f64; 3],
+        speed: f64,
+        e: f64,
+        azimuth: (f64, f64),
+        outgoing: [f64; 2],
+    ) -> [f64; 3] {
+        let inv = 1.0 / speed;
+        let hat = [g[0] * inv, g[1] * inv, g[2] * inv];
+        let (b1, b2) = perpendicular_basis(hat);
+        let (cos_psi, sin_psi) = azimuth;
+        let u = [
+            cos_psi * b1[0] + sin_psi * b2[0],
+            cos_psi * b1[1] + sin_psi * b2[1],
+            cos_psi * b1[2] + sin_psi * b2[2],
+        ];
+        let c = (1.0 - e * e).max(0.0).sqrt();
+        let [a, b] = outgoing;
+        // g' = v (a n0 + b t0) = (−a c + b e) g + v (a e + b c) u.
+        let along = -a * c + b * e - 1.0;
+        let across = speed * (a * e + b * c);
+        [
+            0.5 * (along * g[0] + across * u[0]),
+            0.5 * (along * g[1] + across * u[1]),
+            0.5 * (along * g[2] + across * u[2]),
+        ]
+    }
 
     fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
         a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
