@@ -11,9 +11,9 @@
 //! - [`limit`]: law scales and the v → 0 limits used below VMIN.
 //! - [`table`]: the table type and its lookup.
 //! - [`nodes`]: the node values' storage (huge pages where granted).
-//! - [`build`]: parallel build with refinement to a target error.
+//! - [`mod@build`]: parallel build with refinement to a target error.
 //! - [`check`]: comparison with fresh solver runs, timings.
-//! - [`file`]: the versioned JSON file.
+//! - [`mod@file`]: the versioned JSON file.
 //! - [`material_spec`]: the `[material]`/`[species]` sections of scenario files.
 //! - [`central`]: ε(v_n) of a central collision (the `central` rule).
 //! - [`cache`]: tables built for runs, cached by a hash of their inputs.
