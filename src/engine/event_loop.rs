@@ -188,6 +188,14 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
     }
 }
 
+/// ⌊x⌋ for a cell coordinate |x| < 2³¹ (`f64::floor` is a libm call
+/// without SSE4.1: ~55 instructions, six per contact start).
+#[inline(always)]
+fn floor_cell(x: f64) -> i32 {
+    let t = x as i32;
+    t - ((t as f64) > x) as i32
+}
+
 /// Call `visit(slot)` for every fine cell of a pair's box (`scan_box` of
 /// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
 /// per axis (x fastest).
@@ -1152,8 +1160,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if contact.sign < 0.0 {
                 // The first member scans the pair's box for free particles,
                 // for both members' spheres.
+                // Both bounding spheres lie in the sphere of radius `hull`
+                // about the centre of mass (mirror images of each other): a
+                // free sphere that does not reach it before the release
+                // meets neither.
+                let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+                let hull_reach = hull + 0.5 * self.geometry.diameter;
+                let hull_reach_sq = hull_reach * hull_reach;
                 for_box(self.cells.per_axis, &contact.scan_box, |slot| {
-                    self.scan_free_for_composite(i, t, slot, best, partner)
+                    self.scan_free_for_composite(i, t, slot, hull_reach_sq, best, partner)
                 });
             } else if contact.single {
                 // The first member also scans for both spheres in the
@@ -1177,13 +1192,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
     /// its partner, with the free particles of fine cell `slot` (nearest
-    /// image; DESIGN.md §3, conflict policy).
+    /// image; DESIGN.md §3, conflict policy); `hull_reach_sq` (m²) is the
+    /// squared touch distance of a free sphere with the sphere about the
+    /// centre of mass that holds both members' bounding spheres.
     #[inline(always)]
     fn scan_free_for_composite(
         &self,
         i: usize,
         t: f64,
         slot: usize,
+        hull_reach_sq: f64,
         best: &mut f64,
         partner: &mut u32,
     ) {
@@ -1197,11 +1215,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let vi = me.velocity;
         let l = self.geometry.box_edge;
         let half_box = 0.5 * l;
-        // Both bounding spheres lie in the sphere of radius `hull` about the
-        // centre of mass (mirror images of each other): a free sphere that
-        // does not reach it before the release meets neither.
-        let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
-        let hull_reach = hull + 0.5 * self.geometry.diameter;
         let window = contact.release - t;
         while k != NONE {
             let q = &items[k as usize];
@@ -1222,7 +1235,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 };
                 let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
                 let g = vi - q.velocity;
-                if composite_time(contact.offset - d, g, hull_reach * hull_reach) >= window {
+                if composite_time(contact.offset - d, g, hull_reach_sq) >= window {
                     k = q.next;
                     continue;
                 }
@@ -1685,11 +1698,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // a rounding margin of 1e-9 cell; at most all cells once (then
             // lo ≥ −n and hi < 2n, as `for_box` needs: the spheres are
             // within 3σ of the member, which lies in [0, L))
-            let (lo, hi) = ((lo / width - 1e-9).floor(), (hi / width + 1e-9).floor());
-            let (lo, hi) = if hi - lo + 1.0 >= n as f64 {
+            let (lo, hi) = (floor_cell(lo / width - 1e-9), floor_cell(hi / width + 1e-9));
+            let (lo, hi) = if hi - lo + 1 >= n {
                 (0, n - 1)
             } else {
-                (lo as i32, hi as i32)
+                (lo, hi)
             };
             scan_box[axis] = lo;
             scan_box[axis + 3] = hi;
