@@ -12,19 +12,38 @@
 //! changes coarse cell only when it crosses a fine cell (where the engine
 //! updates the lists, and a member re-predicts).
 //!
-//! Reach flags: each fine cell counts the pairs in contact whose box
-//! (the cells where a free sphere can touch either member's bounding
-//! sphere during the whole contact, `event_loop::Contact::scan_box`)
-//! contains it. A free particle in a cell whose count is 0 cannot touch a
-//! member while there and skips the coarse scan; one that crosses into a
-//! cell with a count scans the coarse cells again (a pair may have started
-//! since its last scan). The first member of a pair scans its box for free
-//! particles at the contact's start; members re-predict only when they
+//! Reach flags: each fine cell keeps the latest release time of the pairs
+//! in contact whose box (the cells where a free sphere can touch either
+//! member's bounding sphere during the whole contact,
+//! `event_loop::Contact::scan_box`) contains it (an f64: exact, so the
+//! members released at that time do not see their own box flagged; an f32
+//! rounded up did, and cost each a needless coarse scan). A
+//! free particle in a cell whose time has passed cannot touch a member
+//! while there and skips the coarse scan; one that crosses into a flagged
+//! cell scans the coarse cells again (a pair may have started since its
+//! last scan). The first member of a pair flags its box while it scans it
+//! for free particles at the contact's start (a later rescan at a coarse
+//! cell change flags the same cells with the same time again). A flag is
+//! never cleared: it lapses at the pair's planned release, so after a
+//! conflict (an earlier release) it merely costs free particles there a
+//! needless coarse scan until then; members re-predict only when they
 //! change coarse cell.
 
 use super::cells::{CellGrid, pack, unpack};
+#[cfg(test)]
 use super::event_loop::for_box;
 use super::state::NONE;
+
+/// Flag the fine cell at slot `slot` of the reach flags `flags`
+/// ([`ContactGrid::take_flags`]) as within reach of a pair in contact
+/// until `until` (its release time, s).
+#[inline(always)]
+pub fn flag(flags: &mut [f64], slot: usize, until: f64) {
+    let cell = &mut flags[slot];
+    if *cell < until {
+        *cell = until;
+    }
+}
 
 /// Fine cells per coarse cell along each axis.
 pub const BLOCK: usize = 3;
@@ -35,8 +54,10 @@ pub struct ContactGrid {
     pub grid: CellGrid,
     next: Vec<u32>,
     prev: Vec<u32>,
-    /// per fine cell (by slot): members within 2 fine cells.
-    near: Vec<u16>,
+    /// per fine cell (by slot): the time (s) until which some pair's box
+    /// holds the cell (see the module doc); 0 = never. Lent out to the
+    /// first member's scan by [`Self::take_flags`].
+    near: Vec<f64>,
 }
 
 impl ContactGrid {
@@ -48,28 +69,29 @@ impl ContactGrid {
             grid: CellGrid::new(box_edge, fine_per_axis / BLOCK),
             next: vec![NONE; n],
             prev: vec![NONE; n],
-            near: vec![0; fine_per_axis.pow(3)],
+            near: vec![0.0; fine_per_axis.pow(3)],
         }
     }
 
-    /// Whether a member of a pair in contact sits within 2 fine cells of
-    /// the fine cell at slot `slot` of `cells` (see the module doc).
+    /// Whether the fine cell at slot `slot` lies, at time `t` (s), in the
+    /// box of a pair that may still be in contact (see the module doc).
     #[inline(always)]
-    pub fn near(&self, slot: usize) -> bool {
-        self.near[slot] != 0
+    pub fn near(&self, slot: usize, t: f64) -> bool {
+        self.near[slot] > t
     }
 
-    /// Count a pair in contact (`arrive`) or stop counting it in the reach
-    /// flags of the cells of its box (`scan_box` of the engine's contact
-    /// record: x, y, z from–to, unwrapped) in a fine grid of `per_axis`
-    /// cells per axis.
-    pub fn mark(&mut self, per_axis: usize, scan_box: &[i32; 6], arrive: bool) {
-        let near = &mut self.near;
-        if arrive {
-            for_box(per_axis, scan_box, |slot| near[slot] += 1);
-        } else {
-            for_box(per_axis, scan_box, |slot| near[slot] -= 1);
-        }
+    /// The reach flags, lent out (to the first member's box scan, which
+    /// flags while it scans, see [`flag`]); [`Self::near`] must not be
+    /// asked until they are back ([`Self::put_flags`]).
+    #[inline(always)]
+    pub fn take_flags(&mut self) -> Vec<f64> {
+        std::mem::take(&mut self.near)
+    }
+
+    /// Return the reach flags lent out by [`Self::take_flags`].
+    #[inline(always)]
+    pub fn put_flags(&mut self, flags: Vec<f64>) {
+        self.near = flags;
     }
 
     /// Whether a fine grid of `fine_per_axis` cells per axis can carry a
@@ -123,7 +145,7 @@ impl ContactGrid {
     pub fn bytes(&self) -> usize {
         self.grid.bytes()
             + 4 * (self.next.capacity() + self.prev.capacity())
-            + 2 * self.near.capacity()
+            + 8 * self.near.capacity()
     }
 }
 
@@ -161,31 +183,36 @@ mod tests {
     }
 
     #[test]
-    fn reach_flags_cover_each_box() {
-        // Reference: a cell is flagged iff it lies in a marked box (periodic,
-        // 9 cells per axis), by direct count of the wrapped coordinates.
+    fn reach_flags_cover_each_box_until_its_release() {
+        // Reference: at time t a cell is flagged iff it lies in a box
+        // (periodic, 9 cells per axis, by direct test of the wrapped
+        // coordinates) flagged with a release time after t.
         let cells = CellGrid::new(9.0, 9);
         let mut g = ContactGrid::new(9.0, 9, 4);
-        // a: wraps below 0 on x and y; b: wraps above 8 on z
+        let mut flags = g.take_flags();
+        // a: wraps below 0 on x and y, released at 2 s; b: wraps above 8
+        // on z, flagged twice (a rescan), released at 1 s
         let a = [-1, -2, 3, 1, 0, 4];
         let b = [4, 4, 7, 6, 5, 9];
-        g.mark(9, &a, true);
-        g.mark(9, &b, true);
-        g.mark(9, &b, true);
-        g.mark(9, &b, false);
+        let (until_a, until_b) = (2.0, 1.0);
+        for_box(9, &a, |slot| flag(&mut flags, slot, until_a));
+        for_box(9, &b, |slot| flag(&mut flags, slot, until_b));
+        for_box(9, &b, |slot| flag(&mut flags, slot, until_b));
+        g.put_flags(flags);
         let inside = |c: [usize; 3], bx: &[i32; 6]| {
             (0..3).all(|k| (bx[k]..=bx[k + 3]).any(|u| u.rem_euclid(9) as usize == c[k]))
         };
-        for x in 0..9 {
-            for y in 0..9 {
-                for z in 0..9 {
-                    let expected = inside([x, y, z], &a) || inside([x, y, z], &b);
-                    assert_eq!(g.near(cells.slot(pack([x, y, z]))), expected, "{x} {y} {z}");
+        for t in [0.0, 0.999, 1.0, 1.5, 1.999] {
+            for x in 0..9 {
+                for y in 0..9 {
+                    for z in 0..9 {
+                        let c = [x, y, z];
+                        let expected = inside(c, &a) || (t < 1.0 && inside(c, &b));
+                        assert_eq!(g.near(cells.slot(pack(c)), t), expected, "{c:?} at {t}");
+                    }
                 }
             }
         }
-        g.mark(9, &a, false);
-        g.mark(9, &b, false);
-        assert!((0..729).all(|s| !g.near(s)));
+        assert!((0..729).all(|s| !g.near(s, 2.0)));
     }
 }

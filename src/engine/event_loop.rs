@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use super::cells::{CellGrid, OccupiedCells, lists, unpack};
 use super::conflict::{MemberArc, member_touch_time};
-use super::contact_grid::ContactGrid;
+use super::contact_grid::{ContactGrid, flag};
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::{BlockQueue, Scheduler};
@@ -1149,8 +1149,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// touching a member's sphere is at most 2σ from that member, two
     /// touching member spheres have their members at most 3σ apart, and
     /// coarse cells have edge ≥ 3σ.
+    ///
+    /// `flags`: the contact grid's reach flags, lent out when `i` is a
+    /// first member ([`ContactGrid::take_flags`]; empty otherwise), which
+    /// this scan flags for the pair's box.
     #[inline(always)]
-    fn predict_with_contact_grid(&self, i: usize, t: f64, best: &mut f64, partner: &mut u32) {
+    fn predict_with_contact_grid(
+        &self,
+        i: usize,
+        t: f64,
+        flags: &mut [f64],
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
         let Some(grid) = self.contact_grid.as_ref() else {
             return;
         };
@@ -1167,7 +1178,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
                 let hull_reach = hull + 0.5 * self.geometry.diameter;
                 let hull_reach_sq = hull_reach * hull_reach;
+                // The same pass flags the box for free particles until the
+                // release (reach flags, contact_grid.rs; again at a rescan).
+                let until = contact.release;
                 for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+                    flag(flags, slot, until);
                     self.scan_free_for_composite(i, t, slot, hull_reach_sq, best, partner)
                 });
             } else if contact.single {
@@ -1179,7 +1194,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             self.cells.for_neighbourhood(cell, |slot, shift| {
                 self.scan_cell_free(i, t, slot, shift, best, partner)
             });
-            if !grid.near(self.cells.slot(cell)) {
+            if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
                 return;
             }
@@ -1339,8 +1354,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let mut best = f64::INFINITY;
         let mut partner = NO_PARTNER;
         if R::DELAYED {
-            if self.contact_grid.is_some() {
-                self.predict_with_contact_grid(i, t, &mut best, &mut partner);
+            if let Some(grid) = self.contact_grid.as_mut() {
+                let c = &self.contacts[i];
+                let first = c.partner != NONE && c.sign < 0.0;
+                let mut flags = if first { grid.take_flags() } else { Vec::new() };
+                self.predict_with_contact_grid(i, t, &mut flags, &mut best, &mut partner);
+                if first && let Some(grid) = self.contact_grid.as_mut() {
+                    grid.put_flags(flags);
+                }
             } else {
                 self.cells
                     .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
@@ -1455,7 +1476,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
                         self.scan_cell_free(i, t, slot, shift, &mut best, &mut partner)
                     });
-                if grid.near(self.cells.slot(new_cell)) {
+                if grid.near(self.cells.slot(new_cell), t) {
                     // A member may have come within reach since the last
                     // scan (reach flags, contact_grid.rs): all 27 coarse cells.
                     grid.grid.for_neighbourhood(
@@ -1740,7 +1761,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // both members, each its own bounding sphere (see predict_with_contact_grid)
             grid.insert(i, cell_i);
             grid.insert(j, cell_j);
-            grid.mark(self.cells.per_axis, &scan_box, true);
+            // (the first member's prediction flags the box, see
+            // predict_with_contact_grid)
         }
         let counters = &mut self.counters;
         counters.collisions += 1;
@@ -1808,10 +1830,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             item.velocity = centre_velocity + sign * 0.5 * g;
             let old_cell = item.cell;
             if let Some(grid) = self.contact_grid.as_mut() {
+                // (the box's reach flags lapse by themselves at the planned
+                // release, contact_grid.rs)
                 grid.remove(k, old_cell);
-                if k == first {
-                    grid.mark(self.cells.per_axis, &c.scan_box, false);
-                }
             }
             lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(
