@@ -1804,15 +1804,25 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             (p, i)
         };
-        let c = self.contacts[first];
-        let fraction = if conflict && c.release > c.start {
-            ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0)
+        // (the fields needed, not a copy of the whole record)
+        let Contact {
+            start,
+            release,
+            rotation,
+            n0,
+            t0,
+            g_in,
+            g_out,
+            ..
+        } = self.contacts[first];
+        let fraction = if conflict && release > start {
+            ((t - start) / (release - start)).clamp(0.0, 1.0)
         } else {
             1.0
         };
-        let (sin, cos) = (c.rotation * fraction).sin_cos();
-        let n = c.n0 * cos + c.t0 * sin;
-        let mut g = c.g_out;
+        let (sin, cos) = (rotation * fraction).sin_cos();
+        let n = n0 * cos + t0 * sin;
+        let mut g = g_out;
         if conflict {
             let gn = g.dot(n);
             if gn < 0.0 {
@@ -1834,23 +1844,27 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 // release, contact_grid.rs)
                 grid.remove(k, old_cell);
             }
-            lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(
                 wrap(r.x, box_edge),
                 wrap(r.y, box_edge),
                 wrap(r.z, box_edge),
             );
-            let item = &mut self.particles.items[k];
+            let new_cell = self.cells.cell_of(wrapped);
             item.position = wrapped;
-            item.cell = self.cells.cell_of(wrapped);
-            lists::insert(&mut self.cells, &mut self.particles, k);
-            self.contacts[k] = NO_CONTACT;
+            if new_cell != old_cell {
+                // (mostly the same cell: the member moves by ≤ σ/2 |n − n0|)
+                lists::remove(&mut self.cells, &mut self.particles, k);
+                self.particles.items[k].cell = new_cell;
+                lists::insert(&mut self.cells, &mut self.particles, k);
+            }
+            // every reader of a contact record asks `partner` first
+            self.contacts[k].partner = NONE;
             self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
         }
         let mass = self.geometry.mass;
         let counters = &mut self.counters;
-        counters.energy_dissipated += 0.25 * mass * (c.g_in.length_squared() - g.length_squared());
-        counters.virial += 0.5 * mass * self.geometry.diameter * c.n0.dot(g - c.g_in);
+        counters.energy_dissipated += 0.25 * mass * (g_in.length_squared() - g.length_squared());
+        counters.virial += 0.5 * mass * self.geometry.diameter * n0.dot(g - g_in);
     }
 
     /// Count particle `i`'s collisions within the storm window.
