@@ -212,20 +212,15 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
             c
         }) as usize
     };
-    let (x0, x1) = (scan_box[0], scan_box[3]);
-    let inside = x0 >= 0 && x1 < n;
+    // One call site of `visit`, so that the compiler inlines it (with
+    // two, for rows inside the grid and wrapped ones, the first member's
+    // box scan was a call per cell: ~60 instructions per cell).
     for z in scan_box[2]..=scan_box[5] {
         let z = wrap(z);
         for y in scan_box[1]..=scan_box[4] {
             let row = per_axis * (wrap(y) + per_axis * z);
-            if inside {
-                for x in x0 as usize..=x1 as usize {
-                    visit(row + x);
-                }
-            } else {
-                for x in x0..=x1 {
-                    visit(row + wrap(x));
-                }
+            for x in scan_box[0]..=scan_box[3] {
+                visit(row + wrap(x));
             }
         }
     }
