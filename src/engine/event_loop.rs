@@ -215,12 +215,21 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
     // One call site of `visit`, so that the compiler inlines it (with
     // two, for rows inside the grid and wrapped ones, the first member's
     // box scan was a call per cell: ~60 instructions per cell).
+    // Along x a running wrapped index (a fold per cell cost ~12
+    // instructions).
+    let x_first = wrap(scan_box[0]);
+    let x_cells = (scan_box[3] - scan_box[0] + 1).max(0);
     for z in scan_box[2]..=scan_box[5] {
         let z = wrap(z);
         for y in scan_box[1]..=scan_box[4] {
             let row = per_axis * (wrap(y) + per_axis * z);
-            for x in scan_box[0]..=scan_box[3] {
-                visit(row + wrap(x));
+            let mut x = x_first;
+            for _ in 0..x_cells {
+                visit(row + x);
+                x += 1;
+                if x == per_axis {
+                    x = 0;
+                }
             }
         }
     }
