@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use super::cells::{CellGrid, OccupiedCells, lists, unpack};
 use super::conflict::{MemberArc, member_touch_time};
-use super::contact_grid::ContactGrid;
+use super::contact_grid::{ContactGrid, flag};
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::{BlockQueue, Scheduler};
@@ -188,6 +188,14 @@ fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
     }
 }
 
+/// ⌊x⌋ for a cell coordinate |x| < 2³¹ (`f64::floor` is a libm call
+/// without SSE4.1: ~55 instructions, six per contact start).
+#[inline(always)]
+fn floor_cell(x: f64) -> i32 {
+    let t = x as i32;
+    t - ((t as f64) > x) as i32
+}
+
 /// Call `visit(slot)` for every fine cell of a pair's box (`scan_box` of
 /// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
 /// per axis (x fastest).
@@ -204,19 +212,23 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
             c
         }) as usize
     };
-    let (x0, x1) = (scan_box[0], scan_box[3]);
-    let inside = x0 >= 0 && x1 < n;
+    // One call site of `visit`, so that the compiler inlines it (with
+    // two, for rows inside the grid and wrapped ones, the first member's
+    // box scan was a call per cell: ~60 instructions per cell).
+    // Along x a running wrapped index (a fold per cell cost ~12
+    // instructions).
+    let x_first = wrap(scan_box[0]);
+    let x_cells = (scan_box[3] - scan_box[0] + 1).max(0);
     for z in scan_box[2]..=scan_box[5] {
         let z = wrap(z);
         for y in scan_box[1]..=scan_box[4] {
             let row = per_axis * (wrap(y) + per_axis * z);
-            if inside {
-                for x in x0 as usize..=x1 as usize {
-                    visit(row + x);
-                }
-            } else {
-                for x in x0..=x1 {
-                    visit(row + wrap(x));
+            let mut x = x_first;
+            for _ in 0..x_cells {
+                visit(row + x);
+                x += 1;
+                if x == per_axis {
+                    x = 0;
                 }
             }
         }
@@ -1141,8 +1153,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// touching a member's sphere is at most 2σ from that member, two
     /// touching member spheres have their members at most 3σ apart, and
     /// coarse cells have edge ≥ 3σ.
+    ///
+    /// `flags`: the contact grid's reach flags, lent out when `i` is a
+    /// first member ([`ContactGrid::take_flags`]; empty otherwise), which
+    /// this scan flags for the pair's box.
     #[inline(always)]
-    fn predict_with_contact_grid(&self, i: usize, t: f64, best: &mut f64, partner: &mut u32) {
+    fn predict_with_contact_grid(
+        &self,
+        i: usize,
+        t: f64,
+        flags: &mut [f64],
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
         let Some(grid) = self.contact_grid.as_ref() else {
             return;
         };
@@ -1152,8 +1175,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if contact.sign < 0.0 {
                 // The first member scans the pair's box for free particles,
                 // for both members' spheres.
+                // Both bounding spheres lie in the sphere of radius `hull`
+                // about the centre of mass (mirror images of each other): a
+                // free sphere that does not reach it before the release
+                // meets neither.
+                let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+                let hull_reach = hull + 0.5 * self.geometry.diameter;
+                let hull_reach_sq = hull_reach * hull_reach;
+                // The same pass flags the box for free particles until the
+                // release (reach flags, contact_grid.rs; again at a rescan).
+                let until = contact.release;
                 for_box(self.cells.per_axis, &contact.scan_box, |slot| {
-                    self.scan_free_for_composite(i, t, slot, best, partner)
+                    flag(flags, slot, until);
+                    self.scan_free_for_composite(i, t, slot, hull_reach_sq, best, partner)
                 });
             } else if contact.single {
                 // The first member also scans for both spheres in the
@@ -1164,7 +1198,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             self.cells.for_neighbourhood(cell, |slot, shift| {
                 self.scan_cell_free(i, t, slot, shift, best, partner)
             });
-            if !grid.near(self.cells.slot(cell)) {
+            if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
                 return;
             }
@@ -1177,13 +1211,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
     /// its partner, with the free particles of fine cell `slot` (nearest
-    /// image; DESIGN.md §3, conflict policy).
+    /// image; DESIGN.md §3, conflict policy); `hull_reach_sq` (m²) is the
+    /// squared touch distance of a free sphere with the sphere about the
+    /// centre of mass that holds both members' bounding spheres.
     #[inline(always)]
     fn scan_free_for_composite(
         &self,
         i: usize,
         t: f64,
         slot: usize,
+        hull_reach_sq: f64,
         best: &mut f64,
         partner: &mut u32,
     ) {
@@ -1197,11 +1234,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let vi = me.velocity;
         let l = self.geometry.box_edge;
         let half_box = 0.5 * l;
-        // Both bounding spheres lie in the sphere of radius `hull` about the
-        // centre of mass (mirror images of each other): a free sphere that
-        // does not reach it before the release meets neither.
-        let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
-        let hull_reach = hull + 0.5 * self.geometry.diameter;
         let window = contact.release - t;
         while k != NONE {
             let q = &items[k as usize];
@@ -1222,7 +1254,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 };
                 let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
                 let g = vi - q.velocity;
-                if composite_time(contact.offset - d, g, hull_reach * hull_reach) >= window {
+                if composite_time(contact.offset - d, g, hull_reach_sq) >= window {
                     k = q.next;
                     continue;
                 }
@@ -1326,8 +1358,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let mut best = f64::INFINITY;
         let mut partner = NO_PARTNER;
         if R::DELAYED {
-            if self.contact_grid.is_some() {
-                self.predict_with_contact_grid(i, t, &mut best, &mut partner);
+            if let Some(grid) = self.contact_grid.as_mut() {
+                let c = &self.contacts[i];
+                let first = c.partner != NONE && c.sign < 0.0;
+                let mut flags = if first { grid.take_flags() } else { Vec::new() };
+                self.predict_with_contact_grid(i, t, &mut flags, &mut best, &mut partner);
+                if first && let Some(grid) = self.contact_grid.as_mut() {
+                    grid.put_flags(flags);
+                }
             } else {
                 self.cells
                     .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
@@ -1442,7 +1480,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
                         self.scan_cell_free(i, t, slot, shift, &mut best, &mut partner)
                     });
-                if grid.near(self.cells.slot(new_cell)) {
+                if grid.near(self.cells.slot(new_cell), t) {
                     // A member may have come within reach since the last
                     // scan (reach flags, contact_grid.rs): all 27 coarse cells.
                     grid.grid.for_neighbourhood(
@@ -1685,11 +1723,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // a rounding margin of 1e-9 cell; at most all cells once (then
             // lo ≥ −n and hi < 2n, as `for_box` needs: the spheres are
             // within 3σ of the member, which lies in [0, L))
-            let (lo, hi) = ((lo / width - 1e-9).floor(), (hi / width + 1e-9).floor());
-            let (lo, hi) = if hi - lo + 1.0 >= n as f64 {
+            let (lo, hi) = (floor_cell(lo / width - 1e-9), floor_cell(hi / width + 1e-9));
+            let (lo, hi) = if hi - lo + 1 >= n {
                 (0, n - 1)
             } else {
-                (lo as i32, hi as i32)
+                (lo, hi)
             };
             scan_box[axis] = lo;
             scan_box[axis + 3] = hi;
@@ -1727,7 +1765,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // both members, each its own bounding sphere (see predict_with_contact_grid)
             grid.insert(i, cell_i);
             grid.insert(j, cell_j);
-            grid.mark(self.cells.per_axis, &scan_box, true);
+            // (the first member's prediction flags the box, see
+            // predict_with_contact_grid)
         }
         let counters = &mut self.counters;
         counters.collisions += 1;
@@ -1769,15 +1808,25 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             (p, i)
         };
-        let c = self.contacts[first];
-        let fraction = if conflict && c.release > c.start {
-            ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0)
+        // (the fields needed, not a copy of the whole record)
+        let Contact {
+            start,
+            release,
+            rotation,
+            n0,
+            t0,
+            g_in,
+            g_out,
+            ..
+        } = self.contacts[first];
+        let fraction = if conflict && release > start {
+            ((t - start) / (release - start)).clamp(0.0, 1.0)
         } else {
             1.0
         };
-        let (sin, cos) = (c.rotation * fraction).sin_cos();
-        let n = c.n0 * cos + c.t0 * sin;
-        let mut g = c.g_out;
+        let (sin, cos) = (rotation * fraction).sin_cos();
+        let n = n0 * cos + t0 * sin;
+        let mut g = g_out;
         if conflict {
             let gn = g.dot(n);
             if gn < 0.0 {
@@ -1795,28 +1844,31 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             item.velocity = centre_velocity + sign * 0.5 * g;
             let old_cell = item.cell;
             if let Some(grid) = self.contact_grid.as_mut() {
+                // (the box's reach flags lapse by themselves at the planned
+                // release, contact_grid.rs)
                 grid.remove(k, old_cell);
-                if k == first {
-                    grid.mark(self.cells.per_axis, &c.scan_box, false);
-                }
             }
-            lists::remove(&mut self.cells, &mut self.particles, k);
             let wrapped = DVec3::new(
                 wrap(r.x, box_edge),
                 wrap(r.y, box_edge),
                 wrap(r.z, box_edge),
             );
-            let item = &mut self.particles.items[k];
+            let new_cell = self.cells.cell_of(wrapped);
             item.position = wrapped;
-            item.cell = self.cells.cell_of(wrapped);
-            lists::insert(&mut self.cells, &mut self.particles, k);
-            self.contacts[k] = NO_CONTACT;
+            if new_cell != old_cell {
+                // (mostly the same cell: the member moves by ≤ σ/2 |n − n0|)
+                lists::remove(&mut self.cells, &mut self.particles, k);
+                self.particles.items[k].cell = new_cell;
+                lists::insert(&mut self.cells, &mut self.particles, k);
+            }
+            // every reader of a contact record asks `partner` first
+            self.contacts[k].partner = NONE;
             self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
         }
         let mass = self.geometry.mass;
         let counters = &mut self.counters;
-        counters.energy_dissipated += 0.25 * mass * (c.g_in.length_squared() - g.length_squared());
-        counters.virial += 0.5 * mass * self.geometry.diameter * c.n0.dot(g - c.g_in);
+        counters.energy_dissipated += 0.25 * mass * (g_in.length_squared() - g.length_squared());
+        counters.virial += 0.5 * mass * self.geometry.diameter * n0.dot(g - g_in);
     }
 
     /// Count particle `i`'s collisions within the storm window.
