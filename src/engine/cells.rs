@@ -6,6 +6,7 @@
 
 use glam::DVec3;
 
+use super::pages::PageVec;
 use super::state::NONE;
 
 /// Most cells per axis (10 bits per packed coordinate).
@@ -58,7 +59,8 @@ pub struct CellGrid {
     pub box_edge: f64,
     /// cell edge L / per_axis, m.
     pub width: f64,
-    head: Vec<u32>,
+    /// first particle of each cell (huge-page-advised memory where possible).
+    head: PageVec<u32>,
     /// slot offsets of the 27 neighbours of a cell away from the faces of
     /// the box, in the order of [`CellGrid::for_neighbourhood`].
     interior_offsets: [isize; 27],
@@ -138,7 +140,7 @@ impl CellGrid {
             per_axis,
             box_edge,
             width: box_edge / per_axis as f64,
-            head: vec![NONE; per_axis * per_axis * per_axis],
+            head: PageVec::filled(per_axis * per_axis * per_axis, NONE),
             interior_offsets,
             interior_layers,
             interior_block,

@@ -10,6 +10,7 @@ use super::cells::{CellGrid, OccupiedCells, lists, unpack};
 use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
+use super::pages::PageVec;
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::{BlockQueue, Scheduler};
 use super::rule::CollisionRule;
@@ -300,7 +301,8 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     geometry: SystemGeometry,
     sigma_sq: f64,
     cells: CellGrid,
-    predictions: Vec<Prediction>,
+    /// one per particle (huge-page-advised memory where possible).
+    predictions: PageVec<Prediction>,
     queue: Q,
     rule: R,
     storm: StormCriterion,
@@ -397,7 +399,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             geometry,
             sigma_sq: geometry.diameter * geometry.diameter,
             cells,
-            predictions: vec![
+            predictions: PageVec::filled(
+                n,
                 Prediction {
                     collision_time: f64::INFINITY,
                     crossing_time: f64::INFINITY,
@@ -406,9 +409,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     collisions: 0,
                     storm_base: 0,
                     storm_start: 0.0,
-                };
-                n
-            ],
+                },
+            ),
             queue: Q::with_particles(n),
             rule,
             storm,
@@ -513,8 +515,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// the cell heads, by capacity).
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particles.len().max(1) as f64;
-        let own =
-            std::mem::size_of::<Prediction>() * self.predictions.capacity() + self.cells.bytes();
+        let own = self.predictions.bytes() + self.cells.bytes();
         Particles::BYTES_PER_PARTICLE as f64
             + self.queue.bytes_per_particle()
             + own as f64 / n

@@ -11,6 +11,7 @@
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
 //! - [`rule`]: collision rules, generic (constant ε with the TC model);
 //! - [`observer`]: the snapshot observers see at each sample;
+//! - [`pages`]: fixed-length arrays on huge-page-advised memory;
 //! - [`event_loop`]: the loop itself.
 
 pub mod calendar;
@@ -19,6 +20,7 @@ pub mod conflict;
 pub mod contact_grid;
 pub mod event_loop;
 pub mod observer;
+pub mod pages;
 pub mod prediction;
 pub mod queue;
 pub mod rule;

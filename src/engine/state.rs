@@ -9,6 +9,8 @@
 
 use glam::DVec3;
 
+use super::pages::PageVec;
+
 /// "No particle" in links.
 pub const NONE: u32 = u32::MAX;
 
@@ -48,29 +50,25 @@ impl Particle {
 /// All particles: hot records plus cold arrays.
 #[derive(Clone, Debug)]
 pub struct Particles {
-    pub items: Vec<Particle>,
+    /// the records, on huge-page-advised memory where possible.
+    pub items: PageVec<Particle>,
     /// previous particle in the same cell, or [`NONE`] (cell-list removal).
-    pub prev: Vec<u32>,
+    pub prev: PageVec<u32>,
 }
 
 impl Particles {
     /// Particles at `positions` with `velocities`, at time 0, in no cell.
     pub fn new(positions: &[DVec3], velocities: &[DVec3]) -> Self {
-        let items = positions
-            .iter()
-            .zip(velocities)
-            .map(|(&position, &velocity)| Particle {
-                position,
+        let n = positions.len().min(velocities.len());
+        Particles {
+            items: PageVec::from_fn(n, |i| Particle {
+                position: positions[i],
                 time: 0.0,
-                velocity,
+                velocity: velocities[i],
                 next: NONE,
                 cell: 0,
-            })
-            .collect::<Vec<_>>();
-        let n = items.len();
-        Particles {
-            items,
-            prev: vec![NONE; n],
+            }),
+            prev: PageVec::filled(n, NONE),
         }
     }
 
