@@ -1,13 +1,18 @@
 //! Conservation laws of the elastic gas (exact for ε = 1): total energy and
 //! momentum stay at their initial values up to rounding, and no pair ever
-//! overlaps. 10⁶ collisions at φ = 0.1 and φ = 0.3.
+//! overlaps. 10⁶ collisions at φ = 0.1 and φ = 0.3 (N = 4000), and 4 × 10⁵
+//! at N = 40 000, large enough for the engine's arrays to be mapped on
+//! huge-page-advised memory (`engine::pages`).
 
 use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
 use edgas::observe::{TimeSeries, measure};
 use rand::SeedableRng;
 
 fn conservation(phi: f64, seed: u64) {
-    let n = 4000;
+    conservation_of(4000, phi, seed, 1_000_000);
+}
+
+fn conservation_of(n: usize, phi: f64, seed: u64, collisions: u64) {
     let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let (positions, velocities) =
@@ -26,13 +31,13 @@ fn conservation(phi: f64, seed: u64) {
     let initial = measure(&velocities, 1.0);
     let mut series = TimeSeries::default();
     let plan = RunPlan {
-        stop: StopAt::Collisions(1_000_000),
+        stop: StopAt::Collisions(collisions),
         samples: 20,
     };
     let report = engine
         .run(&plan, &mut [&mut series], None, &mut |_| {})
         .unwrap();
-    assert_eq!(report.counters.collisions, 1_000_000);
+    assert_eq!(report.counters.collisions, collisions);
     let last = series.rows.last().unwrap();
     let drift = (last.kinetic_energy - initial.kinetic_energy).abs() / initial.kinetic_energy;
     assert!(drift <= 1e-10, "energy drift {drift}");
@@ -61,4 +66,14 @@ fn elastic_gas_conserves_energy_and_momentum_at_phi_0_1() {
 #[test]
 fn elastic_gas_conserves_energy_and_momentum_at_phi_0_3() {
     conservation(0.3, 12);
+}
+
+#[test]
+fn elastic_gas_on_huge_page_storage_conserves_energy_and_momentum() {
+    // 40 000 records of 64 bytes (2.6 MB) and predictions are above the
+    // 1 MiB mapping threshold of `engine::pages::PageVec`: the same laws
+    // and bounds as above hold on the mapped storage (C = 20).
+    let n = 40_000;
+    assert!(64 * n >= edgas::engine::pages::PageVec::<u64>::MAP_THRESHOLD);
+    conservation_of(n, 0.1, 13, 400_000);
 }

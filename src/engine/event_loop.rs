@@ -98,15 +98,23 @@ pub struct RunReport {
     pub sample_seconds: f64,
 }
 
-/// The event bookkeeping of one particle, in one 40-byte record (one or two
-/// cache lines per touched particle instead of four arrays): its next event
+/// The event bookkeeping of one particle, in one 64-byte record (one cache
+/// line per touched particle instead of several arrays): its next event
 /// — best collision candidate and cell crossing (absolute times, s; the
-/// queue key is the earlier of the two) — its collision counter
-/// (stale-event detection) and its event-storm window.
+/// queue key is the earlier of the two) — the times it leaves its cell
+/// along each axis, its collision counter (stale-event detection) and its
+/// event-storm window.
 #[derive(Clone, Copy)]
+#[repr(C, align(64))]
 struct Prediction {
     collision_time: f64,
     crossing_time: f64,
+    /// absolute time (s) at which the particle leaves its cell's slab along
+    /// x, y, z (free flight; +∞ at zero speed); `crossing_time` is their
+    /// minimum. Kept so that a crossing knows its axis and the two other
+    /// exit times without dividing again (constant rule; delayed rules
+    /// recompute them).
+    exits: [f64; 3],
     partner: u32,
     partner_collisions: u32,
     /// collisions of this particle so far.
@@ -404,6 +412,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 Prediction {
                     collision_time: f64::INFINITY,
                     crossing_time: f64::INFINITY,
+                    exits: [f64::INFINITY; 3],
                     partner: NO_PARTNER,
                     partner_collisions: 0,
                     collisions: 0,
@@ -924,6 +933,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.queue.update(i, p.collision_time.min(p.crossing_time));
     }
 
+    /// Absolute times at which particle `i` (updated at `t`) leaves its
+    /// cell's slab along each axis; their minimum is
+    /// [`Self::crossing_time`] bit for bit (t + dt rounds monotonically).
+    #[inline]
+    fn exit_times(&self, i: usize, t: f64) -> [f64; 3] {
+        let p = &self.particles.items[i];
+        let c = unpack(p.cell);
+        let (r, v) = (p.position, p.velocity);
+        std::array::from_fn(|axis| {
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            t + interval_exit_time(r[axis], v[axis], lower, upper)
+        })
+    }
+
     /// Absolute time at which particle `i` (updated at `t`) leaves its cell.
     #[inline]
     fn crossing_time(&self, i: usize, t: f64) -> f64 {
@@ -1352,12 +1375,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             self.predictions[partner as usize].collisions
         };
-        let crossing_time = self.crossing_time(i, t);
+        let exits = self.exit_times(i, t);
         let p = &mut self.predictions[i];
         p.collision_time = t + best;
         p.partner = partner;
         p.partner_collisions = partner_collisions;
-        p.crossing_time = crossing_time;
+        p.exits = exits;
+        p.crossing_time = exits[0].min(exits[1]).min(exits[2]);
     }
 
     /// Particle `i` leaves its cell at `t`.
@@ -1369,18 +1393,34 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let old_cell = p.cell;
         let mut c = unpack(old_cell);
         let (r, v) = (p.position, p.velocity);
-        let mut axis = 0;
-        let mut dt_min = f64::INFINITY;
-        let mut exits = [f64::INFINITY; 3];
-        for a in 0..3 {
-            let (lower, upper) = self.cells.bounds(c[a]);
-            let dt = interval_exit_time(r[a], v[a], lower, upper);
-            exits[a] = dt;
-            if dt < dt_min {
-                dt_min = dt;
-                axis = a;
+        let (axis, mut exits) = if R::DELAYED {
+            // exit times recomputed at the crossing (absolute, s)
+            let mut axis = 0;
+            let mut dt_min = f64::INFINITY;
+            let mut exits = [f64::INFINITY; 3];
+            for a in 0..3 {
+                let (lower, upper) = self.cells.bounds(c[a]);
+                let dt = interval_exit_time(r[a], v[a], lower, upper);
+                exits[a] = t + dt;
+                if dt < dt_min {
+                    dt_min = dt;
+                    axis = a;
+                }
             }
-        }
+            (axis, exits)
+        } else {
+            // the stored exit times: the crossed axis is the first whose
+            // exit time is the crossing time (the event being run)
+            let exits = self.predictions[i].exits;
+            let axis = if exits[0] <= exits[1].min(exits[2]) {
+                0
+            } else if exits[1] <= exits[2] {
+                1
+            } else {
+                2
+            };
+            (axis, exits)
+        };
         let n = self.cells.per_axis;
         let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
         let mut position = r;
@@ -1478,11 +1518,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     self.predictions[partner as usize].collisions;
             }
             // Only the crossed axis has new bounds; the other two exit
-            // times are unchanged (same position, velocity and bounds), so
-            // this equals `self.crossing_time(i, t)` bit for bit.
+            // times are unchanged (same velocity and bounds; absolute).
             let (lower, upper) = self.cells.bounds(c[axis]);
-            exits[axis] = interval_exit_time(position[axis], v[axis], lower, upper);
-            self.predictions[i].crossing_time = t + exits[0].min(exits[1]).min(exits[2]);
+            exits[axis] = t + interval_exit_time(position[axis], v[axis], lower, upper);
+            self.predictions[i].exits = exits;
+            self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
         } else {
             self.predict(i, t);
         }
