@@ -382,18 +382,36 @@ pub mod lists {
         let slot = grid.slot(particles.items[i].cell);
         let first = grid.head(slot);
         particles.items[i].next = first;
-        particles.prev[i] = NONE;
-        if first != NONE {
-            particles.prev[first as usize] = i as u32;
+        if !particles.prev.is_empty() {
+            particles.prev[i] = NONE;
+            if first != NONE {
+                particles.prev[first as usize] = i as u32;
+            }
         }
         grid.set_head(slot, i as u32);
     }
 
-    /// Remove particle `i` from its cell's list.
+    /// Remove particle `i` from its cell's list (through the back links if
+    /// there are any, else by walking the list from the cell's head; the
+    /// list order is the same either way).
     #[inline]
     pub fn remove(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
         let slot = grid.slot(particles.items[i].cell);
-        let (p, n) = (particles.prev[i], particles.items[i].next);
+        let n = particles.items[i].next;
+        if particles.prev.is_empty() {
+            let mut k = grid.head(slot);
+            if k == i as u32 {
+                grid.set_head(slot, n);
+                return;
+            }
+            // i is in this list: the walk ends at its predecessor
+            while particles.items[k as usize].next != i as u32 {
+                k = particles.items[k as usize].next;
+            }
+            particles.items[k as usize].next = n;
+            return;
+        }
+        let p = particles.prev[i];
         if p == NONE {
             grid.set_head(slot, n);
         } else {
@@ -480,6 +498,63 @@ mod tests {
                         assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");
                     }
                 }
+            }
+        }
+    }
+
+    /// Cell lists under random inserts and removals, with and without back
+    /// links, against a reference model (independent: one `Vec` per cell,
+    /// insertion at the front, removal keeps the order of the others).
+    #[test]
+    fn cell_lists_match_a_vector_model_with_and_without_back_links() {
+        use super::super::state::Particles;
+        let n = 200;
+        let grid_cells = 4usize; // 64 cells: ~3 particles per cell
+        let positions = vec![DVec3::ZERO; n];
+        let velocities = vec![DVec3::ZERO; n];
+        for with_links in [true, false] {
+            let mut grid = CellGrid::new(4.0, grid_cells);
+            let mut particles = if with_links {
+                Particles::new(&positions, &velocities)
+            } else {
+                Particles::without_back_links(&positions, &velocities)
+            };
+            assert_eq!(particles.prev.is_empty(), !with_links);
+            let cells = grid_cells.pow(3);
+            let mut model: Vec<Vec<u32>> = vec![Vec::new(); cells];
+            // a fixed linear congruential sequence (Knuth's MMIX constants)
+            let mut state: u64 = 12345;
+            let mut draw = |m: usize| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 33) as usize) % m
+            };
+            let cell_of = |c: usize| pack([c % 4, (c / 4) % 4, c / 16]);
+            for i in 0..n {
+                let c = draw(cells);
+                particles.items[i].cell = cell_of(c);
+                lists::insert(&mut grid, &mut particles, i);
+                model[grid.slot(cell_of(c))].insert(0, i as u32);
+            }
+            for _ in 0..5000 {
+                let i = draw(n);
+                let old = grid.slot(particles.items[i].cell);
+                lists::remove(&mut grid, &mut particles, i);
+                model[old].retain(|&k| k != i as u32);
+                let c = draw(cells);
+                particles.items[i].cell = cell_of(c);
+                lists::insert(&mut grid, &mut particles, i);
+                model[grid.slot(cell_of(c))].insert(0, i as u32);
+            }
+            for (slot, expected) in model.iter().enumerate() {
+                let mut seen = Vec::new();
+                let mut k = grid.head(slot);
+                while k != NONE {
+                    seen.push(k);
+                    k = particles.items[k as usize].next;
+                }
+                assert_eq!(&seen, expected, "cell {slot}, back links {with_links}");
             }
         }
     }

@@ -403,7 +403,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let cells = CellGrid::new(geometry.box_edge, per_axis);
         let mut engine = Engine {
-            particles: Particles::new(positions, velocities),
+            // Without contacts cells hold < 1 particle on average (edge σ):
+            // removal walks the short lists instead of reading back links.
+            particles: if R::DELAYED {
+                Particles::new(positions, velocities)
+            } else {
+                Particles::without_back_links(positions, velocities)
+            },
             geometry,
             sigma_sq: geometry.diameter * geometry.diameter,
             cells,
@@ -525,7 +531,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particles.len().max(1) as f64;
         let own = self.predictions.bytes() + self.cells.bytes();
-        Particles::BYTES_PER_PARTICLE as f64
+        self.particles.bytes_per_particle() as f64
             + self.queue.bytes_per_particle()
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64

@@ -1,6 +1,7 @@
 //! Particle state: one 64-byte record (one cache line) per particle holding
 //! what a collision scan reads — position, update time, velocity, the next
-//! particle in its cell, its cell — plus the cell-list back links.
+//! particle in its cell, its cell — plus, where cells hold many particles,
+//! the cell-list back links.
 //!
 //! Why records and not separate position/velocity/time arrays: a scan over
 //! a neighbour touches position, time and velocity of each candidate, and
@@ -52,7 +53,9 @@ impl Particle {
 pub struct Particles {
     /// the records, on huge-page-advised memory where possible.
     pub items: PageVec<Particle>,
-    /// previous particle in the same cell, or [`NONE`] (cell-list removal).
+    /// previous particle in the same cell, or [`NONE`] (cell-list removal);
+    /// empty when removal walks the list from the cell's head instead (see
+    /// [`Particles::without_back_links`]).
     pub prev: PageVec<u32>,
 }
 
@@ -72,6 +75,23 @@ impl Particles {
         }
     }
 
+    /// [`Particles::new`] without back links: removing a particle from its
+    /// cell list then walks the list from the head. With cells of edge σ a
+    /// cell holds < 1 particle on average (0.19 at φ = 0.1), so the walk is
+    /// short, and the back link read by every removal was a cache miss of
+    /// its own at large N (≈ 3 of ~67 L3 misses per collision at N = 10⁶:
+    /// BENCHMARKS.md, fourth session).
+    pub fn without_back_links(positions: &[DVec3], velocities: &[DVec3]) -> Self {
+        let mut particles = Self::new(positions, velocities);
+        particles.prev = PageVec::filled(0, NONE);
+        particles
+    }
+
+    /// Bytes per particle of these arrays.
+    pub fn bytes_per_particle(&self) -> usize {
+        std::mem::size_of::<Particle>() + if self.prev.is_empty() { 0 } else { 4 }
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.items.len()
@@ -81,7 +101,4 @@ impl Particles {
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
     }
-
-    /// Bytes per particle of these arrays.
-    pub const BYTES_PER_PARTICLE: usize = std::mem::size_of::<Particle>() + 4;
 }
