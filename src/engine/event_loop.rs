@@ -10,6 +10,7 @@ use super::cells::{CellGrid, OccupiedCells, lists, unpack};
 use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::{ContactGrid, flag};
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
+use super::pages::PageVec;
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::{BlockQueue, Scheduler};
 use super::rule::CollisionRule;
@@ -97,15 +98,23 @@ pub struct RunReport {
     pub sample_seconds: f64,
 }
 
-/// The event bookkeeping of one particle, in one 40-byte record (one or two
-/// cache lines per touched particle instead of four arrays): its next event
+/// The event bookkeeping of one particle, in one 64-byte record (one cache
+/// line per touched particle instead of several arrays): its next event
 /// — best collision candidate and cell crossing (absolute times, s; the
-/// queue key is the earlier of the two) — its collision counter
-/// (stale-event detection) and its event-storm window.
+/// queue key is the earlier of the two) — the times it leaves its cell
+/// along each axis, its collision counter (stale-event detection) and its
+/// event-storm window.
 #[derive(Clone, Copy)]
+#[repr(C, align(64))]
 struct Prediction {
     collision_time: f64,
     crossing_time: f64,
+    /// absolute time (s) at which the particle leaves its cell's slab along
+    /// x, y, z (free flight; +∞ at zero speed); `crossing_time` is their
+    /// minimum. Kept so that a crossing knows its axis and the two other
+    /// exit times without dividing again (constant rule; delayed rules
+    /// recompute them).
+    exits: [f64; 3],
     partner: u32,
     partner_collisions: u32,
     /// collisions of this particle so far.
@@ -312,7 +321,8 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     geometry: SystemGeometry,
     sigma_sq: f64,
     cells: CellGrid,
-    predictions: Vec<Prediction>,
+    /// one per particle (huge-page-advised memory where possible).
+    predictions: PageVec<Prediction>,
     queue: Q,
     rule: R,
     storm: StormCriterion,
@@ -405,22 +415,29 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let cells = CellGrid::new(geometry.box_edge, per_axis);
         let mut engine = Engine {
-            particles: Particles::new(positions, velocities),
+            // Without contacts cells hold < 1 particle on average (edge σ):
+            // removal walks the short lists instead of reading back links.
+            particles: if R::DELAYED {
+                Particles::new(positions, velocities)
+            } else {
+                Particles::without_back_links(positions, velocities)
+            },
             geometry,
             sigma_sq: geometry.diameter * geometry.diameter,
             cells,
-            predictions: vec![
+            predictions: PageVec::filled(
+                n,
                 Prediction {
                     collision_time: f64::INFINITY,
                     crossing_time: f64::INFINITY,
+                    exits: [f64::INFINITY; 3],
                     partner: NO_PARTNER,
                     partner_collisions: 0,
                     collisions: 0,
                     storm_base: 0,
                     storm_start: 0.0,
-                };
-                n
-            ],
+                },
+            ),
             queue: Q::with_particles(n),
             rule,
             storm,
@@ -525,9 +542,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// the cell heads, by capacity).
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particles.len().max(1) as f64;
-        let own =
-            std::mem::size_of::<Prediction>() * self.predictions.capacity() + self.cells.bytes();
-        Particles::BYTES_PER_PARTICLE as f64
+        let own = self.predictions.bytes() + self.cells.bytes();
+        self.particles.bytes_per_particle() as f64
             + self.queue.bytes_per_particle()
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64
@@ -933,6 +949,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     fn requeue(&mut self, i: usize) {
         let p = &self.predictions[i];
         self.queue.update(i, p.collision_time.min(p.crossing_time));
+    }
+
+    /// Absolute times at which particle `i` (updated at `t`) leaves its
+    /// cell's slab along each axis; their minimum is
+    /// [`Self::crossing_time`] bit for bit (t + dt rounds monotonically).
+    #[inline]
+    fn exit_times(&self, i: usize, t: f64) -> [f64; 3] {
+        let p = &self.particles.items[i];
+        let c = unpack(p.cell);
+        let (r, v) = (p.position, p.velocity);
+        std::array::from_fn(|axis| {
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            t + interval_exit_time(r[axis], v[axis], lower, upper)
+        })
     }
 
     /// Absolute time at which particle `i` (updated at `t`) leaves its cell.
@@ -1389,12 +1419,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             self.predictions[partner as usize].collisions
         };
-        let crossing_time = self.crossing_time(i, t);
+        let exits = self.exit_times(i, t);
         let p = &mut self.predictions[i];
         p.collision_time = t + best;
         p.partner = partner;
         p.partner_collisions = partner_collisions;
-        p.crossing_time = crossing_time;
+        p.exits = exits;
+        p.crossing_time = exits[0].min(exits[1]).min(exits[2]);
     }
 
     /// Particle `i` leaves its cell at `t`.
@@ -1406,18 +1437,34 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let old_cell = p.cell;
         let mut c = unpack(old_cell);
         let (r, v) = (p.position, p.velocity);
-        let mut axis = 0;
-        let mut dt_min = f64::INFINITY;
-        let mut exits = [f64::INFINITY; 3];
-        for a in 0..3 {
-            let (lower, upper) = self.cells.bounds(c[a]);
-            let dt = interval_exit_time(r[a], v[a], lower, upper);
-            exits[a] = dt;
-            if dt < dt_min {
-                dt_min = dt;
-                axis = a;
+        let (axis, mut exits) = if R::DELAYED {
+            // exit times recomputed at the crossing (absolute, s)
+            let mut axis = 0;
+            let mut dt_min = f64::INFINITY;
+            let mut exits = [f64::INFINITY; 3];
+            for a in 0..3 {
+                let (lower, upper) = self.cells.bounds(c[a]);
+                let dt = interval_exit_time(r[a], v[a], lower, upper);
+                exits[a] = t + dt;
+                if dt < dt_min {
+                    dt_min = dt;
+                    axis = a;
+                }
             }
-        }
+            (axis, exits)
+        } else {
+            // the stored exit times: the crossed axis is the first whose
+            // exit time is the crossing time (the event being run)
+            let exits = self.predictions[i].exits;
+            let axis = if exits[0] <= exits[1].min(exits[2]) {
+                0
+            } else if exits[1] <= exits[2] {
+                1
+            } else {
+                2
+            };
+            (axis, exits)
+        };
         let n = self.cells.per_axis;
         let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
         let mut position = r;
@@ -1515,11 +1562,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     self.predictions[partner as usize].collisions;
             }
             // Only the crossed axis has new bounds; the other two exit
-            // times are unchanged (same position, velocity and bounds), so
-            // this equals `self.crossing_time(i, t)` bit for bit.
+            // times are unchanged (same velocity and bounds; absolute).
             let (lower, upper) = self.cells.bounds(c[axis]);
-            exits[axis] = interval_exit_time(position[axis], v[axis], lower, upper);
-            self.predictions[i].crossing_time = t + exits[0].min(exits[1]).min(exits[2]);
+            exits[axis] = t + interval_exit_time(position[axis], v[axis], lower, upper);
+            self.predictions[i].exits = exits;
+            self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
         } else {
             self.predict(i, t);
         }
