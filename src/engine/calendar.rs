@@ -1,250 +1,493 @@
 //! A calendar queue (R. Brown, Commun. ACM 31, 1220 (1988); for event-driven
-//! MD: G. Paul, J. Comput. Phys. 221, 615 (2007)): one entry per particle,
-//! O(1) update and find-minimum on average.
+//! MD: G. Paul, J. Comput. Phys. 221, 615 (2007)) made robust for a lattice
+//! start and for a gas whose event rate drifts by decades: one entry per
+//! particle, O(1) amortised update and find-minimum.
 //!
-//! Time is cut into days of `width` seconds; day d goes to bucket d mod B
-//! (B a power of two ≥ N), an unsorted doubly linked list. The minimum is
-//! searched in the current day's bucket only (entries of later years that
-//! share the bucket are skipped), and the current day only moves forward,
-//! because no event is ever scheduled before the present. The width adapts
-//! to the event rate (a cooling gas slows down by decades): every N
-//! minimum searches the measured events per day is brought back to about 2.
+//! Time is cut into days of `width` seconds from an origin; day d goes to
+//! bucket d mod B (B a power of two ≥ N), an unsorted doubly linked list.
+//! The current day is not searched linearly: when it becomes current its
+//! bucket's entries of that day move into a small binary heap ("today",
+//! ordered by time, then particle id), and every later key that falls in
+//! today or earlier goes straight into that heap. So a day that holds many
+//! equal times (from a lattice start ~30% of the first events are at
+//! exactly t = 0, sites on cell faces) costs O(log m) per event, not O(m).
 //!
-//! Not the default (see [`super::queue`]): its first width comes from the
-//! mean of the pending times, which the heavy tail of crossing times (∝ 1/v)
-//! inflates; until the first check (N searches later) a search then scans
-//! long bucket lists. Measured: a lattice start at N = 10⁵ ran at a third of
-//! the heap's speed. A quantile estimate was tried and fails too: from a
-//! lattice start over 30% of the pending events sit at the present (sites on
-//! cell faces cross at once). The fix to try next: check the width after a
-//! few hundred searches instead of N.
+//! Order: the queue always yields the smallest (time, particle) pair, i.e.
+//! ties go to the lowest particle id, whatever the width (equal times share
+//! a day, hence the heap).
+//!
+//! Width: first from the spacing of the earliest pending events (a sorted
+//! sample of the pending times; ties with the earliest are skipped, so a
+//! mass at t = 0 does not make it zero, and the heavy tail of crossing
+//! times ∝ 1/v does not enter). Then every [`CHECK_EVENTS`] distinct event
+//! times the mean spacing of the events actually taken is measured and the
+//! width is reset to [`EVENTS_PER_DAY`] spacings if it is off by more than
+//! 2× either way (a cooling gas slows by decades; a collapsing one speeds
+//! up). Keys at +∞ (no partner, parked) sit in no list and cost nothing.
+//! Measured against the heap and the block queue: BENCHMARKS.md ("Event
+//! queue, fourth session").
 
 use super::queue::Scheduler;
-use super::state::NONE;
 
-/// Calendar queue over particle ids `0..n` with `f64` keys (s).
+/// End of a list, or "no link".
+const NONE: u32 = u32::MAX;
+/// `prev` marker: the particle is in today's heap (`next` = its heap index).
+const IN_TODAY: u32 = u32::MAX - 1;
+/// `prev` marker: the particle's key is +∞ (in no list, not counted).
+const PARKED: u32 = u32::MAX - 2;
+
+/// Events per day the width aims at (the mean heap size of a day is about
+/// this; fewer means more empty days walked).
+pub const EVENTS_PER_DAY: f64 = 3.0;
+
+/// Distinct event times between two width checks.
+pub const CHECK_EVENTS: u32 = 256;
+
+/// Largest day number (later days are one day: order within it is by the
+/// heap, so only speed suffers, and only for absurd key spreads).
+const MAX_DAY: f64 = (1u64 << 62) as f64;
+
+/// Pending times sampled for the first width.
+const WIDTH_SAMPLE: usize = 4096;
+
+/// One particle's entry: its key (s) and its links (in a bucket list:
+/// `prev`/`next` neighbours; in today's heap: `prev` = [`IN_TODAY`],
+/// `next` = heap index; parked: `prev` = [`PARKED`]).
+#[derive(Clone, Copy)]
+#[repr(C)]
+struct Node {
+    time: f64,
+    next: u32,
+    prev: u32,
+}
+
+/// One entry of today's heap.
+#[derive(Clone, Copy)]
+struct Today {
+    time: f64,
+    particle: u32,
+}
+
+impl Today {
+    /// Heap order: time, then particle id.
+    #[inline(always)]
+    fn before(self, other: Today) -> bool {
+        self.time < other.time || (self.time == other.time && self.particle < other.particle)
+    }
+}
+
+/// Calendar queue over particle ids `0..n` with `f64` keys (s); see the
+/// module documentation.
 pub struct CalendarQueue {
-    time: Vec<f64>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-    /// bucket heads; index B is the list of events at +∞.
+    nodes: Vec<Node>,
+    /// bucket heads (bucket = day & mask).
     heads: Vec<u32>,
     mask: u64,
+    origin: f64,
     width: f64,
     inverse_width: f64,
-    /// absolute day number of the search position.
+    /// the current day: every key of this day or earlier is in `today`.
     day: u64,
-    /// cached minimum (time, particle), valid when `min_valid`.
-    min: (f64, u32),
-    min_valid: bool,
-    /// searches and days advanced since the last width check.
-    searches: u64,
-    days_advanced: u64,
+    today: Vec<Today>,
+    /// particles with a finite key.
+    pending: usize,
+    /// width check: distinct event times taken since the last check, the
+    /// time of the last one and the time at the last check.
+    distinct: u32,
+    last_event: f64,
+    check_start: f64,
 }
 
 impl CalendarQueue {
+    /// Day number of time `t` (≥ origin; earlier times give day 0, huge
+    /// ones saturate). Monotone in `t`, which is all the ordering needs.
     #[inline(always)]
+    #[allow(clippy::manual_clamp)] // max/min map NaN to 0, clamp keeps it
     fn day_of(&self, t: f64) -> u64 {
-        // t ≥ 0; `as` saturates for huge values.
-        (t * self.inverse_width) as u64
+        let days = ((t - self.origin) * self.inverse_width)
+            .max(0.0)
+            .min(MAX_DAY);
+        // SAFETY: `days` is in [0, 2⁶²] (max/min map NaN to a bound), so it
+        // fits an i64; this skips the saturation checks of `as` (a sixth
+        // of the queue's instructions).
+        unsafe { days.to_int_unchecked::<i64>() as u64 }
+    }
+
+    /// The current day width (s).
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
+    /// Node of particle `i` (< n: ids come from the engine, checked at
+    /// [`Scheduler::update`], or from the lists and the heap, which hold
+    /// only such ids).
+    #[inline(always)]
+    fn node(&mut self, i: usize) -> &mut Node {
+        debug_assert!(i < self.nodes.len());
+        // SAFETY: see above.
+        unsafe { self.nodes.get_unchecked_mut(i) }
+    }
+
+    /// Head of bucket `b` (a day masked with `mask` = heads.len() − 1).
+    #[inline(always)]
+    fn head(&mut self, b: usize) -> &mut u32 {
+        debug_assert!(b < self.heads.len());
+        // SAFETY: b ≤ mask < heads.len().
+        unsafe { self.heads.get_unchecked_mut(b) }
+    }
+
+    /// Heap entry `k` (< today.len(), checked by the callers' loops).
+    #[inline(always)]
+    fn entry(&self, k: usize) -> Today {
+        debug_assert!(k < self.today.len());
+        // SAFETY: see above.
+        unsafe { *self.today.get_unchecked(k) }
     }
 
     #[inline(always)]
-    fn bucket_of(&self, t: f64) -> usize {
-        if t.is_finite() {
-            (self.day_of(t) & self.mask) as usize
-        } else {
-            self.heads.len() - 1
-        }
-    }
-
-    #[inline(always)]
-    fn link(&mut self, i: usize) {
-        let b = self.bucket_of(self.time[i]);
-        let first = self.heads[b];
-        self.next[i] = first;
-        self.prev[i] = NONE;
+    fn link(&mut self, i: usize, day: u64) {
+        let b = (day & self.mask) as usize;
+        let first = *self.head(b);
+        let node = self.node(i);
+        node.next = first;
+        node.prev = NONE;
         if first != NONE {
-            self.prev[first as usize] = i as u32;
+            self.node(first as usize).prev = i as u32;
         }
-        self.heads[b] = i as u32;
+        *self.head(b) = i as u32;
     }
 
     #[inline(always)]
     fn unlink(&mut self, i: usize) {
-        let (p, n) = (self.prev[i], self.next[i]);
-        if p == NONE {
-            let b = self.bucket_of(self.time[i]);
-            self.heads[b] = n;
+        let Node { time, next, prev } = *self.node(i);
+        if prev == NONE {
+            let b = (self.day_of(time) & self.mask) as usize;
+            *self.head(b) = next;
         } else {
-            self.next[p as usize] = n;
+            self.node(prev as usize).next = next;
         }
-        if n != NONE {
-            self.prev[n as usize] = p;
+        if next != NONE {
+            self.node(next as usize).prev = prev;
         }
     }
 
-    /// Re-link everything with a new day width.
-    fn rewidth(&mut self, width: f64) {
-        if !(width.is_finite() && width > 0.0) {
-            return;
+    /// Put entry `e` at heap index `k` (< today.len()) and record the index.
+    #[inline(always)]
+    fn place(&mut self, k: usize, e: Today) {
+        debug_assert!(k < self.today.len());
+        // SAFETY: see above.
+        unsafe { *self.today.get_unchecked_mut(k) = e };
+        self.node(e.particle as usize).next = k as u32;
+    }
+
+    #[inline(always)]
+    fn sift_up(&mut self, mut k: usize, e: Today) {
+        while k > 0 {
+            let parent = (k - 1) / 2;
+            let above = self.entry(parent);
+            if !e.before(above) {
+                break;
+            }
+            self.place(k, above);
+            k = parent;
         }
-        self.width = width;
-        self.inverse_width = 1.0 / width;
-        self.heads.iter_mut().for_each(|h| *h = NONE);
-        for i in 0..self.time.len() {
-            self.link(i);
+        self.place(k, e);
+    }
+
+    #[inline(always)]
+    fn sift_down(&mut self, mut k: usize, e: Today) {
+        let n = self.today.len();
+        loop {
+            let first = 2 * k + 1;
+            if first >= n {
+                break;
+            }
+            let mut child = first;
+            let mut below = self.entry(first);
+            if first + 1 < n {
+                let right = self.entry(first + 1);
+                if right.before(below) {
+                    child = first + 1;
+                    below = right;
+                }
+            }
+            if !below.before(e) {
+                break;
+            }
+            self.place(k, below);
+            k = child;
         }
-        let earliest = self.time.iter().copied().fold(f64::INFINITY, f64::min);
-        self.day = if earliest.is_finite() {
-            self.day_of(earliest)
-        } else {
-            0
+        self.place(k, e);
+    }
+
+    #[inline(always)]
+    fn push_today(&mut self, i: usize, time: f64) {
+        self.node(i).prev = IN_TODAY;
+        let e = Today {
+            time,
+            particle: i as u32,
         };
-        self.min_valid = false;
-        self.searches = 0;
-        self.days_advanced = 0;
+        self.today.push(e);
+        let k = self.today.len() - 1;
+        self.sift_up(k, e);
     }
 
-    /// Width that puts about two of the pending events in a day, from the
-    /// spread of the pending finite times after the earliest.
-    fn estimated_width(&self) -> Option<f64> {
-        let finite = self.time.iter().copied().filter(|t| t.is_finite());
-        let (mut count, mut earliest, mut sum) = (0usize, f64::INFINITY, 0.0);
-        for t in finite {
-            count += 1;
-            earliest = earliest.min(t);
-            sum += t;
+    /// Remove the entry at heap index `k` (< today.len()).
+    #[inline(always)]
+    fn remove_today(&mut self, k: usize) {
+        let Some(last) = self.today.pop() else {
+            return;
+        };
+        if k < self.today.len() {
+            if k > 0 && last.before(self.entry((k - 1) / 2)) {
+                self.sift_up(k, last);
+            } else {
+                self.sift_down(k, last);
+            }
         }
-        if count < 2 {
+    }
+
+    /// File particle `i` (key `time`, finite) in today's heap or its bucket.
+    #[inline(always)]
+    fn file(&mut self, i: usize, time: f64) {
+        let day = self.day_of(time);
+        if day <= self.day {
+            self.push_today(i, time);
+        } else {
+            self.link(i, day);
+        }
+    }
+
+    /// Re-file every particle with day `width` (s; kept as it is unless
+    /// finite and > 0) and the origin at the earliest key: the current day
+    /// (day 0) is the one holding it.
+    fn rewidth(&mut self, width: f64) {
+        if width.is_finite() && width > 0.0 && (1.0 / width).is_finite() {
+            self.width = width;
+            self.inverse_width = 1.0 / width;
+        }
+        self.heads.iter_mut().for_each(|h| *h = NONE);
+        self.today.clear();
+        let earliest = self
+            .nodes
+            .iter()
+            .map(|n| n.time)
+            .fold(f64::INFINITY, f64::min);
+        if earliest.is_finite() {
+            self.origin = earliest;
+        }
+        self.day = 0;
+        for i in 0..self.nodes.len() {
+            let time = self.nodes[i].time;
+            if time.is_finite() {
+                self.file(i, time);
+            } else {
+                self.nodes[i].prev = PARKED;
+            }
+        }
+        self.distinct = 0;
+        self.check_start = self.origin;
+        self.last_event = self.origin;
+    }
+
+    /// First width: [`EVENTS_PER_DAY`] times the mean spacing of the earliest
+    /// pending events, from a sorted sample of the finite keys (the first
+    /// ~1/32 of the sample after the ties with the earliest key).
+    fn first_width(&self) -> Option<f64> {
+        let finite = self.pending;
+        if finite < 2 {
             return None;
         }
-        let mean_ahead = sum / count as f64 - earliest;
-        (mean_ahead > 0.0).then(|| 2.0 * mean_ahead / count as f64)
+        let stride = finite.div_ceil(WIDTH_SAMPLE).max(1);
+        let mut sample: Vec<f64> = self
+            .nodes
+            .iter()
+            .map(|n| n.time)
+            .filter(|t| t.is_finite())
+            .step_by(stride)
+            .collect();
+        sample.sort_by(f64::total_cmp);
+        let first = sample.iter().position(|&t| t > sample[0])?;
+        let last = (first + (sample.len() / 32).max(8)).min(sample.len() - 1);
+        let spacing = if last > first {
+            // sample spacing × (sampled share of the keys)
+            (sample[last] - sample[first]) / (last - first) as f64 * sample.len() as f64
+                / finite as f64
+        } else {
+            (sample[sample.len() - 1] - sample[0]) / finite as f64
+        };
+        Some(EVENTS_PER_DAY * spacing)
     }
 
-    /// Find the minimum by walking forward from the current day.
-    fn search(&mut self) -> Option<(f64, u32)> {
+    /// Today's heap is empty: move the current day on to the next day with
+    /// an entry and take its bucket's entries of that day into the heap.
+    /// After a whole year of empty days, jump to the day of the earliest key.
+    #[cold]
+    fn jump_to_earliest(&mut self) {
+        let earliest = self
+            .nodes
+            .iter()
+            .filter(|n| n.prev != PARKED)
+            .map(|n| n.time)
+            .fold(f64::INFINITY, f64::min);
+        self.day = self.day_of(earliest);
+        self.take_day();
+    }
+
+    /// Move the entries of the current day from its bucket into the heap
+    /// (the list is taken whole; entries of later years go back in it).
+    #[inline]
+    fn take_day(&mut self) {
+        let b = (self.day & self.mask) as usize;
+        let mut k = std::mem::replace(self.head(b), NONE);
+        while k != NONE {
+            let node = *self.node(k as usize);
+            if self.day_of(node.time) <= self.day {
+                self.push_today(k as usize, node.time);
+            } else {
+                let first = *self.head(b);
+                let back = self.node(k as usize);
+                back.next = first;
+                back.prev = NONE;
+                if first != NONE {
+                    self.node(first as usize).prev = k;
+                }
+                *self.head(b) = k;
+            }
+            k = node.next;
+        }
+    }
+
+    fn advance(&mut self) {
         let buckets = self.mask + 1;
         let mut walked = 0u64;
-        loop {
-            let mut k = self.heads[(self.day & self.mask) as usize];
-            let mut best = (f64::INFINITY, NONE);
-            while k != NONE {
-                let t = self.time[k as usize];
-                if t < best.0 && self.day_of(t) <= self.day {
-                    best = (t, k);
-                }
-                k = self.next[k as usize];
-            }
-            if best.1 != NONE {
-                self.days_advanced += walked;
-                return Some(best);
-            }
-            self.day = self.day.wrapping_add(1);
-            walked += 1;
+        while self.today.is_empty() {
             if walked > buckets {
-                // A whole year without an event: jump to the earliest one.
-                let mut best = (f64::INFINITY, NONE);
-                for (i, &t) in self.time.iter().enumerate() {
-                    if t < best.0 {
-                        best = (t, i as u32);
-                    }
-                }
-                if best.1 == NONE {
-                    return None;
-                }
-                self.day = self.day_of(best.0);
-                self.days_advanced += walked;
-                return Some(best);
+                self.jump_to_earliest();
+                return;
+            }
+            self.day += 1;
+            walked += 1;
+            self.take_day();
+        }
+    }
+
+    /// The root (the earliest entry, at `time`) is leaving: count it for
+    /// the width check. Returns the new width when the measured spacing of
+    /// the last [`CHECK_EVENTS`] distinct event times puts the ideal width
+    /// ([`EVENTS_PER_DAY`] spacings) outside [width / 2, 2 width].
+    #[inline(always)]
+    fn count_event(&mut self, time: f64) -> Option<f64> {
+        if time > self.last_event {
+            self.last_event = time;
+            self.distinct += 1;
+            if self.distinct >= CHECK_EVENTS {
+                let spacing = (time - self.check_start) / self.distinct as f64;
+                self.distinct = 0;
+                self.check_start = time;
+                let ideal = EVENTS_PER_DAY * spacing;
+                let off = !(0.5 * self.width..=2.0 * self.width).contains(&ideal);
+                return (off && ideal.is_finite() && ideal > 0.0).then_some(ideal);
             }
         }
+        None
     }
 }
 
 impl Scheduler for CalendarQueue {
     fn with_particles(n: usize) -> Self {
         let buckets = n.next_power_of_two().max(16);
-        let mut heads = vec![NONE; buckets + 1];
-        // all at +∞ in the last list
-        let mut next = vec![NONE; n];
-        let mut prev = vec![NONE; n];
-        for i in 0..n {
-            next[i] = if i + 1 < n { (i + 1) as u32 } else { NONE };
-            prev[i] = if i > 0 { (i - 1) as u32 } else { NONE };
-        }
-        if n > 0 {
-            heads[buckets] = 0;
-        }
         CalendarQueue {
-            time: vec![f64::INFINITY; n],
-            next,
-            prev,
-            heads,
+            nodes: vec![
+                Node {
+                    time: f64::INFINITY,
+                    next: NONE,
+                    prev: PARKED,
+                };
+                n
+            ],
+            heads: vec![NONE; buckets],
             mask: (buckets - 1) as u64,
+            origin: 0.0,
             width: 1.0,
             inverse_width: 1.0,
             day: 0,
-            min: (f64::INFINITY, NONE),
-            min_valid: false,
-            searches: 0,
-            days_advanced: 0,
+            today: Vec::new(),
+            pending: 0,
+            distinct: 0,
+            last_event: 0.0,
+            check_start: 0.0,
         }
     }
 
     fn rebuild(&mut self, times: impl Fn(usize) -> f64) {
-        for i in 0..self.time.len() {
-            self.time[i] = times(i);
+        self.pending = 0;
+        for i in 0..self.nodes.len() {
+            let t = times(i);
+            // NaN is treated as +∞ (never taken).
+            let t = if t.is_nan() { f64::INFINITY } else { t };
+            self.nodes[i].time = t;
+            self.pending += t.is_finite() as usize;
         }
-        let width = self.estimated_width().unwrap_or(self.width);
-        self.width = f64::NAN; // force the re-link even for an equal width
+        let width = self.first_width().unwrap_or(self.width);
         self.rewidth(width);
     }
 
     #[inline]
     fn peek(&mut self) -> Option<(f64, usize)> {
-        if !self.min_valid {
-            self.searches += 1;
-            if self.searches as usize > self.time.len().max(64) {
-                // Keep about two events per day as the event rate drifts.
-                let per_day = self.searches as f64 / (self.days_advanced.max(1) as f64);
-                if !(0.5..=8.0).contains(&per_day) {
-                    let width = self.width * (2.0 / per_day).clamp(1e-3, 1e3);
-                    self.rewidth(width);
-                } else {
-                    self.searches = 0;
-                    self.days_advanced = 0;
-                }
+        if self.today.is_empty() {
+            if self.pending == 0 {
+                return (!self.nodes.is_empty()).then_some((f64::INFINITY, 0));
             }
-            self.min = self.search().unwrap_or((f64::INFINITY, NONE));
-            self.min_valid = true;
+            self.advance();
         }
-        (self.min.1 != NONE).then_some((self.min.0, self.min.1 as usize))
+        let e = self.today[0];
+        Some((e.time, e.particle as usize))
     }
 
     #[inline]
     fn update(&mut self, particle: usize, time: f64) {
-        self.unlink(particle);
-        self.time[particle] = time;
-        self.link(particle);
-        if self.min_valid {
-            if self.min.1 == particle as u32 {
-                self.min_valid = false;
-            } else if time < self.min.0 {
-                self.min = (time, particle as u32);
+        let time = if time.is_nan() { f64::INFINITY } else { time };
+        let Node {
+            time: old,
+            next,
+            prev,
+        } = self.nodes[particle];
+        let mut new_width = None;
+        match prev {
+            PARKED => self.pending += 1,
+            IN_TODAY => {
+                if next == 0 {
+                    new_width = self.count_event(old);
+                }
+                self.remove_today(next as usize);
             }
+            _ => self.unlink(particle),
         }
-        // Never schedule before the search position (rounding, or an
-        // event "now" in an earlier day than the cached one).
-        if time.is_finite() && self.day_of(time) < self.day {
-            self.day = self.day_of(time);
+        self.nodes[particle].time = time;
+        if time.is_finite() {
+            self.file(particle, time);
+        } else {
+            self.nodes[particle].prev = PARKED;
+            self.pending -= 1;
+        }
+        if let Some(width) = new_width {
+            self.rewidth(width);
+        }
+    }
+
+    #[inline(always)]
+    fn upcoming(&self, mut hint: impl FnMut(usize)) {
+        for e in self.today.iter().skip(1).take(2) {
+            hint(e.particle as usize);
         }
     }
 
     fn bytes_per_particle(&self) -> f64 {
-        let n = self.time.len().max(1) as f64;
-        (8.0 * self.time.len() as f64
-            + 4.0 * (self.next.len() + self.prev.len() + self.heads.len()) as f64)
+        let n = self.nodes.len().max(1) as f64;
+        (std::mem::size_of::<Node>() * self.nodes.len()
+            + 4 * self.heads.len()
+            + std::mem::size_of::<Today>() * self.today.capacity()) as f64
             / n
     }
 }
@@ -252,40 +495,209 @@ impl Scheduler for CalendarQueue {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::queue::{BlockQueue, EventQueue};
     use rand::{RngExt, SeedableRng};
 
-    /// Event-loop usage pattern: pop the minimum, reschedule it and a few
-    /// others at later times; the popped sequence must equal the one from
-    /// a plain linear search over the same keys (the reference).
-    #[test]
-    fn pops_in_time_order_under_event_loop_updates() {
-        let n = 500;
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(2);
-        let mut keys: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..1.0)).collect();
-        keys[7] = f64::INFINITY;
-        let mut q = CalendarQueue::with_particles(n);
+    type Rng = rand_pcg::Pcg64;
+
+    /// Reference for every test: the smallest key and the lowest particle
+    /// holding it, by a linear search.
+    fn linear_minimum(keys: &[f64]) -> (f64, usize) {
+        keys.iter().enumerate().fold(
+            (f64::INFINITY, 0),
+            |b, (k, &t)| if t < b.0 { (t, k) } else { b },
+        )
+    }
+
+    /// `q`'s minimum against the linear search over `keys`: the same time,
+    /// a particle holding it and, if `exact_ties`, the lowest such id.
+    fn check<Q: Scheduler>(q: &mut Q, keys: &[f64], exact_ties: bool, step: usize) -> (f64, usize) {
+        let (t, i) = q.peek().expect("a non-empty queue");
+        let reference = linear_minimum(keys);
+        assert_eq!(t, reference.0, "minimum time, step {step}");
+        if t.is_finite() {
+            assert_eq!(
+                keys[i], t,
+                "particle {i} does not hold the minimum, step {step}"
+            );
+        }
+        if exact_ties {
+            assert_eq!(i, reference.1, "tie order, step {step}");
+        }
+        (t, i)
+    }
+
+    /// The event loop's access pattern: take the minimum and re-key its
+    /// particle `gap(step)` later; half of the time re-key another particle
+    /// too (a partner), parking it at +∞ one time in 50 (a later re-key
+    /// brings it back). Every step is checked against the linear search.
+    /// Returns the queue and the times taken.
+    fn drive<Q: Scheduler>(
+        keys: &mut [f64],
+        steps: usize,
+        rng: &mut Rng,
+        exact_ties: bool,
+        gap: impl Fn(usize, &mut Rng) -> f64,
+    ) -> (Q, Vec<f64>) {
+        let n = keys.len();
+        let mut q = Q::with_particles(n);
         q.rebuild(|i| keys[i]);
-        let mut now = 0.0;
-        for step in 0..20_000 {
-            let (t, i) = q.peek().unwrap();
-            let reference =
-                keys.iter()
-                    .enumerate()
-                    .fold((f64::INFINITY, usize::MAX), |best, (k, &t)| {
-                        if t < best.0 { (t, k) } else { best }
-                    });
-            assert_eq!(t, reference.0, "step {step}");
-            assert!(t >= now);
-            now = t;
-            // slowing down over time: intervals grow 100-fold over the run
-            let scale = 1.0 + step as f64 / 200.0;
-            keys[i] = now + scale * rng.random_range(0.0..1.0);
+        let mut taken = Vec::with_capacity(steps);
+        for step in 0..steps {
+            let (now, i) = check(&mut q, keys, exact_ties, step);
+            if !now.is_finite() {
+                break;
+            }
+            if let Some(&last) = taken.last() {
+                assert!(now >= last, "time went back at step {step}");
+            }
+            taken.push(now);
+            keys[i] = now + gap(step, rng);
             q.update(i, keys[i]);
-            let other = rng.random_range(0..n);
-            if other != i && keys[other].is_finite() {
-                keys[other] = now + scale * rng.random_range(0.0..2.0);
-                q.update(other, keys[other]);
+            if rng.random_range(0..2) == 0 {
+                let j = rng.random_range(0..n);
+                keys[j] = if rng.random_range(0..50) == 0 {
+                    f64::INFINITY
+                } else {
+                    now + gap(step, rng)
+                };
+                q.update(j, keys[j]);
             }
         }
+        (q, taken)
+    }
+
+    #[test]
+    fn matches_a_linear_search_under_event_loop_updates() {
+        // Reference: the linear search at every step. Keys on a grid of
+        // 1/64 s, so exact ties are frequent; 1003 particles leave a part
+        // block in the block queue. The heap and the block queue run the
+        // same sequence as a check of the harness (ties in any order).
+        let coarse = |x: f64| (x * 64.0).floor() / 64.0;
+        let gap = |_: usize, rng: &mut Rng| coarse(rng.random_range(0.0..20.0));
+        let start = |rng: &mut Rng| -> Vec<f64> {
+            (0..1003)
+                .map(|_| coarse(rng.random_range(0.0..10.0)))
+                .collect()
+        };
+        let mut rng = Rng::seed_from_u64(5);
+        drive::<CalendarQueue>(&mut start(&mut rng), 30_000, &mut rng, true, gap);
+        let mut rng = Rng::seed_from_u64(5);
+        drive::<EventQueue>(&mut start(&mut rng), 30_000, &mut rng, false, gap);
+        let mut rng = Rng::seed_from_u64(5);
+        drive::<BlockQueue>(&mut start(&mut rng), 30_000, &mut rng, false, gap);
+    }
+
+    #[test]
+    fn equal_keys_come_out_in_id_order() {
+        // Reference: the order the tie rule defines (lowest id first). 300
+        // particles at 2 s, then 200 at 1 s (the higher ids), taken and
+        // parked one by one.
+        let n = 500;
+        let key = |i: usize| if i < 300 { 2.0 } else { 1.0 };
+        let mut q = CalendarQueue::with_particles(n);
+        q.rebuild(key);
+        let expected = (300..500).chain(0..300);
+        for i in expected {
+            assert_eq!(q.peek(), Some((key(i), i)));
+            q.update(i, f64::INFINITY);
+        }
+        assert_eq!(q.peek(), Some((f64::INFINITY, 0)));
+    }
+
+    #[test]
+    fn infinite_keys_are_parked_and_come_back() {
+        // Reference: keys set by hand. Particles with +∞ never come out
+        // while a finite key exists; all at +∞ gives (+∞, 0) like the
+        // heap; a re-keyed parked particle is found again.
+        let n = 100;
+        let mut q = CalendarQueue::with_particles(n);
+        assert_eq!(q.peek(), Some((f64::INFINITY, 0)));
+        q.rebuild(|i| if i % 2 == 0 { f64::INFINITY } else { i as f64 });
+        for i in (1..n).step_by(2) {
+            assert_eq!(q.peek(), Some((i as f64, i)));
+            q.update(i, f64::INFINITY);
+        }
+        assert_eq!(q.peek(), Some((f64::INFINITY, 0)));
+        q.update(42, 1.0e3);
+        q.update(7, 1.0e9);
+        assert_eq!(q.peek(), Some((1.0e3, 42)));
+        q.update(42, f64::INFINITY);
+        assert_eq!(q.peek(), Some((1.0e9, 7)));
+        assert!(CalendarQueue::with_particles(0).peek().is_none());
+    }
+
+    #[test]
+    fn a_mass_of_keys_at_time_zero() {
+        // A lattice start: 30% of the keys at exactly t = 0, the rest
+        // uniform on (0, 1) s. Reference width: EVENTS_PER_DAY times the
+        // spacing of the non-zero keys, 1 / (0.7 N) s (uniform density).
+        // The estimate averages ~100 sample gaps (3 334 samples, 1/32 of
+        // them), relative noise ~1/√100 = 10%; the ±50% tolerance is 5σ.
+        // Then the event-loop pattern against the linear search (the mass
+        // comes out by id).
+        let n = 10_000;
+        let mut rng = Rng::seed_from_u64(6);
+        let mut keys: Vec<f64> = (0..n)
+            .map(|_| {
+                if rng.random_range(0.0..1.0) < 0.3 {
+                    0.0
+                } else {
+                    rng.random_range(f64::MIN_POSITIVE..1.0)
+                }
+            })
+            .collect();
+        let zeros = keys.iter().filter(|&&t| t == 0.0).count();
+        let mut q = CalendarQueue::with_particles(n);
+        q.rebuild(|i| keys[i]);
+        let reference = EVENTS_PER_DAY / (n - zeros) as f64;
+        let ratio = q.width() / reference;
+        assert!(
+            (1.0 / 1.5..1.5).contains(&ratio),
+            "width {} vs {reference}",
+            q.width()
+        );
+        let gap = |_: usize, rng: &mut Rng| rng.random_range(0.0..2.0);
+        let (_, taken) = drive::<CalendarQueue>(&mut keys, 20_000, &mut rng, true, gap);
+        // Partners re-keyed away from t = 0 leave the mass early: ~1 500
+        // partner re-keys during the ~3 000 events at t = 0, 30% of them
+        // hitting the mass, so about 85% of it comes out at t = 0.
+        let taken_at_zero = taken.iter().filter(|&&t| t == 0.0).count();
+        assert!(taken_at_zero > zeros / 2 && taken_at_zero <= zeros);
+    }
+
+    /// Keys whose gaps change by 10 decades over the run (a cooling gas
+    /// slows down, a collapsing one speeds up): order against the linear
+    /// search at every step, and the final width against the spacing of
+    /// the last 1 000 times taken (reference, measured independently).
+    /// The queue resets its width when the spacing of the last 256 event
+    /// times says it is off by 2×; the gap scale moves by 10^(10·256/40 000)
+    /// = 1.16× per check window, so the width stays within ~2.5× of
+    /// EVENTS_PER_DAY spacings; 4× is allowed.
+    fn spans_ten_decades(decades: f64) {
+        let (n, steps) = (1000, 40_000);
+        let mut rng = Rng::seed_from_u64(7);
+        let scale = |step: usize| 10f64.powf(decades * step as f64 / steps as f64);
+        let mut keys: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..1.0)).collect();
+        let gap = |step: usize, rng: &mut Rng| scale(step) * rng.random_range(0.0..2.0);
+        let (q, taken) = drive::<CalendarQueue>(&mut keys, steps, &mut rng, true, gap);
+        let last = taken.len() - 1;
+        let spacing = (taken[last] - taken[last - 1000]) / 1000.0;
+        let ratio = q.width() / (EVENTS_PER_DAY * spacing);
+        assert!(
+            (0.25..4.0).contains(&ratio),
+            "width {} vs spacing {spacing}",
+            q.width()
+        );
+    }
+
+    #[test]
+    fn keys_spanning_ten_decades_slowing_down() {
+        spans_ten_decades(10.0);
+    }
+
+    #[test]
+    fn keys_spanning_ten_decades_speeding_up() {
+        spans_ten_decades(-10.0);
     }
 }
