@@ -47,6 +47,10 @@ pub const CHECK_EVENTS: u32 = 256;
 /// heap, so only speed suffers, and only for absurd key spreads).
 const MAX_DAY: f64 = (1u64 << 62) as f64;
 
+/// Today's lists up to this length take a new entry by shifting from the
+/// end; longer ones (a mass of equal times) by binary search.
+const SHORT_DAY: usize = 16;
+
 /// Pending times sampled for the first width.
 const WIDTH_SAMPLE: usize = 4096;
 
@@ -171,80 +175,60 @@ impl CalendarQueue {
         }
     }
 
-    /// Put entry `e` at heap index `k` (< today.len()) and record the index.
+    /// Insert particle `i` (key `time`) into today's list, kept sorted
+    /// latest first so that the minimum is the last entry.
     #[inline(always)]
-    fn place(&mut self, k: usize, e: Today) {
-        debug_assert!(k < self.today.len());
-        // SAFETY: see above.
-        unsafe { *self.today.get_unchecked_mut(k) = e };
-        self.node(e.particle as usize).next = k as u32;
-    }
-
-    #[inline(always)]
-    fn sift_up(&mut self, mut k: usize, e: Today) {
-        while k > 0 {
-            let parent = (k - 1) / 2;
-            let above = self.entry(parent);
-            if !e.before(above) {
-                break;
-            }
-            self.place(k, above);
-            k = parent;
-        }
-        self.place(k, e);
-    }
-
-    #[inline(always)]
-    fn sift_down(&mut self, mut k: usize, e: Today) {
-        let n = self.today.len();
-        loop {
-            let first = 2 * k + 1;
-            if first >= n {
-                break;
-            }
-            let mut child = first;
-            let mut below = self.entry(first);
-            if first + 1 < n {
-                let right = self.entry(first + 1);
-                if right.before(below) {
-                    child = first + 1;
-                    below = right;
-                }
-            }
-            if !below.before(e) {
-                break;
-            }
-            self.place(k, below);
-            k = child;
-        }
-        self.place(k, e);
-    }
-
-    #[inline(always)]
-    fn push_today(&mut self, i: usize, time: f64) {
+    fn insert_today(&mut self, i: usize, time: f64) {
         self.node(i).prev = IN_TODAY;
         let e = Today {
             time,
             particle: i as u32,
         };
-        self.today.push(e);
-        let k = self.today.len() - 1;
-        self.sift_up(k, e);
+        let len = self.today.len();
+        if len <= SHORT_DAY {
+            // shift the earlier entries up by one, from the end
+            self.today.push(e);
+            let mut k = len;
+            while k > 0 {
+                let below = self.entry(k - 1);
+                if !below.before(e) {
+                    break;
+                }
+                // SAFETY: k ≤ len < today.len().
+                unsafe { *self.today.get_unchecked_mut(k) = below };
+                k -= 1;
+            }
+            // SAFETY: as above.
+            unsafe { *self.today.get_unchecked_mut(k) = e };
+        } else {
+            let at = self.today.partition_point(|x| e.before(*x));
+            self.today.insert(at, e);
+        }
     }
 
-    /// Remove the entry at heap index `k` (< today.len()).
+    /// Remove particle `i` (key `time`, in today's list) from the list.
     #[inline(always)]
-    fn remove_today(&mut self, k: usize) {
-        let Some(last) = self.today.pop() else {
-            return;
+    fn remove_today(&mut self, i: usize, time: f64) {
+        let e = Today {
+            time,
+            particle: i as u32,
         };
-        if k < self.today.len() {
-            if k > 0 && last.before(self.entry((k - 1) / 2)) {
-                self.sift_up(k, last);
+        let at = self.today.partition_point(|x| e.before(*x));
+        debug_assert_eq!(self.today[at].particle, i as u32);
+        self.today.remove(at);
+    }
+
+    /// Sort today's list latest first (after entries were appended).
+    fn sort_today(&mut self) {
+        self.today.sort_unstable_by(|a, b| {
+            if b.before(*a) {
+                std::cmp::Ordering::Less
+            } else if a.before(*b) {
+                std::cmp::Ordering::Greater
             } else {
-                self.sift_down(k, last);
+                std::cmp::Ordering::Equal
             }
-        }
+        });
     }
 
     /// File particle `i` (key `time`, finite) in today's heap or its bucket.
@@ -252,7 +236,7 @@ impl CalendarQueue {
     fn file(&mut self, i: usize, time: f64) {
         let day = self.day_of(time);
         if day <= self.day {
-            self.push_today(i, time);
+            self.insert_today(i, time);
         } else {
             self.link(i, day);
         }
@@ -279,12 +263,19 @@ impl CalendarQueue {
         self.day = 0;
         for i in 0..self.nodes.len() {
             let time = self.nodes[i].time;
-            if time.is_finite() {
-                self.file(i, time);
-            } else {
+            if !time.is_finite() {
                 self.nodes[i].prev = PARKED;
+            } else if self.day_of(time) == 0 {
+                self.nodes[i].prev = IN_TODAY;
+                self.today.push(Today {
+                    time,
+                    particle: i as u32,
+                });
+            } else {
+                self.link(i, self.day_of(time));
             }
         }
+        self.sort_today();
         self.distinct = 0;
         self.check_start = self.origin;
         self.last_event = self.origin;
@@ -334,8 +325,9 @@ impl CalendarQueue {
         self.take_day();
     }
 
-    /// Move the entries of the current day from its bucket into the heap
-    /// (the list is taken whole; entries of later years go back in it).
+    /// Move the entries of the current day from its bucket into today's
+    /// list, which is empty (the bucket list is taken whole; entries of
+    /// later years go back in it).
     #[inline]
     fn take_day(&mut self) {
         let b = (self.day & self.mask) as usize;
@@ -343,7 +335,11 @@ impl CalendarQueue {
         while k != NONE {
             let node = *self.node(k as usize);
             if self.day_of(node.time) <= self.day {
-                self.push_today(k as usize, node.time);
+                self.node(k as usize).prev = IN_TODAY;
+                self.today.push(Today {
+                    time: node.time,
+                    particle: k,
+                });
             } else {
                 let first = *self.head(b);
                 let back = self.node(k as usize);
@@ -355,6 +351,9 @@ impl CalendarQueue {
                 *self.head(b) = k;
             }
             k = node.next;
+        }
+        if self.today.len() > 1 {
+            self.sort_today();
         }
     }
 
@@ -441,7 +440,7 @@ impl Scheduler for CalendarQueue {
             }
             self.advance();
         }
-        let e = self.today[0];
+        let e = self.today[self.today.len() - 1];
         Some((e.time, e.particle as usize))
     }
 
@@ -449,18 +448,19 @@ impl Scheduler for CalendarQueue {
     fn update(&mut self, particle: usize, time: f64) {
         let time = if time.is_nan() { f64::INFINITY } else { time };
         let Node {
-            time: old,
-            next,
-            prev,
+            time: old, prev, ..
         } = self.nodes[particle];
         let mut new_width = None;
         match prev {
             PARKED => self.pending += 1,
             IN_TODAY => {
-                if next == 0 {
+                let last = self.today.len() - 1;
+                if self.entry(last).particle == particle as u32 {
                     new_width = self.count_event(old);
+                    self.today.pop();
+                } else {
+                    self.remove_today(particle, old);
                 }
-                self.remove_today(next as usize);
             }
             _ => self.unlink(particle),
         }
@@ -476,10 +476,17 @@ impl Scheduler for CalendarQueue {
         }
     }
 
+    /// The next two entries of today's list and the first entry of the
+    /// next day's bucket (the next events are among them, unless an update
+    /// brings an earlier one).
     #[inline(always)]
     fn upcoming(&self, mut hint: impl FnMut(usize)) {
-        for e in self.today.iter().skip(1).take(2) {
+        for e in self.today.iter().rev().skip(1).take(2) {
             hint(e.particle as usize);
+        }
+        let next_day = self.heads[(self.day.wrapping_add(1) & self.mask) as usize];
+        if next_day != NONE {
+            hint(next_day as usize);
         }
     }
 
