@@ -120,8 +120,9 @@ fn cell_size(c: &mut Criterion) {
     group.finish();
 }
 
-/// The queues on the same gas: indexed 4-ary heap, the block queue (the
-/// default: a heap over blocks of 16 particles) and the calendar queue.
+/// The queues on the same gas: indexed 4-ary heap, the block queue (a heap
+/// over blocks of 16 particles, the fall-back) and the calendar queue (the
+/// default).
 fn queues(c: &mut Criterion) {
     use edgas::engine::calendar::CalendarQueue;
     use edgas::engine::queue::{BlockQueue, EventQueue, Scheduler};

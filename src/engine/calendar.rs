@@ -4,17 +4,21 @@
 //! particle, O(1) amortised update and find-minimum.
 //!
 //! Time is cut into days of `width` seconds from an origin; day d goes to
-//! bucket d mod B (B a power of two ≥ N), an unsorted doubly linked list.
+//! bucket d mod B (B a power of two ≥ N / 4), an unsorted doubly linked
+//! list; keys of later years share the bucket and are skipped.
 //! The current day is not searched linearly: when it becomes current its
-//! bucket's entries of that day move into a small binary heap ("today",
-//! ordered by time, then particle id), and every later key that falls in
-//! today or earlier goes straight into that heap. So a day that holds many
-//! equal times (from a lattice start ~30% of the first events are at
-//! exactly t = 0, sites on cell faces) costs O(log m) per event, not O(m).
+//! bucket's entries of that day move into a short list ("today", sorted by
+//! time, then particle id, latest first, so the minimum is popped from the
+//! end), and every later key that falls in today or earlier goes straight
+//! into that list (shifted in from the end; by binary search in a long
+//! list). So a day that holds many equal times (from a lattice start ~30%
+//! of the first events are at exactly t = 0, sites on cell faces) is sorted
+//! once and costs O(1) per event taken, not O(m) (a binary heap for today
+//! was measured first: 859 against 774 instructions per collision).
 //!
 //! Order: the queue always yields the smallest (time, particle) pair, i.e.
 //! ties go to the lowest particle id, whatever the width (equal times share
-//! a day, hence the heap).
+//! a day, hence today's list).
 //!
 //! Width: first from the spacing of the earliest pending events (a sorted
 //! sample of the pending times; ties with the earliest are skipped, so a
@@ -31,20 +35,28 @@ use super::queue::Scheduler;
 
 /// End of a list, or "no link".
 const NONE: u32 = u32::MAX;
-/// `prev` marker: the particle is in today's heap (`next` = its heap index).
+/// `prev` marker: the particle is in today's list.
 const IN_TODAY: u32 = u32::MAX - 1;
 /// `prev` marker: the particle's key is +∞ (in no list, not counted).
 const PARKED: u32 = u32::MAX - 2;
 
-/// Events per day the width aims at (the mean heap size of a day is about
-/// this; fewer means more empty days walked).
-pub const EVENTS_PER_DAY: f64 = 3.0;
+/// Events per day the width aims at (the mean length of today's list is
+/// about this; fewer means more empty days walked). With [`BUCKETS_PER_PARTICLE`]
+/// it sets the year (buckets × width ≈ 3 N event spacings: few keys lie
+/// beyond it). Measured at N = 32 000 (BENCHMARKS.md, "Event queue, fourth
+/// session"): 3 events a day in N buckets take the fewest instructions
+/// (4 715 per collision; 1.5 and 2 are within 1%), 12 in N / 4 buckets 3%
+/// more but a quarter of the bucket heads and faster in wall-clock time.
+pub const EVENTS_PER_DAY: f64 = 12.0;
+
+/// Buckets per particle (rounded to a power of two, at least 16 buckets).
+pub const BUCKETS_PER_PARTICLE: f64 = 0.25;
 
 /// Distinct event times between two width checks.
 pub const CHECK_EVENTS: u32 = 256;
 
 /// Largest day number (later days are one day: order within it is by the
-/// heap, so only speed suffers, and only for absurd key spreads).
+/// list, so only speed suffers, and only for absurd key spreads).
 const MAX_DAY: f64 = (1u64 << 62) as f64;
 
 /// Today's lists up to this length take a new entry by shifting from the
@@ -55,8 +67,8 @@ const SHORT_DAY: usize = 16;
 const WIDTH_SAMPLE: usize = 4096;
 
 /// One particle's entry: its key (s) and its links (in a bucket list:
-/// `prev`/`next` neighbours; in today's heap: `prev` = [`IN_TODAY`],
-/// `next` = heap index; parked: `prev` = [`PARKED`]).
+/// `prev`/`next` neighbours; in today's list: `prev` = [`IN_TODAY`];
+/// parked: `prev` = [`PARKED`]).
 #[derive(Clone, Copy)]
 #[repr(C)]
 struct Node {
@@ -65,7 +77,7 @@ struct Node {
     prev: u32,
 }
 
-/// One entry of today's heap.
+/// One entry of today's list.
 #[derive(Clone, Copy)]
 struct Today {
     time: f64,
@@ -73,7 +85,7 @@ struct Today {
 }
 
 impl Today {
-    /// Heap order: time, then particle id.
+    /// Queue order: time, then particle id.
     #[inline(always)]
     fn before(self, other: Today) -> bool {
         self.time < other.time || (self.time == other.time && self.particle < other.particle)
@@ -92,6 +104,7 @@ pub struct CalendarQueue {
     inverse_width: f64,
     /// the current day: every key of this day or earlier is in `today`.
     day: u64,
+    /// today's entries, sorted latest first (the minimum is the last).
     today: Vec<Today>,
     /// particles with a finite key.
     pending: usize,
@@ -123,7 +136,7 @@ impl CalendarQueue {
     }
 
     /// Node of particle `i` (< n: ids come from the engine, checked at
-    /// [`Scheduler::update`], or from the lists and the heap, which hold
+    /// [`Scheduler::update`], or from the lists and today's list, which hold
     /// only such ids).
     #[inline(always)]
     fn node(&mut self, i: usize) -> &mut Node {
@@ -231,7 +244,7 @@ impl CalendarQueue {
         });
     }
 
-    /// File particle `i` (key `time`, finite) in today's heap or its bucket.
+    /// File particle `i` (key `time`, finite) in today's list or its bucket.
     #[inline(always)]
     fn file(&mut self, i: usize, time: f64) {
         let day = self.day_of(time);
@@ -310,9 +323,8 @@ impl CalendarQueue {
         Some(EVENTS_PER_DAY * spacing)
     }
 
-    /// Today's heap is empty: move the current day on to the next day with
-    /// an entry and take its bucket's entries of that day into the heap.
-    /// After a whole year of empty days, jump to the day of the earliest key.
+    /// A whole year of days was empty: make the day of the earliest key the
+    /// current day and take its entries.
     #[cold]
     fn jump_to_earliest(&mut self) {
         let earliest = self
@@ -357,6 +369,9 @@ impl CalendarQueue {
         }
     }
 
+    /// Today's list is empty: move the current day on to the next day with
+    /// an entry and take its entries (after a whole year of empty days,
+    /// jump to the day of the earliest key).
     fn advance(&mut self) {
         let buckets = self.mask + 1;
         let mut walked = 0u64;
@@ -395,7 +410,9 @@ impl CalendarQueue {
 
 impl Scheduler for CalendarQueue {
     fn with_particles(n: usize) -> Self {
-        let buckets = n.next_power_of_two().max(16);
+        let buckets = ((n.next_power_of_two() as f64 * BUCKETS_PER_PARTICLE) as usize)
+            .next_power_of_two()
+            .max(16);
         CalendarQueue {
             nodes: vec![
                 Node {
@@ -483,10 +500,6 @@ impl Scheduler for CalendarQueue {
     fn upcoming(&self, mut hint: impl FnMut(usize)) {
         for e in self.today.iter().rev().skip(1).take(2) {
             hint(e.particle as usize);
-        }
-        let next_day = self.heads[(self.day.wrapping_add(1) & self.mask) as usize];
-        if next_day != NONE {
-            hint(next_day as usize);
         }
     }
 

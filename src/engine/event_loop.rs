@@ -11,7 +11,7 @@ use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::ContactGrid;
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
 use super::prediction::{interval_exit_time, pair_collision_time};
-use super::queue::{BlockQueue, Scheduler};
+use super::queue::Scheduler;
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
 
@@ -331,8 +331,9 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
 }
 
 /// The queue the engine uses unless told otherwise (chosen by measurement:
-/// BENCHMARKS.md "queue" and "Engine pass, third session").
-pub type DefaultQueue = BlockQueue;
+/// BENCHMARKS.md "queue", "Engine pass, third session" and "Event queue,
+/// fourth session"; [`super::queue::BlockQueue`] is the fall-back).
+pub type DefaultQueue = super::calendar::CalendarQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
     /// An engine for particles at `positions` (in `[0, L)³`, m) with

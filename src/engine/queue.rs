@@ -1,16 +1,18 @@
 //! The event queue: one entry per particle (its next event), keyed by
 //! absolute event time. [`EventQueue`] is an indexed 4-ary min-heap (the
 //! four children of a node fill one aligned 64-byte cache line);
-//! [`BlockQueue`], the engine's default, keeps the particles' times in
-//! blocks of 16 and an [`EventQueue`] over the blocks' minima.
+//! [`BlockQueue`] (the engine's default until the fourth session, now the
+//! fall-back) keeps the particles' times in blocks of 16 and an
+//! [`EventQueue`] over the blocks' minima. The default is the calendar
+//! queue ([`super::calendar`]).
 //!
 //! Why indexed and not lazy deletion: with one entry per particle every
 //! re-prediction *replaces* the particle's entry, so the queue never holds
 //! stale entries and stays at exactly N entries (no growth, no purge). An
-//! update is one sift, O(log N). The calendar queue ([`super::calendar`])
-//! is a few per cent faster in a steady gas but degrades badly when its day
-//! width is mis-estimated (from a lattice start, whose event times have a
-//! heavy tail), measured in BENCHMARKS.md ("queue").
+//! update is one sift, O(log N). The calendar queue ([`super::calendar`]),
+//! O(1) amortised, needed a robust day width and a sorted current day to
+//! survive a lattice start; with them it takes about half the block
+//! queue's instructions (BENCHMARKS.md, "Event queue, fourth session").
 
 /// What the event loop needs from a priority queue with one entry per
 /// particle. Keys are absolute event times (s), never earlier than the
