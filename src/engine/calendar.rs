@@ -49,6 +49,10 @@ const PARKED: u32 = u32::MAX - 2;
 /// more but a quarter of the bucket heads and faster in wall-clock time.
 pub const EVENTS_PER_DAY: f64 = 12.0;
 
+/// After a year of empty days the width is reset so that a year spans this
+/// many times the gap that was jumped.
+const JUMP_YEARS: f64 = 8.0;
+
 /// Buckets per particle (rounded to a power of two, at least 16 buckets).
 pub const BUCKETS_PER_PARTICLE: f64 = 0.25;
 
@@ -323,8 +327,11 @@ impl CalendarQueue {
         Some(EVENTS_PER_DAY * spacing)
     }
 
-    /// A whole year of days was empty: make the day of the earliest key the
-    /// current day and take its entries.
+    /// A whole year of days was empty, so the width is far too small (a
+    /// dense burst of early events after a lattice start set it): widen it
+    /// so that a year spans [`JUMP_YEARS`] times the gap to the earliest key
+    /// (at least doubling it) and re-file from that key. The periodic check
+    /// narrows it again if the events turn out denser.
     #[cold]
     fn jump_to_earliest(&mut self) {
         let earliest = self
@@ -333,8 +340,9 @@ impl CalendarQueue {
             .filter(|n| n.prev != PARKED)
             .map(|n| n.time)
             .fold(f64::INFINITY, f64::min);
-        self.day = self.day_of(earliest);
-        self.take_day();
+        let gap = earliest - (self.origin + self.day as f64 * self.width);
+        let buckets = (self.mask + 1) as f64;
+        self.rewidth((2.0 * self.width).max(JUMP_YEARS * gap / buckets));
     }
 
     /// Move the entries of the current day from its bucket into today's
@@ -684,6 +692,36 @@ mod tests {
         // hitting the mass, so about 85% of it comes out at t = 0.
         let taken_at_zero = taken.iter().filter(|&&t| t == 0.0).count();
         assert!(taken_at_zero > zeros / 2 && taken_at_zero <= zeros);
+    }
+
+    #[test]
+    fn a_burst_of_rounding_level_times_before_the_bulk() {
+        // The lattice start seen at N = 10⁵: besides the keys at exactly
+        // 0, some at rounding-level times (~10⁻¹⁷ s) set a first width ~15
+        // decades too small, so whole years of days are empty until the
+        // width is widened at each jump. Reference: the linear search at
+        // every step; and afterwards the width within a factor 4 of
+        // EVENTS_PER_DAY times the spacing of the last 1 000 times taken
+        // (measured independently, as in `spans_ten_decades`).
+        let n = 4000;
+        let mut rng = Rng::seed_from_u64(8);
+        let mut keys: Vec<f64> = (0..n)
+            .map(|i| match i % 10 {
+                0..=2 => 0.0,
+                3 => 1e-17 * rng.random_range(1.0..2.0),
+                _ => rng.random_range(0.0..1.0),
+            })
+            .collect();
+        let gap = |_: usize, rng: &mut Rng| rng.random_range(0.0..1.0);
+        let (q, taken) = drive::<CalendarQueue>(&mut keys, 20_000, &mut rng, true, gap);
+        let last = taken.len() - 1;
+        let spacing = (taken[last] - taken[last - 1000]) / 1000.0;
+        let ratio = q.width() / (EVENTS_PER_DAY * spacing);
+        assert!(
+            (0.25..4.0).contains(&ratio),
+            "width {} vs spacing {spacing}",
+            q.width()
+        );
     }
 
     /// Keys whose gaps change by 10 decades over the run (a cooling gas
