@@ -27,7 +27,8 @@
 //! times the mean spacing of the events actually taken is measured and the
 //! width is reset to [`EVENTS_PER_DAY`] spacings if it is off by more than
 //! 2× either way (a cooling gas slows by decades; a collapsing one speeds
-//! up). Keys at +∞ (no partner, parked) sit in no list and cost nothing.
+//! up). A whole year of empty days (a first width set by rounding-level
+//! times after a lattice start, ~10⁻¹⁷ s) widens it at once. Keys at +∞ (no partner, parked) sit in no list and cost nothing.
 //! Measured against the heap and the block queue: BENCHMARKS.md ("Event
 //! queue, fourth session").
 
