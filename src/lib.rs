@@ -16,6 +16,7 @@ pub mod engine;
 pub mod error;
 pub mod material;
 pub mod observe;
+pub mod pages;
 pub mod rule;
 pub mod scenario;
 pub mod theory;

@@ -2,7 +2,7 @@
 //! momentum stay at their initial values up to rounding, and no pair ever
 //! overlaps. 10⁶ collisions at φ = 0.1 and φ = 0.3 (N = 4000), and 4 × 10⁵
 //! at N = 40 000, large enough for the engine's arrays to be mapped on
-//! huge-page-advised memory (`engine::pages`).
+//! huge-page-advised memory (`edgas::pages`).
 
 use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
 use edgas::observe::{TimeSeries, measure};
@@ -71,9 +71,9 @@ fn elastic_gas_conserves_energy_and_momentum_at_phi_0_3() {
 #[test]
 fn elastic_gas_on_huge_page_storage_conserves_energy_and_momentum() {
     // 40 000 records of 64 bytes (2.6 MB) and predictions are above the
-    // 1 MiB mapping threshold of `engine::pages::PageVec`: the same laws
+    // 1 MiB mapping threshold of `pages::PageVec`: the same laws
     // and bounds as above hold on the mapped storage (C = 20).
     let n = 40_000;
-    assert!(64 * n >= edgas::engine::pages::PageVec::<u64>::MAP_THRESHOLD);
+    assert!(64 * n >= edgas::pages::PageVec::<u64>::MAP_THRESHOLD);
     conservation_of(n, 0.1, 13, 400_000);
 }

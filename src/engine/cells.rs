@@ -6,8 +6,8 @@
 
 use glam::DVec3;
 
-use super::pages::PageVec;
 use super::state::NONE;
+use crate::pages::PageVec;
 
 /// Most cells per axis (10 bits per packed coordinate).
 pub const MAX_CELLS_PER_AXIS: usize = 1024;

@@ -10,11 +10,11 @@ use super::cells::{CellGrid, OccupiedCells, lists, unpack};
 use super::conflict::{MemberArc, member_touch_time};
 use super::contact_grid::{ContactGrid, flag};
 use super::observer::{CollisionEvent, CollisionWatcher, Counters, Observer, Snapshot};
-use super::pages::PageVec;
 use super::prediction::{interval_exit_time, pair_collision_time};
 use super::queue::Scheduler;
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
+use crate::pages::PageVec;
 
 const NO_PARTNER: u32 = NONE;
 

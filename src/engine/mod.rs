@@ -1,17 +1,16 @@
 //! Event-driven engine for equal smooth hard spheres in a periodic cube
 //! (DESIGN.md §5).
 //!
-//! - [`state`]: struct-of-arrays particle state with lazy positions;
+//! - [`state`]: one 64-byte record per particle, with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;
 //! - [`contact_grid`]: the coarse grid of pairs in contact (delayed rules);
 //! - [`conflict`]: when a third sphere touches a member of a pair in contact;
-//! - [`queue`], [`calendar`]: one entry per particle, in a heap over
-//!   blocks of 16 particles (the default), an indexed 4-ary heap or a
-//!   calendar queue (measured: BENCHMARKS.md);
+//! - [`queue`], [`calendar`]: one entry per particle, in a calendar
+//!   queue (the default), a heap over blocks of 16 particles or an indexed
+//!   4-ary heap (measured: BENCHMARKS.md);
 //! - [`prediction`]: the pure kernels (stable collision root, cell exit);
 //! - [`rule`]: collision rules, generic (constant ε with the TC model);
 //! - [`observer`]: the snapshot observers see at each sample;
-//! - [`pages`]: fixed-length arrays on huge-page-advised memory;
 //! - [`event_loop`]: the loop itself.
 
 pub mod calendar;
@@ -20,7 +19,6 @@ pub mod conflict;
 pub mod contact_grid;
 pub mod event_loop;
 pub mod observer;
-pub mod pages;
 pub mod prediction;
 pub mod queue;
 pub mod rule;

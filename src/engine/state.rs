@@ -10,7 +10,7 @@
 
 use glam::DVec3;
 
-use super::pages::PageVec;
+use crate::pages::PageVec;
 
 /// "No particle" in links.
 pub const NONE: u32 = u32::MAX;

@@ -1,5 +1,6 @@
 //! Fixed-length arrays in memory advised for 2 MiB transparent huge pages
-//! (Linux), for the engine's large per-particle and per-cell arrays.
+//! (Linux), for the engine's large per-particle and per-cell arrays and
+//! the rule table's node values.
 //!
 //! Why: at N = 10⁶ the engine touches ~140 MB at random. On 4 KiB pages
 //! nearly every access misses the TLB (the second-level TLB of the
