@@ -33,6 +33,7 @@
 //! queue, fourth session").
 
 use super::queue::Scheduler;
+use crate::pages::PageVec;
 
 /// End of a list, or "no link".
 const NONE: u32 = u32::MAX;
@@ -100,9 +101,9 @@ impl Today {
 /// Calendar queue over particle ids `0..n` with `f64` keys (s); see the
 /// module documentation.
 pub struct CalendarQueue {
-    nodes: Vec<Node>,
+    nodes: PageVec<Node>,
     /// bucket heads (bucket = day & mask).
-    heads: Vec<u32>,
+    heads: PageVec<u32>,
     mask: u64,
     origin: f64,
     width: f64,
@@ -423,15 +424,15 @@ impl Scheduler for CalendarQueue {
             .next_power_of_two()
             .max(16);
         CalendarQueue {
-            nodes: vec![
+            nodes: PageVec::filled(
+                n,
                 Node {
                     time: f64::INFINITY,
                     next: NONE,
                     prev: PARKED,
-                };
-                n
-            ],
-            heads: vec![NONE; buckets],
+                },
+            ),
+            heads: PageVec::filled(buckets, NONE),
             mask: (buckets - 1) as u64,
             origin: 0.0,
             width: 1.0,

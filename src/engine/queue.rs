@@ -14,6 +14,8 @@
 //! survive a lattice start; with them it takes about half the block
 //! queue's instructions (BENCHMARKS.md, "Event queue, fourth session").
 
+use crate::pages::PageVec;
+
 /// What the event loop needs from a priority queue with one entry per
 /// particle. Keys are absolute event times (s), never earlier than the
 /// current minimum when set.
@@ -289,7 +291,7 @@ pub const BLOCK: usize = 16;
 /// BENCHMARKS.md ("Engine pass, third session").
 pub struct BlockQueue {
     /// event time of each particle (s), padded with +∞ to whole blocks.
-    times: Vec<f64>,
+    times: PageVec<f64>,
     /// earliest time of each block and the particle holding it.
     block_min: Vec<f64>,
     block_arg: Vec<u32>,
@@ -316,7 +318,7 @@ impl Scheduler for BlockQueue {
     fn with_particles(n: usize) -> Self {
         let blocks = n.div_ceil(BLOCK);
         BlockQueue {
-            times: vec![f64::INFINITY; blocks * BLOCK],
+            times: PageVec::filled(blocks * BLOCK, f64::INFINITY),
             block_min: vec![f64::INFINITY; blocks],
             block_arg: (0..blocks).map(|b| (b * BLOCK) as u32).collect(),
             heap: EventQueue::new(blocks),
