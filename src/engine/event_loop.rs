@@ -416,9 +416,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let cells = CellGrid::new(geometry.box_edge, per_axis);
         let mut engine = Engine {
-            // Without contacts cells hold < 1 particle on average (edge σ):
+            // Where cells hold at most one particle on average (edge σ; all
+            // but the small boxes of delayed rules, whose cells are ≥ 2.5σ),
             // removal walks the short lists instead of reading back links.
-            particles: if R::DELAYED {
+            particles: if n > per_axis.pow(3) {
                 Particles::new(positions, velocities)
             } else {
                 Particles::without_back_links(positions, velocities)
@@ -953,8 +954,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     }
 
     /// Absolute times at which particle `i` (updated at `t`) leaves its
-    /// cell's slab along each axis; their minimum is
-    /// [`Self::crossing_time`] bit for bit (t + dt rounds monotonically).
+    /// cell's slab along each axis; their minimum is the time it leaves
+    /// its cell.
     #[inline]
     fn exit_times(&self, i: usize, t: f64) -> [f64; 3] {
         let p = &self.particles.items[i];
@@ -964,20 +965,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let (lower, upper) = self.cells.bounds(c[axis]);
             t + interval_exit_time(r[axis], v[axis], lower, upper)
         })
-    }
-
-    /// Absolute time at which particle `i` (updated at `t`) leaves its cell.
-    #[inline]
-    fn crossing_time(&self, i: usize, t: f64) -> f64 {
-        let p = &self.particles.items[i];
-        let c = unpack(p.cell);
-        let (r, v) = (p.position, p.velocity);
-        let mut dt = f64::INFINITY;
-        for axis in 0..3 {
-            let (lower, upper) = self.cells.bounds(c[axis]);
-            dt = dt.min(interval_exit_time(r[axis], v[axis], lower, upper));
-        }
-        t + dt
     }
 
     /// Earliest collision of particle `i` (updated at `t`) with the
@@ -1438,33 +1425,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let old_cell = p.cell;
         let mut c = unpack(old_cell);
         let (r, v) = (p.position, p.velocity);
-        let (axis, mut exits) = if R::DELAYED {
-            // exit times recomputed at the crossing (absolute, s)
-            let mut axis = 0;
-            let mut dt_min = f64::INFINITY;
-            let mut exits = [f64::INFINITY; 3];
-            for a in 0..3 {
-                let (lower, upper) = self.cells.bounds(c[a]);
-                let dt = interval_exit_time(r[a], v[a], lower, upper);
-                exits[a] = t + dt;
-                if dt < dt_min {
-                    dt_min = dt;
-                    axis = a;
-                }
-            }
-            (axis, exits)
+        // The stored exit times (every change of a particle's motion or
+        // cell re-predicts them): the crossed axis is the first whose exit
+        // time is the crossing time (the event being run).
+        let mut exits = self.predictions[i].exits;
+        let axis = if exits[0] <= exits[1].min(exits[2]) {
+            0
+        } else if exits[1] <= exits[2] {
+            1
         } else {
-            // the stored exit times: the crossed axis is the first whose
-            // exit time is the crossing time (the event being run)
-            let exits = self.predictions[i].exits;
-            let axis = if exits[0] <= exits[1].min(exits[2]) {
-                0
-            } else if exits[1] <= exits[2] {
-                1
-            } else {
-                2
-            };
-            (axis, exits)
+            2
         };
         let n = self.cells.per_axis;
         let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
@@ -1503,7 +1473,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 grid.insert(i, new_cell);
                 self.predict(i, t);
             } else {
-                self.predictions[i].crossing_time = self.crossing_time(i, t);
+                let exits = self.exit_times(i, t);
+                self.predictions[i].exits = exits;
+                self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
             }
             self.requeue(i);
             return;
