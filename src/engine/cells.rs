@@ -153,15 +153,12 @@ impl CellGrid {
     }
 
     /// Cell coordinate along one axis of a coordinate in `[0, L)` (clamped
-    /// into range against rounding).
+    /// into range against rounding). The float-to-integer conversion
+    /// truncates, which is the floor for x ≥ 0, and saturates below 0 (and
+    /// maps NaN) to 0: no libm `floor` call (without SSE4.1 it is one).
     #[inline]
     pub fn coordinate(&self, x: f64) -> usize {
-        let c = (x / self.width).floor();
-        if c < 0.0 {
-            0
-        } else {
-            (c as usize).min(self.per_axis - 1)
-        }
+        ((x / self.width) as usize).min(self.per_axis - 1)
     }
 
     /// Packed cell of a position in the box.
@@ -426,6 +423,45 @@ pub mod lists {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cell_coordinates_are_the_clamped_floor() {
+        // Reference: floor(x / w) clamped into [0, n − 1] (NaN to 0), the
+        // definition, at the edges rounding can reach: below 0, on cell
+        // faces, just below L, at and past L.
+        let grid = CellGrid::new(7.3, 5);
+        let w = grid.width;
+        let reference = |x: f64| {
+            let c = (x / w).floor();
+            if c.is_nan() || c < 0.0 {
+                0
+            } else {
+                (c as usize).min(4)
+            }
+        };
+        let faces = (0..=5).map(|k| k as f64 * w);
+        let probes = [
+            -1e300,
+            -1.0,
+            -0.5 * w,
+            -1e-300,
+            -0.0,
+            0.0,
+            1e-300,
+            7.3,
+            7.3 + 1e-15,
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for x in faces
+            .flat_map(|f| [f.next_down(), f, f.next_up()])
+            .chain(probes)
+        {
+            assert_eq!(grid.coordinate(x), reference(x), "x = {x:e}");
+        }
+    }
 
     /// The cells within `radius` of cell `c` of an n³ grid of edge `l`, in
     /// z-y-x order, by direct modular arithmetic (independent of the grid
