@@ -716,6 +716,13 @@ mod tests {
             .collect();
         let gap = |_: usize, rng: &mut Rng| rng.random_range(0.0..1.0);
         let (q, taken) = drive::<CalendarQueue>(&mut keys, 20_000, &mut rng, true, gap);
+        assert_width_follows_spacing(&q, &taken);
+    }
+
+    /// The width within a factor 4 of EVENTS_PER_DAY times the spacing of
+    /// the last 1 000 event times taken (measured from `taken`, not by the
+    /// queue).
+    fn assert_width_follows_spacing(q: &CalendarQueue, taken: &[f64]) {
         let last = taken.len() - 1;
         let spacing = (taken[last] - taken[last - 1000]) / 1000.0;
         let ratio = q.width() / (EVENTS_PER_DAY * spacing);
@@ -741,14 +748,7 @@ mod tests {
         let mut keys: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..1.0)).collect();
         let gap = |step: usize, rng: &mut Rng| scale(step) * rng.random_range(0.0..2.0);
         let (q, taken) = drive::<CalendarQueue>(&mut keys, steps, &mut rng, true, gap);
-        let last = taken.len() - 1;
-        let spacing = (taken[last] - taken[last - 1000]) / 1000.0;
-        let ratio = q.width() / (EVENTS_PER_DAY * spacing);
-        assert!(
-            (0.25..4.0).contains(&ratio),
-            "width {} vs spacing {spacing}",
-            q.width()
-        );
+        assert_width_follows_spacing(&q, &taken);
     }
 
     #[test]
