@@ -72,7 +72,7 @@ impl MemberArc {
 /// s = (h' + √(h'² + 2 M h)) / M (the root of the lower bound
 /// h + h' s − M s²/2), so the search steps by s until h ≤ the tolerance
 /// while approaching (touch), τ reaches the window (no touch), or
-/// [`MAX_STEPS`] steps (τ reached is returned: never later than a touch).
+/// `MAX_STEPS` (200) steps (τ reached is returned: never later than a touch).
 pub fn member_touch_time(
     x: DVec3,
     g: DVec3,

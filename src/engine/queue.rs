@@ -84,7 +84,7 @@ struct Entry {
 struct Line([Entry; ARITY]);
 
 /// Indexed 4-ary min-heap over particle ids `0..n` with `f64` keys. The
-/// entries are stored from [`PAD`] on in 64-byte aligned lines, so a
+/// entries are stored from index `PAD` = 3 on in 64-byte aligned lines, so a
 /// sift-down reads one cache line per level (unaligned, four 16-byte
 /// children straddle two lines three times in four).
 pub struct EventQueue {
