@@ -1,8 +1,8 @@
 //! Conservation laws of the elastic gas (exact for ε = 1): total energy and
 //! momentum stay at their initial values up to rounding, and no pair ever
-//! overlaps. 10⁶ collisions at φ = 0.1 and φ = 0.3 (N = 4000), and 4 × 10⁵
-//! at N = 40 000, large enough for the engine's arrays to be mapped on
-//! huge-page-advised memory (`edgas::pages`).
+//! overlaps. 10⁶ collisions at φ = 0.1 and φ = 0.3 (N = 4000), 4 × 10⁵ at
+//! N = 40 000, large enough for the engine's arrays to be mapped on
+//! huge-page-advised memory (`edgas::pages`), and 10⁶ at N = 10⁶.
 
 use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
 use edgas::observe::{TimeSeries, measure};
@@ -76,4 +76,15 @@ fn elastic_gas_on_huge_page_storage_conserves_energy_and_momentum() {
     let n = 40_000;
     assert!(64 * n >= edgas::pages::PageVec::<u64>::MAP_THRESHOLD);
     conservation_of(n, 0.1, 13, 400_000);
+}
+
+#[test]
+fn elastic_gas_of_a_million_particles_conserves_energy_and_momentum() {
+    // The benchmark's large size (N = 10⁶, 173 cells per axis), which no
+    // other test reaches: every array, the calendar queue's nodes and
+    // bucket heads included, is on mapped storage, and the same laws and
+    // bounds hold over 10⁶ collisions (C = 2).
+    let n = 1_000_000;
+    assert!(16 * n >= edgas::pages::PageVec::<u64>::MAP_THRESHOLD);
+    conservation_of(n, 0.1, 14, 1_000_000);
 }
