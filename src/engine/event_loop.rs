@@ -112,8 +112,8 @@ struct Prediction {
     /// absolute time (s) at which the particle leaves its cell's slab along
     /// x, y, z (free flight; +∞ at zero speed); `crossing_time` is their
     /// minimum. Kept so that a crossing knows its axis and the two other
-    /// exit times without dividing again (constant rule; delayed rules
-    /// recompute them).
+    /// exit times without dividing again (every rule: each change of a
+    /// particle's motion or cell stores them anew).
     exits: [f64; 3],
     partner: u32,
     partner_collisions: u32,
