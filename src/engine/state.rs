@@ -62,17 +62,7 @@ pub struct Particles {
 impl Particles {
     /// Particles at `positions` with `velocities`, at time 0, in no cell.
     pub fn new(positions: &[DVec3], velocities: &[DVec3]) -> Self {
-        let n = positions.len().min(velocities.len());
-        Particles {
-            items: PageVec::from_fn(n, |i| Particle {
-                position: positions[i],
-                time: 0.0,
-                velocity: velocities[i],
-                next: NONE,
-                cell: 0,
-            }),
-            prev: PageVec::filled(n, NONE),
-        }
+        Self::with_links(positions, velocities, true)
     }
 
     /// [`Particles::new`] without back links: removing a particle from its
@@ -82,9 +72,22 @@ impl Particles {
     /// its own at large N (≈ 3 of ~67 L3 misses per collision at N = 10⁶:
     /// BENCHMARKS.md, fourth session).
     pub fn without_back_links(positions: &[DVec3], velocities: &[DVec3]) -> Self {
-        let mut particles = Self::new(positions, velocities);
-        particles.prev = PageVec::filled(0, NONE);
-        particles
+        Self::with_links(positions, velocities, false)
+    }
+
+    /// The records, and back links (all [`NONE`]) if `back_links`.
+    fn with_links(positions: &[DVec3], velocities: &[DVec3], back_links: bool) -> Self {
+        let n = positions.len().min(velocities.len());
+        Particles {
+            items: PageVec::from_fn(n, |i| Particle {
+                position: positions[i],
+                time: 0.0,
+                velocity: velocities[i],
+                next: NONE,
+                cell: 0,
+            }),
+            prev: PageVec::filled(if back_links { n } else { 0 }, NONE),
+        }
     }
 
     /// Bytes per particle of these arrays.
