@@ -31,7 +31,7 @@
 
 use super::cells::{CellGrid, pack, unpack};
 #[cfg(test)]
-use super::event_loop::for_box;
+use super::event_loop::delayed::for_box;
 use super::state::NONE;
 
 /// Flag the fine cell at slot `slot` of the reach flags `flags`

@@ -1,0 +1,992 @@
+//! Pairs in contact under a delayed (geometric) rule (DESIGN.md §3): the
+//! contact record, member bounding spheres, predictions against members,
+//! conflicts, contact start and release.
+
+use glam::DVec3;
+
+use super::wrap;
+use super::{Engine, SystemGeometry, check_geometry};
+use crate::engine::cells::{OccupiedCells, lists};
+use crate::engine::conflict::{MemberArc, member_touch_time};
+use crate::engine::contact_grid::{ContactGrid, flag};
+use crate::engine::observer::CollisionEvent;
+use crate::engine::prediction::pair_collision_time;
+use crate::engine::queue::Scheduler;
+use crate::engine::rule::CollisionRule;
+use crate::engine::state::NONE;
+
+/// A pair in contact under a delayed (geometric) rule, as seen by one
+/// member (DESIGN.md §3). Both members keep a copy; `sign` is −1 for the
+/// first (i) and +1 for the second (j), with n0 from i to j.
+#[derive(Clone, Copy)]
+pub(super) struct Contact {
+    /// the other member, NONE when not in contact.
+    pub(super) partner: u32,
+    sign: f64,
+    /// contact start t0 and release t0 + τ*, s.
+    start: f64,
+    release: f64,
+    /// composite centre minus own position (own image), m.
+    offset: DVec3,
+    /// centre of this member's bounding sphere minus own position, m, and
+    /// its radius, m (see [`member_bound`]).
+    bound: DVec3,
+    bound_radius: f64,
+    /// the partner's bounding sphere (centre minus own position, m; radius,
+    /// m) and whether the first member scans the coarse cells for both
+    /// spheres (contact grid, when both are within its coarse reach; see
+    /// `start_contact`).
+    partner_bound: DVec3,
+    partner_bound_radius: f64,
+    single: bool,
+    /// the fine cells (x, y, z from–to, unwrapped) where a free sphere can
+    /// touch either member's bounding sphere during the contact (both
+    /// spheres moving with the pair from t0 to the release); the first
+    /// member scans them for free particles and they carry the reach
+    /// flags of the contact grid.
+    scan_box: [i32; 6],
+    /// own velocity before the contact (for energy at sampling), m/s.
+    pub(super) incoming: DVec3,
+    /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
+    g_in: DVec3,
+    g_out: DVec3,
+    /// collision frame and φ* (rad).
+    n0: DVec3,
+    t0: DVec3,
+    rotation: f64,
+}
+
+pub(super) const NO_CONTACT: Contact = Contact {
+    partner: NONE,
+    sign: 0.0,
+    start: 0.0,
+    release: 0.0,
+    offset: DVec3::ZERO,
+    bound: DVec3::ZERO,
+    bound_radius: 0.0,
+    partner_bound: DVec3::ZERO,
+    partner_bound_radius: 0.0,
+    single: false,
+    scan_box: [0; 6],
+    incoming: DVec3::ZERO,
+    g_in: DVec3::ZERO,
+    g_out: DVec3::ZERO,
+    n0: DVec3::ZERO,
+    t0: DVec3::ZERO,
+    rotation: 0.0,
+};
+
+/// Time until centre distance `d` (`d_sq` = d²) with a composite (a pair
+/// in contact): already inside = now, else [`pair_collision_time`].
+#[inline]
+fn composite_time(r: DVec3, g: DVec3, d_sq: f64) -> f64 {
+    if r.length_squared() <= d_sq {
+        0.0
+    } else {
+        pair_collision_time(r, g, d_sq)
+    }
+}
+
+/// ⌊x⌋ for a cell coordinate |x| < 2³¹ (`f64::floor` is a libm call
+/// without SSE4.1: ~55 instructions, six per contact start).
+#[inline(always)]
+fn floor_cell(x: f64) -> i32 {
+    let t = x as i32;
+    t - ((t as f64) > x) as i32
+}
+
+/// Call `visit(slot)` for every fine cell of a pair's box (`scan_box` of
+/// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
+/// per axis (x fastest).
+#[inline(always)]
+pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMut(usize)) {
+    let n = per_axis as i32;
+    // a box spans at most `per_axis` cells from ≥ −per_axis: one fold each
+    let wrap = |c: i32| {
+        (if c < 0 {
+            c + n
+        } else if c >= n {
+            c - n
+        } else {
+            c
+        }) as usize
+    };
+    // One call site of `visit`, so that the compiler inlines it (with
+    // two, for rows inside the grid and wrapped ones, the first member's
+    // box scan was a call per cell: ~60 instructions per cell).
+    // Along x a running wrapped index (a fold per cell cost ~12
+    // instructions).
+    let x_first = wrap(scan_box[0]);
+    let x_cells = (scan_box[3] - scan_box[0] + 1).max(0);
+    for z in scan_box[2]..=scan_box[5] {
+        let z = wrap(z);
+        for y in scan_box[1]..=scan_box[4] {
+            let row = per_axis * (wrap(y) + per_axis * z);
+            let mut x = x_first;
+            for _ in 0..x_cells {
+                visit(row + x);
+                x += 1;
+                if x == per_axis {
+                    x = 0;
+                }
+            }
+        }
+    }
+}
+
+/// The bounding sphere of one member of a pair in contact (DESIGN.md §3,
+/// conflict policy): every position the member can be released at, on the
+/// arc of radius `a` (the member's distance from the centre of mass, m)
+/// around the centre from n0 to n* (rotation `rotation` = φ*, rad), as a
+/// sphere of the member's radius `radius` (m) lies inside it. Returns the
+/// sphere's centre minus the centre of mass (`side` = ∓1 for the member
+/// at c ∓ a n) and its radius, m.
+///
+/// For |φ*| ≤ π/2 the centre is the chord midpoint a (n0 + n*)/2 and the
+/// radius R + a sin(|φ*|/2): the arc's ends are at exactly a sin(|φ*|/2)
+/// from the midpoint and its middle at a (1 − cos(φ*/2)) ≤ a sin(|φ*|/2)
+/// (for |φ*|/2 ≤ π/2), and the distance is largest at the ends. For
+/// |φ*| > π/2 it is the composite sphere: centre c, radius a + R.
+#[inline]
+pub fn member_bound(
+    n0: DVec3,
+    n_star: DVec3,
+    rotation: f64,
+    a: f64,
+    radius: f64,
+    side: f64,
+) -> (DVec3, f64) {
+    if rotation.abs() <= std::f64::consts::FRAC_PI_2 {
+        (
+            side * a * 0.5 * (n0 + n_star),
+            radius + a * (0.5 * rotation.abs()).sin(),
+        )
+    } else {
+        (DVec3::ZERO, a + radius)
+    }
+}
+
+/// Cell edge over σ above which a delayed rule needs no contact grid.
+/// Equal masses: a member's bounding sphere (see [`member_bound`]) has its
+/// centre at most (σ/2) sin(|φ*|/2) from the member and radius
+/// σ/2 + (σ/2) sin(|φ*|/2) for |φ*| ≤ π/2, i.e. centre offset ≤ 0.354σ and
+/// radius ≤ 0.854σ; else centre offset σ/2 and radius σ. Each member scans
+/// with its own sphere, so a free sphere touching a member's sphere is at
+/// most 0.354 + 0.854 + 0.5 = 1.707σ (composite case 0.5 + 1 + 0.5 = 2σ)
+/// from that member, and two touching bounding spheres of different pairs
+/// have their members at most 2(0.354 + 0.854) = 2.414σ apart (two
+/// composites: the spheres are shared by both members, so the nearer
+/// members count, ≤ √5 σ = 2.236σ apart; a composite against a member
+/// sphere: nearer composite member ≤ √(2.207² + 0.5²) σ = 2.263σ). Below
+/// it, the cells keep edge ≥ σ and pairs in contact are found through a
+/// [`ContactGrid`] (cells per axis a multiple of 3, at least 9).
+pub const DELAYED_CELL_EDGE: f64 = 2.5;
+
+/// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
+/// down to a multiple of 3 for the contact grid) when there are at least 9,
+/// else cells of edge ≥ [`DELAYED_CELL_EDGE`] σ without a contact grid.
+pub(super) fn delayed_cells_per_axis(geometry: &SystemGeometry, n: usize) -> Result<usize, String> {
+    let fine = check_geometry(geometry, n)?;
+    let width = geometry.box_edge / fine as f64;
+    if width >= DELAYED_CELL_EDGE * geometry.diameter {
+        return Ok(fine);
+    }
+    let split = fine - fine % crate::engine::contact_grid::BLOCK;
+    if ContactGrid::fits(split) {
+        return Ok(split);
+    }
+    check_geometry(
+        &SystemGeometry {
+            diameter: DELAYED_CELL_EDGE * geometry.diameter,
+            ..*geometry
+        },
+        n,
+    )
+}
+
+impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
+    /// Where member `i` of a pair in contact stands at `t` (its state at
+    /// `t`) on its release arc (DESIGN.md §3; where a conflict at `t` would
+    /// release it), minus its rigidly moved position, m; zero when free.
+    pub(super) fn arc_displacement(&self, i: usize, t: f64) -> DVec3 {
+        let c = &self.contacts[i];
+        if c.partner == NONE || c.release <= c.start {
+            return DVec3::ZERO;
+        }
+        let fraction = ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0);
+        let (sin, cos) = (c.rotation * fraction).sin_cos();
+        let n = c.n0 * cos + c.t0 * sin;
+        c.sign * 0.5 * self.geometry.diameter * (n - c.n0)
+    }
+
+    /// [`Self::min_separation`] for delayed rules (particles synchronised
+    /// at `t`): members of pairs in contact at their places on the release
+    /// arc ([`Self::arc_displacement`], at most σ from their rigid
+    /// positions, so a member's partners within σ are within 3σ of its
+    /// rigid position).
+    pub(super) fn min_separation_delayed(&self, t: f64) -> f64 {
+        let items = &self.particles.items;
+        let in_contact = |k: usize| self.contacts[k].partner != NONE;
+        let sigma = self.geometry.diameter;
+        let radius = (3.0 * sigma / self.cells.width).ceil() as usize;
+        let whole_box = 2 * radius + 1 > self.cells.per_axis;
+        let mut min_sq = f64::INFINITY;
+        for (i, p) in items.iter().enumerate() {
+            if !in_contact(i) {
+                self.cells.for_neighbourhood(p.cell, |slot, shift| {
+                    let mut k = self.cells.head(slot);
+                    while k != NONE {
+                        let q = &items[k as usize];
+                        if (k as usize) > i && !in_contact(k as usize) {
+                            min_sq = min_sq.min((q.position + shift - p.position).length_squared());
+                        }
+                        k = q.next;
+                    }
+                });
+                continue;
+            }
+            let here = p.position + self.arc_displacement(i, t);
+            let mut visit = |k: usize, shift: DVec3| {
+                // pairs of two members once (k > i), member–free pairs here
+                if k != i && (k > i || !in_contact(k)) {
+                    let there = items[k].position + self.arc_displacement(k, t) + shift;
+                    min_sq = min_sq.min((there - here).length_squared());
+                }
+            };
+            if whole_box {
+                let l = self.geometry.box_edge;
+                for (k, q) in items.iter().enumerate() {
+                    // nearest image
+                    let d = q.position - here;
+                    visit(k, -(d / l).round() * l);
+                }
+            } else {
+                self.cells.for_block(p.cell, radius, |slot, shift| {
+                    let mut k = self.cells.head(slot);
+                    while k != NONE {
+                        visit(k as usize, shift);
+                        k = items[k as usize].next;
+                    }
+                });
+            }
+        }
+        min_sq.sqrt() / self.geometry.diameter
+    }
+
+    /// The sphere that stands for particle `i` in delayed-rule predictions:
+    /// its own when free, its member bounding sphere ([`member_bound`],
+    /// DESIGN.md §3) when in contact. (Offset of the centre from the
+    /// particle's position, m; radius, m.)
+    #[inline(always)]
+    fn prediction_sphere(&self, i: usize) -> (DVec3, f64) {
+        let c = &self.contacts[i];
+        if c.partner != NONE {
+            (c.bound, c.bound_radius)
+        } else {
+            (DVec3::ZERO, 0.5 * self.geometry.diameter)
+        }
+    }
+
+    /// Earliest conflict (s from `t`) of a free sphere with the member on
+    /// `side` of the pair in contact whose record (either member's) is
+    /// `contact` (DESIGN.md §3, conflict policy): vectors from the free
+    /// sphere's centre at `t` to the member's bounding-sphere centre
+    /// (`ball`, m; radius from `contact` by side) and to the pair's centre
+    /// of mass (`centre`, m); `g` = pair velocity − free velocity, m/s. The
+    /// bounding-sphere time ([`member_bound`]), refined within the contact
+    /// by [`member_touch_time`] (the member moving on its release arc).
+    #[inline(always)]
+    fn free_member_time(
+        &self,
+        ball: DVec3,
+        centre: DVec3,
+        g: DVec3,
+        contact: &Contact,
+        side: f64,
+        t: f64,
+    ) -> f64 {
+        let half = 0.5 * self.geometry.diameter;
+        let ball_radius = if side == contact.sign {
+            contact.bound_radius
+        } else {
+            contact.partner_bound_radius
+        };
+        let reach = ball_radius + half;
+        let from = composite_time(ball, g, reach * reach);
+        let window = contact.release - t;
+        if from >= window {
+            // after the release, when both members are predicted afresh
+            return from;
+        }
+        let duration = contact.release - contact.start;
+        let rate = contact.rotation / duration;
+        let arc = MemberArc {
+            n0: contact.n0,
+            t0: contact.t0,
+            side,
+            radius: half,
+            angle: rate * (t - contact.start),
+            rate,
+        };
+        member_touch_time(-centre, -g, &arc, self.geometry.diameter, from, window)
+    }
+
+    /// [`Self::scan_cell`] for delayed rules: a member of a pair in contact
+    /// is its bounding sphere ([`member_bound`], DESIGN.md §3).
+    #[inline(always)]
+    fn scan_cell_delayed(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let mut k = self.cells.head(slot);
+        if k == NONE {
+            // Most cells are empty in the dilute gases this path serves
+            // (cells of edge ≥ 2.5σ): skip the set-up below.
+            return;
+        }
+        let items = &self.particles.items;
+        let me = &items[i];
+        let mine = &self.contacts[i];
+        let me_in = mine.partner != NONE;
+        let (offset, my_radius) = self.prediction_sphere(i);
+        let origin = me.position - shift + offset;
+        let vi = me.velocity;
+        while k != NONE {
+            let q = &items[k as usize];
+            if k as usize != i && !(me_in && k == mine.partner) {
+                let theirs = &self.contacts[k as usize];
+                let q_in = theirs.partner != NONE;
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = if me_in && q_in {
+                    // two pairs in contact: their bounding spheres
+                    let d = my_radius + theirs.bound_radius;
+                    composite_time(r + theirs.bound, q.velocity - vi, d * d)
+                } else if q_in {
+                    // free `i` against member `k` (vectors from `i`)
+                    self.free_member_time(
+                        r + theirs.bound,
+                        r + theirs.offset,
+                        q.velocity - vi,
+                        theirs,
+                        theirs.sign,
+                        t,
+                    )
+                } else if me_in {
+                    // member `i` against free `k` (vectors from `k`; `r`
+                    // is from `i`'s bounding-sphere centre)
+                    self.free_member_time(
+                        -r,
+                        mine.offset - mine.bound - r,
+                        vi - q.velocity,
+                        mine,
+                        mine.sign,
+                        t,
+                    )
+                } else {
+                    pair_collision_time(r, q.velocity - vi, self.sigma_sq)
+                };
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
+    /// Collision candidates of particle `i` (state at `t`) when pairs in
+    /// contact live in the contact grid; improves (`best`, `partner`). A
+    /// free particle scans the free particles of its 27 fine cells as under
+    /// the constant rule and, when its cell is flagged as within reach of
+    /// a member (contact_grid.rs), the members of the 27 coarse cells
+    /// around it; the first member of a pair scans the free particles of
+    /// the pair's box (`Contact::scan_box`) for both members' spheres
+    /// (exact conflict times, [`member_touch_time`]), and a member scans
+    /// the other members of the 27 coarse cells for its own bounding
+    /// sphere ([`member_bound`]; the first for both when `single`). Both
+    /// members are in the contact grid: a free sphere
+    /// touching a member's sphere is at most 2σ from that member, two
+    /// touching member spheres have their members at most 3σ apart, and
+    /// coarse cells have edge ≥ 3σ.
+    ///
+    /// `flags`: the contact grid's reach flags, lent out when `i` is a
+    /// first member ([`ContactGrid::take_flags`]; empty otherwise), which
+    /// this scan flags for the pair's box.
+    #[inline(always)]
+    fn predict_with_contact_grid(
+        &self,
+        i: usize,
+        t: f64,
+        flags: &mut [f64],
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let Some(grid) = self.contact_grid.as_ref() else {
+            return;
+        };
+        let cell = self.particles.items[i].cell;
+        let contact = &self.contacts[i];
+        if contact.partner != NONE {
+            if contact.sign < 0.0 {
+                // The first member scans the pair's box for free particles,
+                // for both members' spheres.
+                // Both bounding spheres lie in the sphere of radius `hull`
+                // about the centre of mass (mirror images of each other): a
+                // free sphere that does not reach it before the release
+                // meets neither.
+                let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+                let hull_reach = hull + 0.5 * self.geometry.diameter;
+                let hull_reach_sq = hull_reach * hull_reach;
+                // The same pass flags the box for free particles until the
+                // release (reach flags, contact_grid.rs; again at a rescan).
+                let until = contact.release;
+                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+                    flag(flags, slot, until);
+                    self.scan_free_for_composite(i, t, slot, hull_reach_sq, best, partner)
+                });
+            } else if contact.single {
+                // The first member also scans for both spheres in the
+                // contact grid; this one keeps only the release.
+                return;
+            }
+        } else {
+            self.cells.for_neighbourhood(cell, |slot, shift| {
+                self.scan_cell_free(i, t, slot, shift, best, partner)
+            });
+            if !grid.near(self.cells.slot(cell), t) {
+                // no member within reach (reach flags, contact_grid.rs)
+                return;
+            }
+        }
+        grid.grid
+            .for_neighbourhood(ContactGrid::coarse_cell(cell), |slot, shift| {
+                self.scan_composites(grid, i, t, slot, shift, best, partner)
+            });
+    }
+
+    /// Earliest conflict of first member `i` of a pair in contact, or of
+    /// its partner, with the free particles of fine cell `slot` (nearest
+    /// image; DESIGN.md §3, conflict policy); `hull_reach_sq` (m²) is the
+    /// squared touch distance of a free sphere with the sphere about the
+    /// centre of mass that holds both members' bounding spheres.
+    #[inline(always)]
+    fn scan_free_for_composite(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        hull_reach_sq: f64,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let mut k = self.cells.head(slot);
+        if k == NONE {
+            return;
+        }
+        let items = &self.particles.items;
+        let contact = &self.contacts[i];
+        let me = &items[i];
+        let vi = me.velocity;
+        let l = self.geometry.box_edge;
+        let half_box = 0.5 * l;
+        let window = contact.release - t;
+        while k != NONE {
+            let q = &items[k as usize];
+            // members (i and its partner among them) are found as composites
+            if self.contacts[k as usize].partner == NONE {
+                let d = q.position + q.velocity * (t - q.time) - me.position;
+                // from the free sphere (nearest image: positions lie within
+                // a cell of [0, L), so one fold per axis) to i's sphere,
+                // its partner's, and the centre of mass
+                let fold = |x: f64| {
+                    if x > half_box {
+                        x - l
+                    } else if x < -half_box {
+                        x + l
+                    } else {
+                        x
+                    }
+                };
+                let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
+                let g = vi - q.velocity;
+                if composite_time(contact.offset - d, g, hull_reach_sq) >= window {
+                    k = q.next;
+                    continue;
+                }
+                let own = self.free_member_time(
+                    contact.bound - d,
+                    contact.offset - d,
+                    g,
+                    contact,
+                    contact.sign,
+                    t,
+                );
+                let other = self.free_member_time(
+                    contact.partner_bound - d,
+                    contact.offset - d,
+                    g,
+                    contact,
+                    -contact.sign,
+                    t,
+                );
+                let dt = own.min(other);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
+    /// Earliest touch of particle `i` (state at `t`; free, or a member
+    /// seen as its bounding sphere) with the bounding spheres of the
+    /// members in coarse cell `slot` of `grid` (image shifted by `shift`):
+    /// centre distance = the sum of the two radii.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn scan_composites(
+        &self,
+        grid: &ContactGrid,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let mut k = grid.grid.head(slot);
+        if k == NONE {
+            return;
+        }
+        let items = &self.particles.items;
+        let me = &items[i];
+        let mine = &self.contacts[i];
+        let me_in = mine.partner != NONE;
+        let (offset, my_radius) = self.prediction_sphere(i);
+        let origin = me.position - shift + offset;
+        let vi = me.velocity;
+        // the partner's sphere too when this first member scans for both
+        let both = me_in && mine.single;
+        let origin2 = me.position - shift + mine.partner_bound;
+        while k != NONE {
+            if k as usize != i && k != mine.partner {
+                let q = &items[k as usize];
+                let theirs = &self.contacts[k as usize];
+                let now = q.position + q.velocity * (t - q.time);
+                let g = q.velocity - vi;
+                if !me_in {
+                    // free `i` against member `k` (vectors from `i`)
+                    let dt = self.free_member_time(
+                        now + theirs.bound - origin,
+                        now + theirs.offset - origin,
+                        g,
+                        theirs,
+                        theirs.sign,
+                        t,
+                    );
+                    if dt < *best {
+                        *best = dt;
+                        *partner = k;
+                    }
+                    k = grid.next(k);
+                    continue;
+                }
+                let now = now + theirs.bound;
+                let reach = my_radius + theirs.bound_radius;
+                let mut dt = composite_time(now - origin, g, reach * reach);
+                if both {
+                    let reach2 = mine.partner_bound_radius + theirs.bound_radius;
+                    dt = dt.min(composite_time(now - origin2, g, reach2 * reach2));
+                }
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = grid.next(k);
+        }
+    }
+
+    /// A delayed-rule event between `i` and `j` at `t`: the release of a
+    /// pair in contact, a conflict (a third particle touches a composite),
+    /// or the start of a contact.
+    pub(super) fn collide_delayed(&mut self, i: usize, j: usize, t: f64) {
+        let pi = self.contacts[i].partner;
+        let pj = self.contacts[j].partner;
+        if pi == j as u32 {
+            self.release(i, t, false);
+            for k in [i, j] {
+                self.predict(k, t);
+                self.requeue(k);
+            }
+            return;
+        }
+        if pi != NONE || pj != NONE {
+            // Conflict: release the composite(s) at once; the third particle
+            // goes on unchanged. When that is `j` (the partner of `i`'s
+            // event), its trajectory did not change, so its own prediction
+            // still holds (or goes stale, as the released pair moved on):
+            // it is not re-predicted; the released members predict
+            // against it.
+            self.counters.conflicts += 1;
+            let mut touched = [
+                i,
+                if pj == NONE { usize::MAX } else { j },
+                usize::MAX,
+                usize::MAX,
+            ];
+            if pi != NONE {
+                self.release(i, t, true);
+                touched[2] = pi as usize;
+            }
+            if pj != NONE {
+                self.release(j, t, true);
+                touched[3] = pj as usize;
+            }
+            for k in touched {
+                if k != usize::MAX {
+                    self.particles.items[k].advance(t);
+                    self.predict(k, t);
+                    self.requeue(k);
+                }
+            }
+            return;
+        }
+        self.start_contact(i, j, t);
+    }
+
+    /// Free particles `i` and `j` touch at `t`: they become a composite
+    /// moving with the centre-of-mass velocity until t + τ*.
+    fn start_contact(&mut self, i: usize, j: usize, t: f64) {
+        let items = &mut self.particles.items;
+        items[i].advance(t);
+        items[j].advance(t);
+        let shift = self.cells.adjacent_shift(items[i].cell, items[j].cell);
+        let r = items[j].position + shift - items[i].position;
+        let distance = r.length();
+        let n0 = r / distance;
+        let (vi, vj) = (items[i].velocity, items[j].velocity);
+        let g = vj - vi;
+        let v = g.length();
+        let gt = g - n0 * g.dot(n0);
+        let gt_len = gt.length();
+        let e = if v > 0.0 {
+            (gt_len / v).min(1.0 - f64::EPSILON)
+        } else {
+            0.0
+        };
+        let t0 = if gt_len > 0.0 {
+            gt / gt_len
+        } else {
+            n0.any_orthonormal_vector()
+        };
+        let out = self.rule.contact(e, v);
+        let g_out = (n0 * out.velocity[0] + t0 * out.velocity[1]) * v;
+        let centre_velocity = 0.5 * (vi + vj);
+        let common = Contact {
+            partner: NONE,
+            sign: 0.0,
+            start: t,
+            release: t + out.release_time,
+            offset: DVec3::ZERO,
+            incoming: DVec3::ZERO,
+            g_in: g,
+            g_out,
+            n0,
+            t0,
+            rotation: out.release_normal[1].atan2(out.release_normal[0]),
+            ..NO_CONTACT
+        };
+        // Release positions: c ∓ (σ/2) n(f) (equal masses, see `release`).
+        let (sin, cos) = common.rotation.sin_cos();
+        let n_star = n0 * cos + t0 * sin;
+        let half = 0.5 * self.geometry.diameter;
+        let bound = |side: f64| member_bound(n0, n_star, common.rotation, half, half, side);
+        let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
+        let (offset_i, offset_j) = (0.5 * distance * n0, -0.5 * distance * n0);
+        let (own_i, own_j) = (offset_i + bound_i, offset_j + bound_j);
+        // The first member scans the pair's box for free particles (both
+        // spheres), and the coarse cells for other pairs' members for both
+        // spheres when another pair's sphere (at most 1.5σ from its member)
+        // touching either lies within 3 fine cells (one coarse cell) of
+        // it; else each member scans the coarse cells for its own sphere.
+        let partner_of_i = distance * n0 + own_j;
+        let reach = (own_i.length() + radius_i).max(partner_of_i.length() + radius_j);
+        let width = self.cells.width;
+        let single = self.contact_grid.is_some() && reach + 3.0 * half <= 3.0 * width;
+        // The pair's box (see `Contact::scan_box`): both spheres, dilated by
+        // a free sphere's radius, from t0 to the release (moving with the
+        // centre of mass), in cells of the first member's image.
+        let motion = centre_velocity * out.release_time;
+        let mut scan_box = [0i32; 6];
+        let n = self.cells.per_axis as i32;
+        for axis in 0..3 {
+            let p = items[i].position[axis];
+            let spheres = [(own_i[axis], radius_i), (partner_of_i[axis], radius_j)];
+            let lo = spheres
+                .iter()
+                .map(|&(c, r)| p + c + motion[axis].min(0.0) - r - half)
+                .fold(f64::INFINITY, f64::min);
+            let hi = spheres
+                .iter()
+                .map(|&(c, r)| p + c + motion[axis].max(0.0) + r + half)
+                .fold(f64::NEG_INFINITY, f64::max);
+            // a rounding margin of 1e-9 cell; at most all cells once (then
+            // lo ≥ −n and hi < 2n, as `for_box` needs: the spheres are
+            // within 3σ of the member, which lies in [0, L))
+            let (lo, hi) = (floor_cell(lo / width - 1e-9), floor_cell(hi / width + 1e-9));
+            let (lo, hi) = if hi - lo + 1 >= n {
+                (0, n - 1)
+            } else {
+                (lo, hi)
+            };
+            scan_box[axis] = lo;
+            scan_box[axis + 3] = hi;
+        }
+        self.contacts[i] = Contact {
+            partner: j as u32,
+            sign: -1.0,
+            offset: offset_i,
+            bound: own_i,
+            bound_radius: radius_i,
+            partner_bound: partner_of_i,
+            partner_bound_radius: radius_j,
+            single,
+            scan_box,
+            incoming: vi,
+            ..common
+        };
+        self.contacts[j] = Contact {
+            partner: i as u32,
+            sign: 1.0,
+            offset: offset_j,
+            bound: own_j,
+            bound_radius: radius_j,
+            partner_bound: -distance * n0 + own_i,
+            partner_bound_radius: radius_i,
+            single,
+            scan_box,
+            incoming: vj,
+            ..common
+        };
+        items[i].velocity = centre_velocity;
+        items[j].velocity = centre_velocity;
+        let (cell_i, cell_j) = (items[i].cell, items[j].cell);
+        if let Some(grid) = self.contact_grid.as_mut() {
+            // both members, each its own bounding sphere (see predict_with_contact_grid)
+            grid.insert(i, cell_i);
+            grid.insert(j, cell_j);
+            // (the first member's prediction flags the box, see
+            // predict_with_contact_grid)
+        }
+        let counters = &mut self.counters;
+        counters.collisions += 1;
+        counters.contacts += 1;
+        counters.table_misses += out.table_miss as u64;
+        let bin = ((e * 20.0) as usize).min(19);
+        counters.eccentricity_histogram[bin] += 1;
+        if let Some(log) = self.collision_log.as_mut() {
+            log.push((t, i as u32, j as u32));
+        }
+        if let Some(watcher) = self.collision_watcher.as_mut()
+            && watcher.offer()
+        {
+            // The rule's outcome as at a normal release (e < 1, so c > 0):
+            // ε_n^HS = g*·n0 / (−g·n0) (Eq. 1), ΔE = m (v² − |g*|²) / 4.
+            let [gn, gt] = out.velocity;
+            watcher.record(&CollisionEvent {
+                time: t,
+                eccentricity: e,
+                impact_speed: v,
+                restitution: gn / (1.0 - e * e).sqrt(),
+                tc_elastic: false,
+                energy_lost: 0.25 * self.geometry.mass * v * v * (1.0 - gn * gn - gt * gt),
+            });
+        }
+        self.after_pair_event(i, j, t);
+    }
+
+    /// Release the pair of member `i` at `t`: at separation σ along n*
+    /// (or, after a conflict, along the axis turned by the elapsed fraction
+    /// of φ*, with the normal part of g* mirrored if it would approach along
+    /// that axis: |g*|, momentum and pair angular momentum unchanged) around
+    /// the untouched centre of mass, with g*. Books the energy change.
+    /// The caller re-predicts.
+    fn release(&mut self, i: usize, t: f64, conflict: bool) {
+        let p = self.contacts[i].partner as usize;
+        let (first, second) = if self.contacts[i].sign < 0.0 {
+            (i, p)
+        } else {
+            (p, i)
+        };
+        // (the fields needed, not a copy of the whole record)
+        let Contact {
+            start,
+            release,
+            rotation,
+            n0,
+            t0,
+            g_in,
+            g_out,
+            ..
+        } = self.contacts[first];
+        let fraction = if conflict && release > start {
+            ((t - start) / (release - start)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let (sin, cos) = (rotation * fraction).sin_cos();
+        let n = n0 * cos + t0 * sin;
+        let mut g = g_out;
+        if conflict {
+            let gn = g.dot(n);
+            if gn < 0.0 {
+                g -= 2.0 * gn * n;
+            }
+        }
+        let half = 0.5 * self.geometry.diameter;
+        let box_edge = self.geometry.box_edge;
+        for (k, sign) in [(first, -1.0), (second, 1.0)] {
+            let offset = self.contacts[k].offset;
+            let item = &mut self.particles.items[k];
+            item.advance(t);
+            let centre_velocity = item.velocity;
+            let r = item.position + offset + sign * half * n;
+            item.velocity = centre_velocity + sign * 0.5 * g;
+            let old_cell = item.cell;
+            if let Some(grid) = self.contact_grid.as_mut() {
+                // (the box's reach flags lapse by themselves at the planned
+                // release, contact_grid.rs)
+                grid.remove(k, old_cell);
+            }
+            let wrapped = DVec3::new(
+                wrap(r.x, box_edge),
+                wrap(r.y, box_edge),
+                wrap(r.z, box_edge),
+            );
+            let new_cell = self.cells.cell_of(wrapped);
+            item.position = wrapped;
+            if new_cell != old_cell {
+                // (mostly the same cell: the member moves by ≤ σ/2 |n − n0|)
+                lists::remove(&mut self.cells, &mut self.particles, k);
+                self.particles.items[k].cell = new_cell;
+                lists::insert(&mut self.cells, &mut self.particles, k);
+            }
+            // every reader of a contact record asks `partner` first
+            self.contacts[k].partner = NONE;
+            self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
+        }
+        let mass = self.geometry.mass;
+        let counters = &mut self.counters;
+        counters.energy_dissipated += 0.25 * mass * (g_in.length_squared() - g.length_squared());
+        counters.virial += 0.5 * mass * self.geometry.diameter * n0.dot(g - g_in);
+    }
+
+    /// Collision candidates of particle `i` (state at `t`) under a delayed
+    /// rule, its release included when it is a member of a pair in
+    /// contact; improves (`best`, `partner`) in place.
+    #[inline(always)]
+    pub(super) fn delayed_candidates(
+        &mut self,
+        i: usize,
+        t: f64,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        if let Some(grid) = self.contact_grid.as_mut() {
+            let c = &self.contacts[i];
+            let first = c.partner != NONE && c.sign < 0.0;
+            let mut flags = if first { grid.take_flags() } else { Vec::new() };
+            self.predict_with_contact_grid(i, t, &mut flags, best, partner);
+            if first && let Some(grid) = self.contact_grid.as_mut() {
+                grid.put_flags(flags);
+            }
+        } else {
+            self.cells
+                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                    self.scan_cell_delayed(i, t, slot, shift, best, partner)
+                });
+        }
+        // A member's release is its event unless a conflict comes first.
+        let c = &self.contacts[i];
+        if c.partner != NONE && c.release - t <= *best {
+            *best = (c.release - t).max(0.0);
+            *partner = c.partner;
+        }
+    }
+
+    /// Member `i` of a pair in contact (pairs in the contact grid) has
+    /// moved at `t` from fine cell `old_cell` into `new_cell`: move it in
+    /// the contact grid. Its box and the reach flags hold for the whole
+    /// contact, so only a new coarse cell (other pairs' members in reach,
+    /// see `predict_with_contact_grid`) calls for a new prediction.
+    pub(super) fn cross_member(&mut self, i: usize, old_cell: u32, new_cell: u32, t: f64) {
+        let coarse_changed =
+            ContactGrid::coarse_cell(old_cell) != ContactGrid::coarse_cell(new_cell);
+        let Some(grid) = self.contact_grid.as_mut() else {
+            return;
+        };
+        if coarse_changed {
+            grid.remove(i, old_cell);
+            grid.insert(i, new_cell);
+            self.predict(i, t);
+        } else {
+            let exits = self.exit_times(i, t);
+            self.predictions[i].exits = exits;
+            self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
+        }
+        self.requeue(i);
+    }
+
+    /// The new collision candidates of free particle `i` (state at `t`)
+    /// that entered `new_cell` along `axis` in direction `sign` (±1), under
+    /// a delayed rule: the 9 newly adjacent cells and, when flagged, the
+    /// members of the 27 coarse cells; improves (`best`, `partner`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn delayed_new_layer(
+        &self,
+        i: usize,
+        t: f64,
+        new_cell: u32,
+        axis: usize,
+        sign: isize,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        if let Some(grid) = self.contact_grid.as_ref() {
+            // A free particle: the new fine layer as under the constant
+            // rule (free particles only), and the members if in reach.
+            self.cells
+                .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                    self.scan_cell_free(i, t, slot, shift, best, partner)
+                });
+            if grid.near(self.cells.slot(new_cell), t) {
+                // A member may have come within reach since the last
+                // scan (reach flags, contact_grid.rs): all 27 coarse cells.
+                grid.grid
+                    .for_neighbourhood(ContactGrid::coarse_cell(new_cell), |slot, shift| {
+                        self.scan_composites(grid, i, t, slot, shift, best, partner)
+                    });
+            }
+        } else {
+            // Only occupied cells cost a call of the (not inlined) scan
+            // (with the members' early return in `cross`: −18% instructions per
+            // collision at φ = 0.001, tools/bench-geometric-ir.sh).
+            let mut layer = OccupiedCells::<9>::new();
+            self.cells
+                .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                    layer.push(&self.cells, slot, shift)
+                });
+            for &(slot, shift) in layer.as_slice() {
+                self.scan_cell_delayed(i, t, slot, shift, best, partner);
+            }
+        }
+    }
+}

@@ -1,0 +1,277 @@
+//! Free flight: collision predictions, cell crossings and collisions
+//! (every rule; under the constant rule, all the event loop does).
+
+use glam::DVec3;
+
+use super::{Engine, NO_PARTNER};
+use crate::engine::cells::{lists, unpack};
+use crate::engine::observer::CollisionEvent;
+use crate::engine::prediction::{interval_exit_time, pair_collision_time};
+use crate::engine::queue::Scheduler;
+use crate::engine::rule::CollisionRule;
+use crate::engine::state::NONE;
+
+impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
+    #[inline]
+    pub(super) fn requeue(&mut self, i: usize) {
+        let p = &self.predictions[i];
+        self.queue.update(i, p.collision_time.min(p.crossing_time));
+    }
+
+    /// Absolute times at which particle `i` (updated at `t`) leaves its
+    /// cell's slab along each axis; their minimum is the time it leaves
+    /// its cell.
+    #[inline]
+    pub(super) fn exit_times(&self, i: usize, t: f64) -> [f64; 3] {
+        let p = &self.particles.items[i];
+        let c = unpack(p.cell);
+        let (r, v) = (p.position, p.velocity);
+        std::array::from_fn(|axis| {
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            t + interval_exit_time(r[axis], v[axis], lower, upper)
+        })
+    }
+
+    /// Earliest collision of particle `i` (updated at `t`) with the
+    /// particles of the cell at head-array index `slot`, whose image is
+    /// shifted by `shift`; improves (`best`, `partner`) in place.
+    #[inline(always)]
+    fn scan_cell(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        self.scan_cell_skipping::<false>(i, t, slot, shift, best, partner)
+    }
+
+    /// [`Self::scan_cell`] for a free particle `i` when pairs in contact
+    /// live in the contact grid: members are skipped (their conflicts with
+    /// `i` are found through the contact grid, on their release arcs).
+    #[inline(always)]
+    pub(super) fn scan_cell_free(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        self.scan_cell_skipping::<true>(i, t, slot, shift, best, partner)
+    }
+
+    /// The scan of [`Self::scan_cell`]; with `SKIP_MEMBERS` members of
+    /// pairs in contact are passed over ([`Self::scan_cell_free`]).
+    #[inline(always)]
+    fn scan_cell_skipping<const SKIP_MEMBERS: bool>(
+        &self,
+        i: usize,
+        t: f64,
+        slot: usize,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        // the centre particle seen from the neighbour cell's image
+        let (origin, vi) = (me.position - shift, me.velocity);
+        let mut k = self.cells.head(slot);
+        while k != NONE {
+            // SAFETY: cell lists only hold particle indices < items.len().
+            let q = unsafe { items.get_unchecked(k as usize) };
+            if k as usize != i && !(SKIP_MEMBERS && self.contacts[k as usize].partner != NONE) {
+                let r = q.position + q.velocity * (t - q.time) - origin;
+                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
+                if dt < *best {
+                    *best = dt;
+                    *partner = k;
+                }
+            }
+            k = q.next;
+        }
+    }
+
+    /// Full prediction for particle `i`, whose state is at `t`.
+    pub(super) fn predict(&mut self, i: usize, t: f64) {
+        let mut best = f64::INFINITY;
+        let mut partner = NO_PARTNER;
+        if R::DELAYED {
+            self.delayed_candidates(i, t, &mut best, &mut partner);
+        } else {
+            self.cells
+                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
+                    self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                });
+        }
+        let partner_collisions = if partner == NO_PARTNER {
+            0
+        } else {
+            self.predictions[partner as usize].collisions
+        };
+        let exits = self.exit_times(i, t);
+        let p = &mut self.predictions[i];
+        p.collision_time = t + best;
+        p.partner = partner;
+        p.partner_collisions = partner_collisions;
+        p.exits = exits;
+        p.crossing_time = exits[0].min(exits[1]).min(exits[2]);
+    }
+
+    /// Particle `i` leaves its cell at `t`.
+    pub(super) fn cross(&mut self, i: usize, t: f64) {
+        self.counters.crossings += 1;
+        let box_edge = self.geometry.box_edge;
+        let p = &mut self.particles.items[i];
+        p.advance(t);
+        let old_cell = p.cell;
+        let mut c = unpack(old_cell);
+        let (r, v) = (p.position, p.velocity);
+        // The stored exit times (every change of a particle's motion or
+        // cell re-predicts them): the crossed axis is the first whose exit
+        // time is the crossing time (the event being run).
+        let mut exits = self.predictions[i].exits;
+        let axis = if exits[0] <= exits[1].min(exits[2]) {
+            0
+        } else if exits[1] <= exits[2] {
+            1
+        } else {
+            2
+        };
+        let n = self.cells.per_axis;
+        let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
+        let mut position = r;
+        if sign > 0 {
+            if c[axis] + 1 == n {
+                c[axis] = 0;
+                position[axis] -= box_edge;
+            } else {
+                c[axis] += 1;
+            }
+        } else if c[axis] == 0 {
+            c[axis] = n - 1;
+            position[axis] += box_edge;
+        } else {
+            c[axis] -= 1;
+        }
+        lists::remove(&mut self.cells, &mut self.particles, i);
+        let p = &mut self.particles.items[i];
+        p.position = position;
+        p.cell = crate::engine::cells::pack(c);
+        let new_cell = p.cell;
+        lists::insert(&mut self.cells, &mut self.particles, i);
+        if R::DELAYED && self.contacts[i].partner != NONE && self.contact_grid.is_some() {
+            self.cross_member(i, old_cell, new_cell, t);
+            return;
+        }
+
+        let old = self.predictions[i];
+        // The old prediction holds if it had no partner (nothing within
+        // reach) or its partner has not collided since.
+        let candidate_valid = old.partner == NO_PARTNER
+            || self.predictions[old.partner as usize].collisions == old.partner_collisions;
+        if candidate_valid {
+            // The old candidate still holds; only the newly adjacent layer
+            // of 9 cells can offer an earlier collision.
+            let mut best = f64::INFINITY;
+            let mut partner = NO_PARTNER;
+            if R::DELAYED {
+                self.delayed_new_layer(i, t, new_cell, axis, sign, &mut best, &mut partner);
+            } else {
+                self.cells
+                    .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                        self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                    });
+            }
+            if t + best < old.collision_time {
+                self.predictions[i].collision_time = t + best;
+                self.predictions[i].partner = partner;
+                self.predictions[i].partner_collisions =
+                    self.predictions[partner as usize].collisions;
+            }
+            // Only the crossed axis has new bounds; the other two exit
+            // times are unchanged (same velocity and bounds; absolute).
+            let (lower, upper) = self.cells.bounds(c[axis]);
+            exits[axis] = t + interval_exit_time(position[axis], v[axis], lower, upper);
+            self.predictions[i].exits = exits;
+            self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
+        } else {
+            self.predict(i, t);
+        }
+        self.requeue(i);
+    }
+
+    /// Particles `i` and `j` collide at `t`.
+    pub(super) fn collide(&mut self, i: usize, j: usize, t: f64) {
+        if R::DELAYED {
+            self.collide_delayed(i, j, t);
+            return;
+        }
+        let items = &mut self.particles.items;
+        items[i].advance(t);
+        items[j].advance(t);
+        let shift = self.cells.adjacent_shift(items[i].cell, items[j].cell);
+        let r = items[j].position + shift - items[i].position;
+        let distance = r.length();
+        let normal = r / distance;
+        let g = items[j].velocity - items[i].velocity;
+        let normal_speed = -g.dot(normal);
+        let (restitution, tc_elastic) = self.rule.restitution(i, j, t, normal_speed);
+        // g' = g − (1 + ε)(g·n) n; equal masses share the change equally.
+        let dv: DVec3 = normal * (0.5 * (1.0 + restitution) * normal_speed);
+        items[j].velocity += dv;
+        items[i].velocity -= dv;
+        let mass = self.geometry.mass;
+        let counters = &mut self.counters;
+        counters.collisions += 1;
+        let energy_lost =
+            0.25 * mass * (1.0 - restitution * restitution) * normal_speed * normal_speed;
+        counters.energy_dissipated += energy_lost;
+        counters.virial += mass * distance * 0.5 * (1.0 + restitution) * normal_speed;
+        counters.tc_collisions += tc_elastic as u64;
+        let g_sq = g.length_squared();
+        let e_sq = if g_sq > 0.0 {
+            (1.0 - normal_speed * normal_speed / g_sq).max(0.0)
+        } else {
+            0.0
+        };
+        let bin = ((e_sq.sqrt() * 20.0) as usize).min(19);
+        counters.eccentricity_histogram[bin] += 1;
+        if let Some(log) = self.collision_log.as_mut() {
+            log.push((t, i as u32, j as u32));
+        }
+        if let Some(watcher) = self.collision_watcher.as_mut()
+            && watcher.offer()
+        {
+            watcher.record(&CollisionEvent {
+                time: t,
+                eccentricity: e_sq.sqrt(),
+                impact_speed: g_sq.sqrt(),
+                restitution,
+                tc_elastic,
+                energy_lost,
+            });
+        }
+        self.after_pair_event(i, j, t);
+    }
+
+    /// After a collision or a contact start of `i` and `j` at `t`: their
+    /// collision counters move on (so queued events of theirs go stale), the
+    /// event-storm window counts them, and both are re-predicted and queued.
+    #[inline(always)]
+    pub(super) fn after_pair_event(&mut self, i: usize, j: usize, t: f64) {
+        for k in [i, j] {
+            self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
+        }
+        self.watch_storm(i, t);
+        self.watch_storm(j, t);
+        self.predict(i, t);
+        self.predict(j, t);
+        self.requeue(i);
+        self.requeue(j);
+    }
+}
