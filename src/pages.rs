@@ -61,22 +61,37 @@ impl<T: Copy> PageVec<T> {
     pub const MAP_THRESHOLD: usize = 1 << 20;
 
     /// `len` elements, element `i` = `init(i)`, in index order.
-    pub fn from_fn(len: usize, mut init: impl FnMut(usize) -> T) -> Self {
+    pub fn from_fn(len: usize, init: impl FnMut(usize) -> T) -> Self {
         #[cfg(target_os = "linux")]
-        if let Some((base, mapped, data)) = map::<T>(len) {
-            for i in 0..len {
-                // SAFETY: `data` is aligned for T and has room for `len`
-                // elements (see `map`); each slot is written exactly once,
-                // before any read.
-                unsafe { data.as_ptr().add(i).write(init(i)) };
-            }
-            return PageVec {
-                data,
-                len,
-                owner: Owner::Mapped { base, mapped },
-            };
+        if let Some(mapping) = map::<T>(len) {
+            return Self::fill_mapped(mapping, len, init);
         }
         Self::on_heap((0..len).map(init).collect())
+    }
+
+    /// The buffer of `len` elements `init(i)` in a fresh mapping from
+    /// [`map`] (base, mapped bytes, aligned data). Owned from the start with
+    /// only the written elements counted: if `init` panics, the drop unmaps
+    /// the memory.
+    #[cfg(target_os = "linux")]
+    fn fill_mapped(
+        (base, mapped, data): (NonNull<u8>, usize, NonNull<T>),
+        len: usize,
+        mut init: impl FnMut(usize) -> T,
+    ) -> Self {
+        let mut filled = PageVec {
+            data,
+            len: 0,
+            owner: Owner::Mapped { base, mapped },
+        };
+        for i in 0..len {
+            // SAFETY: `data` is aligned for T and has room for `len`
+            // elements (see `map`); each slot is written exactly once,
+            // before it is counted and read.
+            unsafe { data.as_ptr().add(i).write(init(i)) };
+            filled.len = i + 1;
+        }
+        filled
     }
 
     /// `len` copies of `value`.
@@ -273,6 +288,26 @@ mod tests {
         plain.swap(0, n - 1);
         assert_eq!(&*mapped, &plain[..]);
         assert_eq!(&*heap, &plain[..]);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_panicking_initialiser_unmaps_what_it_had_mapped() {
+        // Reference: the kernel — msync(2) fails with ENOMEM on an address
+        // range that is not mapped, and succeeds on a mapped one.
+        let mapped_now = |base: NonNull<u8>, bytes: usize| {
+            // SAFETY: msync only inspects the range; no memory is touched.
+            unsafe { libc::msync(base.as_ptr().cast(), bytes, libc::MS_ASYNC) == 0 }
+        };
+        let n = 1 << 18; // 2 MiB of u64: mapped
+        let mapping = map::<u64>(n).expect("an anonymous mapping of 4 MiB");
+        let (base, bytes) = (mapping.0, mapping.1);
+        assert!(mapped_now(base, bytes));
+        let outcome = std::panic::catch_unwind(|| {
+            PageVec::<u64>::fill_mapped(mapping, n, |i| if i == n / 2 { panic!("stop") } else { 1 })
+        });
+        assert!(outcome.is_err());
+        assert!(!mapped_now(base, bytes), "the mapping outlived the panic");
     }
 
     #[test]
