@@ -14,7 +14,9 @@
 //! list). So a day that holds many equal times (from a lattice start ~30%
 //! of the first events are at exactly t = 0, sites on cell faces) is sorted
 //! once and costs O(1) per event taken, not O(m) (a binary heap for today
-//! was measured first: 859 against 774 instructions per collision).
+//! was measured first: 859 against 774 instructions per collision). A
+//! taken day of at most [`SHORT_SORT`] entries (the usual ~8) is sorted by
+//! insertion, a longer one by the general sort.
 //!
 //! Order: the queue always yields the smallest (time, particle) pair, i.e.
 //! ties go to the lowest particle id, whatever the width (equal times share
@@ -23,14 +25,17 @@
 //! Width: first from the spacing of the earliest pending events (a sorted
 //! sample of the pending times; ties with the earliest are skipped, so a
 //! mass at t = 0 does not make it zero, and the heavy tail of crossing
-//! times ∝ 1/v does not enter). Then every [`CHECK_EVENTS`] distinct event
-//! times the mean spacing of the events actually taken is measured and the
-//! width is reset to [`EVENTS_PER_DAY`] spacings if it is off by more than
-//! 2× either way (a cooling gas slows by decades; a collapsing one speeds
-//! up). A whole year of empty days (a first width set by rounding-level
-//! times after a lattice start, ~10⁻¹⁷ s) widens it at once. Keys at +∞ (no partner, parked) sit in no list and cost nothing.
-//! Measured against the heap and the block queue: BENCHMARKS.md ("Event
-//! queue, fourth session").
+//! times ∝ 1/v does not enter). Then, counted when days are taken (not per
+//! event), every [`CHECK_EVENTS`] entries taken the days walked for them
+//! give the mean spacing of events, and the width is reset to
+//! [`EVENTS_PER_DAY`] spacings if it is off by more than 2× either way (a
+//! cooling gas slows by decades; a collapsing one speeds up); a day counts
+//! at most [`DAY_CAP`] entries, so a mass of equal times does not shrink
+//! it. A whole year of empty days (a first width set by rounding-level
+//! times after a lattice start, ~10⁻¹⁷ s) widens it at once. Keys at +∞
+//! (no partner, parked) sit in no list and cost nothing. Measured against
+//! the heap and the block queue: BENCHMARKS.md ("Event queue, fourth
+//! session" and "fifth session").
 
 use super::queue::Scheduler;
 use crate::pages::PageVec;
@@ -42,14 +47,15 @@ const IN_TODAY: u32 = u32::MAX - 1;
 /// `prev` marker: the particle's key is +∞ (in no list, not counted).
 const PARKED: u32 = u32::MAX - 2;
 
-/// Events per day the width aims at (the mean length of today's list is
-/// about this; fewer means more empty days walked). With [`BUCKETS_PER_PARTICLE`]
-/// it sets the year (buckets × width ≈ 3 N event spacings: few keys lie
-/// beyond it). Measured at N = 32 000 (BENCHMARKS.md, "Event queue, fourth
-/// session"): 3 events a day in N buckets take the fewest instructions
-/// (4 715 per collision; 1.5 and 2 are within 1%), 12 in N / 4 buckets 3%
-/// more but a quarter of the bucket heads and faster in wall-clock time.
-pub const EVENTS_PER_DAY: f64 = 12.0;
+/// Events per day the width aims at (entries taken per day walked; fewer
+/// means more days walked, more means longer sorts of a taken day). With
+/// [`BUCKETS_PER_PARTICLE`] it sets the year (buckets × width ≈ 2 N event
+/// spacings). Measured at N = 32 000 (BENCHMARKS.md, "Event queue, fifth
+/// session"): 4 a day in N buckets take the fewest instructions but
+/// mispredict 6% more branches and run slower; 8 in N / 4 buckets take
+/// 115 fewer instructions per collision than 12 did, with as many
+/// mispredictions.
+pub const EVENTS_PER_DAY: f64 = 8.0;
 
 /// After a year of empty days the width is reset so that a year spans this
 /// many times the gap that was jumped.
@@ -58,8 +64,14 @@ const JUMP_YEARS: f64 = 8.0;
 /// Buckets per particle (rounded to a power of two, at least 16 buckets).
 pub const BUCKETS_PER_PARTICLE: f64 = 0.25;
 
-/// Distinct event times between two width checks.
+/// Entries taken (counted at most [`DAY_CAP`] a day) between two width
+/// checks.
 pub const CHECK_EVENTS: u32 = 256;
+
+/// A day counts for at most this many entries in the width check (4 ×
+/// [`EVENTS_PER_DAY`]), so that a mass of equal times, which sits in one
+/// day whatever the width, does not shrink the width.
+const DAY_CAP: u32 = 32;
 
 /// Largest day number (later days are one day: order within it is by the
 /// list, so only speed suffers, and only for absurd key spreads).
@@ -68,6 +80,10 @@ const MAX_DAY: f64 = (1u64 << 62) as f64;
 /// Today's lists up to this length take a new entry by shifting from the
 /// end; longer ones (a mass of equal times) by binary search.
 const SHORT_DAY: usize = 16;
+
+/// Days taken with up to this many entries are sorted by insertion, longer
+/// ones (a mass of equal times) by the general sort.
+const SHORT_SORT: usize = 32;
 
 /// Pending times sampled for the first width.
 const WIDTH_SAMPLE: usize = 4096;
@@ -114,26 +130,30 @@ pub struct CalendarQueue {
     today: Vec<Today>,
     /// particles with a finite key.
     pending: usize,
-    /// width check: distinct event times taken since the last check, the
-    /// time of the last one and the time at the last check.
-    distinct: u32,
-    last_event: f64,
-    check_start: f64,
+    /// width check: days walked and entries taken (at most [`DAY_CAP`] a
+    /// day) since the last check.
+    check_days: u64,
+    check_taken: u32,
+}
+
+/// Day number of time `t` (s) for days of `1 / inverse_width` s from
+/// `origin` (earlier times give day 0, huge ones saturate at [`MAX_DAY`]).
+#[inline(always)]
+#[allow(clippy::manual_clamp)] // max/min map NaN to 0, clamp keeps it
+fn day_number(t: f64, origin: f64, inverse_width: f64) -> u64 {
+    let days = ((t - origin) * inverse_width).max(0.0).min(MAX_DAY);
+    // SAFETY: `days` is in [0, 2⁶²] (max/min map NaN to a bound), so it
+    // fits an i64; this skips the saturation checks of `as` (a sixth of
+    // the queue's instructions).
+    unsafe { days.to_int_unchecked::<i64>() as u64 }
 }
 
 impl CalendarQueue {
     /// Day number of time `t` (≥ origin; earlier times give day 0, huge
     /// ones saturate). Monotone in `t`, which is all the ordering needs.
     #[inline(always)]
-    #[allow(clippy::manual_clamp)] // max/min map NaN to 0, clamp keeps it
     fn day_of(&self, t: f64) -> u64 {
-        let days = ((t - self.origin) * self.inverse_width)
-            .max(0.0)
-            .min(MAX_DAY);
-        // SAFETY: `days` is in [0, 2⁶²] (max/min map NaN to a bound), so it
-        // fits an i64; this skips the saturation checks of `as` (a sixth
-        // of the queue's instructions).
-        unsafe { days.to_int_unchecked::<i64>() as u64 }
+        day_number(t, self.origin, self.inverse_width)
     }
 
     /// The current day width (s).
@@ -237,6 +257,28 @@ impl CalendarQueue {
         self.today.remove(at);
     }
 
+    /// Sort a short today's list latest first by insertion (fewer
+    /// instructions than the general sort for a handful of entries).
+    #[inline(always)]
+    fn insertion_sort_today(&mut self) {
+        let len = self.today.len();
+        for k0 in 1..len {
+            let e = self.entry(k0);
+            let mut k = k0;
+            while k > 0 {
+                let below = self.entry(k - 1);
+                if !below.before(e) {
+                    break;
+                }
+                // SAFETY: k ≤ k0 < len.
+                unsafe { *self.today.get_unchecked_mut(k) = below };
+                k -= 1;
+            }
+            // SAFETY: as above.
+            unsafe { *self.today.get_unchecked_mut(k) = e };
+        }
+    }
+
     /// Sort today's list latest first (after entries were appended).
     fn sort_today(&mut self) {
         self.today.sort_unstable_by(|a, b| {
@@ -295,9 +337,8 @@ impl CalendarQueue {
             }
         }
         self.sort_today();
-        self.distinct = 0;
-        self.check_start = self.origin;
-        self.last_event = self.origin;
+        self.check_days = 0;
+        self.check_taken = 0;
     }
 
     /// First width: [`EVENTS_PER_DAY`] times the mean spacing of the earliest
@@ -374,8 +415,10 @@ impl CalendarQueue {
             }
             k = node.next;
         }
-        if self.today.len() > 1 {
+        if self.today.len() > SHORT_SORT {
             self.sort_today();
+        } else {
+            self.insertion_sort_today();
         }
     }
 
@@ -394,27 +437,27 @@ impl CalendarQueue {
             walked += 1;
             self.take_day();
         }
+        self.check_days += walked;
+        self.check_taken += (self.today.len() as u32).min(DAY_CAP);
+        if self.check_taken >= CHECK_EVENTS {
+            self.check_width();
+        }
     }
 
-    /// The root (the earliest entry, at `time`) is leaving: count it for
-    /// the width check. Returns the new width when the measured spacing of
-    /// the last [`CHECK_EVENTS`] distinct event times puts the ideal width
-    /// ([`EVENTS_PER_DAY`] spacings) outside [width / 2, 2 width].
-    #[inline(always)]
-    fn count_event(&mut self, time: f64) -> Option<f64> {
-        if time > self.last_event {
-            self.last_event = time;
-            self.distinct += 1;
-            if self.distinct >= CHECK_EVENTS {
-                let spacing = (time - self.check_start) / self.distinct as f64;
-                self.distinct = 0;
-                self.check_start = time;
-                let ideal = EVENTS_PER_DAY * spacing;
-                let off = !(0.5 * self.width..=2.0 * self.width).contains(&ideal);
-                return (off && ideal.is_finite() && ideal > 0.0).then_some(ideal);
-            }
+    /// Width check, every [`CHECK_EVENTS`] entries taken: the days walked
+    /// for them give the mean spacing of events, and the width is reset to
+    /// `events_per_day` spacings if it is off by more than 2× either way.
+    /// Each day counts at most [`DAY_CAP`] entries, so a mass of equal times
+    /// (one day, any width) does not shrink the width.
+    #[inline(never)]
+    fn check_width(&mut self) {
+        let ideal = self.width * EVENTS_PER_DAY * self.check_days as f64 / self.check_taken as f64;
+        self.check_days = 0;
+        self.check_taken = 0;
+        let off = !(0.5 * self.width..=2.0 * self.width).contains(&ideal);
+        if off && ideal.is_finite() && ideal > 0.0 {
+            self.rewidth(ideal);
         }
-        None
     }
 }
 
@@ -440,9 +483,8 @@ impl Scheduler for CalendarQueue {
             day: 0,
             today: Vec::new(),
             pending: 0,
-            distinct: 0,
-            last_event: 0.0,
-            check_start: 0.0,
+            check_days: 0,
+            check_taken: 0,
         }
     }
 
@@ -459,7 +501,7 @@ impl Scheduler for CalendarQueue {
         self.rewidth(width);
     }
 
-    #[inline]
+    #[inline(always)]
     fn peek(&mut self) -> Option<(f64, usize)> {
         if self.today.is_empty() {
             if self.pending == 0 {
@@ -471,35 +513,36 @@ impl Scheduler for CalendarQueue {
         Some((e.time, e.particle as usize))
     }
 
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, particle: usize, time: f64) {
         let time = if time.is_nan() { f64::INFINITY } else { time };
+        assert!(
+            particle < self.nodes.len(),
+            "particle {particle} out of range"
+        );
         let Node {
             time: old, prev, ..
-        } = self.nodes[particle];
-        let mut new_width = None;
+        } = *self.node(particle);
         match prev {
             PARKED => self.pending += 1,
             IN_TODAY => {
+                // today holds `particle`, so it is not empty
                 let last = self.today.len() - 1;
                 if self.entry(last).particle == particle as u32 {
-                    new_width = self.count_event(old);
-                    self.today.pop();
+                    // SAFETY: last < len; the entry is plain data.
+                    unsafe { self.today.set_len(last) };
                 } else {
                     self.remove_today(particle, old);
                 }
             }
             _ => self.unlink(particle),
         }
-        self.nodes[particle].time = time;
+        self.node(particle).time = time;
         if time.is_finite() {
             self.file(particle, time);
         } else {
-            self.nodes[particle].prev = PARKED;
+            self.node(particle).prev = PARKED;
             self.pending -= 1;
-        }
-        if let Some(width) = new_width {
-            self.rewidth(width);
         }
     }
 
@@ -616,6 +659,35 @@ mod tests {
         drive::<EventQueue>(&mut start(&mut rng), 30_000, &mut rng, false, gap);
         let mut rng = Rng::seed_from_u64(5);
         drive::<BlockQueue>(&mut start(&mut rng), 30_000, &mut rng, false, gap);
+    }
+
+    #[test]
+    fn long_and_short_days_taken_from_buckets_match_a_linear_search() {
+        // Reference: the linear search at every step. 2 000 particles on
+        // (0, 1) s plus a clump of 200 at exactly 0.5 s and 200 spread over
+        // 10⁻⁹ s after 0.75 s: the first width comes from the uniform keys,
+        // so the clumps sit in buckets and each is taken as one day of more
+        // than SHORT_SORT entries (the general sort), while the other days
+        // hold a few entries (the insertion sort); partners re-keyed into
+        // today exercise the shifted insert.
+        let n = 2400;
+        let mut rng = Rng::seed_from_u64(9);
+        let mut keys: Vec<f64> = (0..n)
+            .map(|i| match i {
+                0..2000 => rng.random_range(0.0..1.0),
+                2000..2200 => 0.5,
+                _ => 0.75 + 1e-9 * rng.random_range(0.0..1.0),
+            })
+            .collect();
+        let gap = |_: usize, rng: &mut Rng| rng.random_range(0.0..1.0);
+        let (_, taken) = drive::<CalendarQueue>(&mut keys, 10_000, &mut rng, true, gap);
+        let at_half = taken.iter().filter(|&&t| t == 0.5).count();
+        // Each of the 200 comes out at 0.5 s unless a partner re-key moved
+        // it first: ~1 400 events come before 0.5 s (1 000 initial keys and
+        // re-keys landing early), with ~700 partner re-keys, each hitting
+        // the clump with probability 200 / 2 400: ~60 moved, 140 ± 7 left
+        // (binomial); 100 is more than 5σ below.
+        assert!(at_half > 100, "{at_half} of the clump at 0.5 s");
     }
 
     #[test]
@@ -737,10 +809,10 @@ mod tests {
     /// slows down, a collapsing one speeds up): order against the linear
     /// search at every step, and the final width against the spacing of
     /// the last 1 000 times taken (reference, measured independently).
-    /// The queue resets its width when the spacing of the last 256 event
-    /// times says it is off by 2×; the gap scale moves by 10^(10·256/40 000)
-    /// = 1.16× per check window, so the width stays within ~2.5× of
-    /// EVENTS_PER_DAY spacings; 4× is allowed.
+    /// The queue resets its width when the days walked for the last 256
+    /// entries taken say it is off by 2×; the gap scale moves by
+    /// 10^(10·256/40 000) = 1.16× per check window, so the width stays
+    /// within ~2.5× of EVENTS_PER_DAY spacings; 4× is allowed.
     fn spans_ten_decades(decades: f64) {
         let (n, steps) = (1000, 40_000);
         let mut rng = Rng::seed_from_u64(7);
