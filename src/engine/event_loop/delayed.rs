@@ -39,6 +39,12 @@ pub(super) struct Contact {
     partner_bound: DVec3,
     partner_bound_radius: f64,
     single: bool,
+    /// no other pair's box (`scan_box`) met this pair's box when the first
+    /// member scanned it at the contact's start: no other pair's member can
+    /// touch these members during this contact, unless it is a pair that
+    /// starts later, which finds these members itself (see
+    /// `predict_with_contact_grid`); both members then skip the coarse scan.
+    alone: bool,
     /// the fine cells (x, y, z from–to, unwrapped) where a free sphere can
     /// touch either member's bounding sphere during the contact (both
     /// spheres moving with the pair from t0 to the release); the first
@@ -67,6 +73,7 @@ pub(super) const NO_CONTACT: Contact = Contact {
     partner_bound: DVec3::ZERO,
     partner_bound_radius: 0.0,
     single: false,
+    alone: false,
     scan_box: [0; 6],
     incoming: DVec3::ZERO,
     g_in: DVec3::ZERO,
@@ -417,6 +424,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// `flags`: the contact grid's reach flags, lent out when `i` is a
     /// first member ([`ContactGrid::take_flags`]; empty otherwise), which
     /// this scan flags for the pair's box.
+    ///
+    /// Members skip the coarse scan when the pair is `alone`: returns, for
+    /// a first member, whether no cell of the box was flagged (by another
+    /// pair, with a release after `t`) before this scan flagged it (false
+    /// otherwise). Why that suffices: if a member's bounding sphere touches
+    /// another pair's member sphere at some time during both contacts, the
+    /// touch point lies in both swept spheres, so its cell lies in both
+    /// boxes; if the other pair started first, its flag there exceeds `t`;
+    /// if it starts later, its own first scan finds this pair's flag and
+    /// scans the coarse cells itself (one side predicting a conflict is
+    /// enough, as for free particles against members). A rescan (at a
+    /// coarse-cell change, or after a stale event) meets the pair's own
+    /// flags and scans in full.
     #[inline(always)]
     fn predict_with_contact_grid(
         &self,
@@ -425,9 +445,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         flags: &mut [f64],
         best: &mut f64,
         partner: &mut u32,
-    ) {
+    ) -> bool {
         let Some(grid) = self.contact_grid.as_ref() else {
-            return;
+            return false;
         };
         let cell = self.particles.items[i].cell;
         let contact = &self.contacts[i];
@@ -445,14 +465,21 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 // The same pass flags the box for free particles until the
                 // release (reach flags, contact_grid.rs; again at a rescan).
                 let until = contact.release;
+                let mut flagged = false;
                 for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+                    flagged |= flags[slot] > t;
                     flag(flags, slot, until);
                     self.scan_free_for_composite(i, t, slot, hull_reach_sq, best, partner)
                 });
-            } else if contact.single {
+                if !flagged {
+                    // no other pair within reach (see above)
+                    return true;
+                }
+            } else if contact.single || contact.alone {
                 // The first member also scans for both spheres in the
-                // contact grid; this one keeps only the release.
-                return;
+                // contact grid (or no other pair is within reach); this
+                // one keeps only the release.
+                return false;
             }
         } else {
             self.cells.for_neighbourhood(cell, |slot, shift| {
@@ -460,13 +487,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             });
             if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
-                return;
+                return false;
             }
         }
         grid.grid
             .for_neighbourhood(ContactGrid::coarse_cell(cell), |slot, shift| {
                 self.scan_composites(grid, i, t, slot, shift, best, partner)
             });
+        false
     }
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
@@ -903,9 +931,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let c = &self.contacts[i];
             let first = c.partner != NONE && c.sign < 0.0;
             let mut flags = if first { grid.take_flags() } else { Vec::new() };
-            self.predict_with_contact_grid(i, t, &mut flags, best, partner);
+            let alone = self.predict_with_contact_grid(i, t, &mut flags, best, partner);
             if first && let Some(grid) = self.contact_grid.as_mut() {
                 grid.put_flags(flags);
+                // for both members (the second predicts after the first at
+                // the start; a rescan finds the pair's own flags: false)
+                let p = self.contacts[i].partner as usize;
+                self.contacts[i].alone = alone;
+                self.contacts[p].alone = alone;
             }
         } else {
             self.cells
