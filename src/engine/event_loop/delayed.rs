@@ -731,8 +731,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             rotation: out.release_normal[1].atan2(out.release_normal[0]),
             ..NO_CONTACT
         };
-        // Release positions: c ∓ (σ/2) n(f) (equal masses, see `release`).
-        let (sin, cos) = common.rotation.sin_cos();
+        // Release positions: c ∓ (σ/2) n(f) (equal masses, see `release`);
+        // n* = n(φ*) from the rule's unit release normal (not through φ*:
+        // a sin_cos less per contact).
+        let [cos, sin] = out.release_normal;
         let n_star = n0 * cos + t0 * sin;
         let half = 0.5 * self.geometry.diameter;
         let bound = |side: f64| member_bound(n0, n_star, common.rotation, half, half, side);
