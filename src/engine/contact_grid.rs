@@ -29,6 +29,8 @@
 //! needless coarse scan until then; members re-predict only when they
 //! change coarse cell.
 
+use glam::DVec3;
+
 use super::cells::{CellGrid, pack, unpack};
 #[cfg(test)]
 use super::event_loop::delayed::for_box;
@@ -92,6 +94,59 @@ impl ContactGrid {
     #[inline(always)]
     pub fn put_flags(&mut self, flags: Vec<f64>) {
         self.near = flags;
+    }
+
+    /// Call `visit(slot, shift)` (coarse slot, image shift as in
+    /// [`CellGrid::for_neighbourhood`]) for the coarse cells that can hold
+    /// a member which a free particle in fine cell `fine` touches while it
+    /// is in that cell, before the member changes coarse cell: those that
+    /// meet the fine cells within 2 of `fine` along each axis (2 or 3
+    /// coarse cells per axis, 12.7 of the 27 on average).
+    ///
+    /// Why 2: a free sphere touching a member's bounding sphere has its
+    /// centre at most 2σ from the member (equal masses; 1.707σ unless
+    /// |φ*| > π/2, `event_loop::DELAYED_CELL_EDGE`), i.e. at most 2 fine
+    /// cells away when the cells have edge > σ (`free_reach_fits`;
+    /// else the caller scans all 27). A member that later changes coarse
+    /// cell re-predicts its pair against the free particles of its box
+    /// (`event_loop::delayed::cross_member`), and a free particle that
+    /// enters another flagged fine cell scans again.
+    #[inline(always)]
+    pub fn for_free_reach(&self, fine: u32, mut visit: impl FnMut(usize, DVec3)) {
+        let c = unpack(fine);
+        let axis = |k: usize| {
+            let coarse = c[k] / BLOCK;
+            // coarse offsets of fine cells c − 2 and c + 2
+            let (lo, count) = match c[k] % BLOCK {
+                0 => (-1, 2),
+                1 => (-1, 3),
+                _ => (0, 2),
+            };
+            let mut out = [(0usize, 0.0f64); 3];
+            for (m, o) in out.iter_mut().enumerate().take(count) {
+                *o = self.grid.axis_neighbour(coarse, lo + m as isize);
+            }
+            (out, count)
+        };
+        let (xs, nx) = axis(0);
+        let (ys, ny) = axis(1);
+        let (zs, nz) = axis(2);
+        let n = self.grid.per_axis;
+        for &(z, sz) in &zs[..nz] {
+            for &(y, sy) in &ys[..ny] {
+                let row = n * (y + n * z);
+                for &(x, sx) in &xs[..nx] {
+                    visit(row + x, DVec3::new(sx, sy, sz));
+                }
+            }
+        }
+    }
+
+    /// Whether [`Self::for_free_reach`] holds for fine cells of edge
+    /// `width` and spheres of diameter `diameter` (m): edge > σ, with a
+    /// relative margin of 10⁻⁹ for rounding.
+    pub fn free_reach_fits(width: f64, diameter: f64) -> bool {
+        width > diameter * (1.0 + 1e-9)
     }
 
     /// Whether a fine grid of `fine_per_axis` cells per axis can carry a
@@ -180,6 +235,50 @@ mod tests {
         g.remove(0, a);
         g.remove(3, a);
         assert!(collect(&g, a).is_empty());
+    }
+
+    #[test]
+    fn free_reach_visits_the_coarse_cells_of_the_fine_cells_within_two() {
+        // Reference: by direct enumeration, the coarse cells of the fine
+        // cells f + (dx, dy, dz), |d| ≤ 2 (periodic, 12 fine = 4 coarse
+        // cells per axis), each once, with the image shift of the offset
+        // (−L below 0, +L at or above L along that axis).
+        let g = ContactGrid::new(12.0, 12, 1);
+        for x in 0..12 {
+            for y in 0..12 {
+                for z in [0usize, 1, 2, 5, 11] {
+                    let f = [x, y, z];
+                    let mut expected = std::collections::BTreeMap::new();
+                    for dx in -2i32..=2 {
+                        for dy in -2i32..=2 {
+                            for dz in -2i32..=2 {
+                                let d = [dx, dy, dz];
+                                let mut coarse = [0usize; 3];
+                                let mut shift = [0i64; 3];
+                                for k in 0..3 {
+                                    let m = f[k] as i32 + d[k];
+                                    coarse[k] = (m.rem_euclid(12) / 3) as usize;
+                                    shift[k] = if m < 0 {
+                                        -12
+                                    } else if m >= 12 {
+                                        12
+                                    } else {
+                                        0
+                                    };
+                                }
+                                expected.insert(g.grid.slot(pack(coarse)), shift);
+                            }
+                        }
+                    }
+                    let mut seen = std::collections::BTreeMap::new();
+                    g.for_free_reach(pack(f), |slot, shift| {
+                        let s = [shift.x as i64, shift.y as i64, shift.z as i64];
+                        assert!(seen.insert(slot, s).is_none(), "{f:?}: slot {slot} twice");
+                    });
+                    assert_eq!(seen, expected, "{f:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -489,6 +489,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 // no member within reach (reach flags, contact_grid.rs)
                 return false;
             }
+            if ContactGrid::free_reach_fits(self.cells.width, self.geometry.diameter) {
+                // only the coarse cells within a free sphere's reach
+                grid.for_free_reach(cell, |slot, shift| {
+                    self.scan_composites(grid, i, t, slot, shift, best, partner)
+                });
+                return false;
+            }
         }
         grid.grid
             .for_neighbourhood(ContactGrid::coarse_cell(cell), |slot, shift| {
@@ -1004,11 +1011,18 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 });
             if grid.near(self.cells.slot(new_cell), t) {
                 // A member may have come within reach since the last
-                // scan (reach flags, contact_grid.rs): all 27 coarse cells.
-                grid.grid
-                    .for_neighbourhood(ContactGrid::coarse_cell(new_cell), |slot, shift| {
+                // scan (reach flags, contact_grid.rs): the coarse cells
+                // within a free sphere's reach (else all 27).
+                if ContactGrid::free_reach_fits(self.cells.width, self.geometry.diameter) {
+                    grid.for_free_reach(new_cell, |slot, shift| {
                         self.scan_composites(grid, i, t, slot, shift, best, partner)
                     });
+                } else {
+                    grid.grid
+                        .for_neighbourhood(ContactGrid::coarse_cell(new_cell), |slot, shift| {
+                            self.scan_composites(grid, i, t, slot, shift, best, partner)
+                        });
+                }
             }
         } else {
             // Only occupied cells cost a call of the (not inlined) scan
