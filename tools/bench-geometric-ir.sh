@@ -2,7 +2,7 @@
 # Instructions per collision of the event loop (valgrind, load-independent)
 # for the geometric rule against the constant rule in the same scene:
 # N = 10 000 spheres (radius 0.1 m, 1140 kg/m³, T = 60 J), elastic linear
-# dashpot k = 7e7 N/m (τ ≈ 1.8e-5 s, ν τ ≈ 0.02 at φ = 0.1), geometric rule
+# dashpot k = 7e7 N/m (m = 4.78 kg, τ = π √(m/(2k)) ≈ 5.8e-4 s, ν τ ≈ 0.02 at φ = 0.1), geometric rule
 # (max_error 1e-6) against constant ε = 1; lattice start, seed 7.
 # Ir per collision = (Ir(C = 8) − Ir(C = 2)) / (collisions(8) − collisions(2)),
 # which removes set-up, table loading and the first melting collisions.
