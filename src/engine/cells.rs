@@ -64,6 +64,10 @@ pub struct CellGrid {
     /// slot offsets of the 27 neighbours of a cell away from the faces of
     /// the box, in the order of [`CellGrid::for_neighbourhood`].
     interior_offsets: [isize; 27],
+    /// slot offsets of the middle cells of the 9 rows (3 cells along x,
+    /// consecutive slots) of the 27 neighbours of a cell away from the
+    /// faces of the box, in the order of [`CellGrid::for_neighbourhood`].
+    interior_rows: [isize; 9],
     /// slot offsets of the 9 new neighbours after entering a cell away from
     /// the faces along axis `a` in direction ±1 (index `2a` for −1, `2a + 1`
     /// for +1), in the order of [`CellGrid::for_new_layer`].
@@ -111,6 +115,11 @@ impl CellGrid {
                 }
             }
         }
+        let mut interior_rows = [0isize; 9];
+        for (k, row) in interior_rows.iter_mut().enumerate() {
+            let (dy, dz) = (k as isize % 3 - 1, k as isize / 3 - 1);
+            *row = n * (dy + n * dz);
+        }
         let stride = [1, n, n * n];
         let mut interior_layers = [[0isize; 9]; 6];
         for axis in 0..3 {
@@ -142,6 +151,7 @@ impl CellGrid {
             width: box_edge / per_axis as f64,
             head: PageVec::filled(per_axis * per_axis * per_axis, NONE),
             interior_offsets,
+            interior_rows,
             interior_layers,
             interior_block,
         }
@@ -259,6 +269,45 @@ impl CellGrid {
                 }
             }
         }
+    }
+
+    /// Call `visit(first, shift)` for the occupied cells among the 27 of
+    /// [`CellGrid::for_neighbourhood`], in its order, with the first
+    /// particle of each (not [`NONE`]) and its image shift. Away from the
+    /// faces the heads are read a row of three consecutive cells at a time
+    /// and a row without particles costs one test (at 0.19 particles per
+    /// cell, 57% of the rows).
+    #[inline(always)]
+    pub fn for_occupied_neighbourhood(&self, cell: u32, mut visit: impl FnMut(u32, DVec3)) {
+        let [cx, cy, cz] = unpack(cell);
+        let n = self.per_axis;
+        let inner = |c: usize| c.wrapping_sub(1) < n - 2;
+        if inner(cx) && inner(cy) && inner(cz) {
+            let centre = (cx + n * (cy + n * cz)) as isize;
+            for &row in &self.interior_rows {
+                let middle = (centre + row) as usize;
+                let heads = [
+                    self.head(middle - 1),
+                    self.head(middle),
+                    self.head(middle + 1),
+                ];
+                if heads[0] & heads[1] & heads[2] == NONE {
+                    continue;
+                }
+                for first in heads {
+                    if first != NONE {
+                        visit(first, DVec3::ZERO);
+                    }
+                }
+            }
+            return;
+        }
+        self.for_neighbourhood(cell, |slot, shift| {
+            let first = self.head(slot);
+            if first != NONE {
+                visit(first, shift);
+            }
+        });
     }
 
     /// Call `visit(slot, shift)` for the 9 cells that became adjacent when a
@@ -510,6 +559,49 @@ mod tests {
                         });
                         let expected = modular_block(n, l, [cx, cy, cz], 1);
                         assert_eq!(seen, expected, "n = {n}, cell ({cx}, {cy}, {cz})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The occupied cells among the 27 neighbours of every cell, in order,
+    /// with their first particles: the [`modular_block`] construction
+    /// restricted to the cells whose head is set (independent of the grid
+    /// code), on a grid where a fixed pseudo-random third of the cells hold
+    /// a particle.
+    #[test]
+    fn occupied_cells_match_modular_construction() {
+        for n in [3usize, 4, 5, 7] {
+            let l = 2.0 * n as f64;
+            let mut grid = CellGrid::new(l, n);
+            // a fixed linear congruential sequence (Knuth's MMIX constants)
+            let mut state: u64 = 99;
+            for slot in 0..n * n * n {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                if (state >> 33).is_multiple_of(3) {
+                    grid.set_head(slot, 1000 + slot as u32);
+                }
+            }
+            for cz in 0..n {
+                for cy in 0..n {
+                    for cx in 0..n {
+                        let cell = pack([cx, cy, cz]);
+                        let all = modular_block(n, l, [cx, cy, cz], 1);
+                        let occupied = |cells: &[(usize, DVec3)]| -> Vec<(u32, DVec3)> {
+                            cells
+                                .iter()
+                                .filter(|(slot, _)| grid.head(*slot) != NONE)
+                                .map(|&(slot, shift)| (1000 + slot as u32, shift))
+                                .collect()
+                        };
+                        let mut seen = Vec::new();
+                        grid.for_occupied_neighbourhood(cell, |first, shift| {
+                            seen.push((first, shift))
+                        });
+                        assert_eq!(seen, occupied(&all), "n = {n}, cell ({cx}, {cy}, {cz})");
                     }
                 }
             }

@@ -32,25 +32,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         })
     }
 
-    /// Earliest collision of particle `i` (updated at `t`) with the
-    /// particles of the cell at head-array index `slot`, whose image is
-    /// shifted by `shift`; improves (`best`, `partner`) in place.
-    #[inline(always)]
-    fn scan_cell(
-        &self,
-        i: usize,
-        t: f64,
-        slot: usize,
-        shift: DVec3,
-        best: &mut f64,
-        partner: &mut u32,
-    ) {
-        self.scan_cell_skipping::<false>(i, t, slot, shift, best, partner)
-    }
-
-    /// [`Self::scan_cell`] for a free particle `i` when pairs in contact
-    /// live in the contact grid: members are skipped (their conflicts with
-    /// `i` are found through the contact grid, on their release arcs).
+    /// [`Self::scan_cell`] of the cell at head-array index `slot`, for a
+    /// free particle `i` when pairs in contact live in the contact grid:
+    /// members are skipped (their conflicts with `i` are found through the
+    /// contact grid, on their release arcs).
     #[inline(always)]
     pub(super) fn scan_cell_free(
         &self,
@@ -64,8 +49,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.scan_cell_skipping::<true>(i, t, slot, shift, best, partner)
     }
 
-    /// The scan of [`Self::scan_cell`]; with `SKIP_MEMBERS` members of
-    /// pairs in contact are passed over ([`Self::scan_cell_free`]).
+    /// The scan of the cell at head-array index `slot`; with `SKIP_MEMBERS`
+    /// members of pairs in contact are passed over ([`Self::scan_cell_free`]).
     #[inline(always)]
     fn scan_cell_skipping<const SKIP_MEMBERS: bool>(
         &self,
@@ -76,11 +61,42 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
+        let first = self.cells.head(slot);
+        self.scan_list_skipping::<SKIP_MEMBERS>(i, t, first, shift, best, partner)
+    }
+
+    /// Earliest collision of particle `i` (updated at `t`) with the
+    /// particles of the cell list that starts at particle `first`, whose
+    /// image is shifted by `shift`; improves (`best`, `partner`) in place.
+    #[inline(always)]
+    fn scan_cell(
+        &self,
+        i: usize,
+        t: f64,
+        first: u32,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        self.scan_list_skipping::<false>(i, t, first, shift, best, partner)
+    }
+
+    /// The scan of [`Self::scan_cell_skipping`], from particle `first`.
+    #[inline(always)]
+    fn scan_list_skipping<const SKIP_MEMBERS: bool>(
+        &self,
+        i: usize,
+        t: f64,
+        first: u32,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
         let items = &self.particles.items;
         let me = &items[i];
         // the centre particle seen from the neighbour cell's image
         let (origin, vi) = (me.position - shift, me.velocity);
-        let mut k = self.cells.head(slot);
+        let mut k = first;
         while k != NONE {
             // SAFETY: cell lists only hold particle indices < items.len().
             let q = unsafe { items.get_unchecked(k as usize) };
@@ -104,8 +120,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             self.delayed_candidates(i, t, &mut best, &mut partner);
         } else {
             self.cells
-                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
-                    self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
+                    self.scan_cell(i, t, first, shift, &mut best, &mut partner)
                 });
         }
         let partner_collisions = if partner == NO_PARTNER {
@@ -184,7 +200,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
-                        self.scan_cell(i, t, slot, shift, &mut best, &mut partner)
+                        self.scan_cell_skipping::<false>(i, t, slot, shift, &mut best, &mut partner)
                     });
             }
             if t + best < old.collision_time {
