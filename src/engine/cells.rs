@@ -275,8 +275,7 @@ impl CellGrid {
     /// [`CellGrid::for_neighbourhood`], in its order, with the first
     /// particle of each (not [`NONE`]) and its image shift. Away from the
     /// faces the heads are read a row of three consecutive cells at a time
-    /// and a row without particles costs one test (at 0.19 particles per
-    /// cell, 57% of the rows).
+    /// and the occupied ones gathered without a branch per cell.
     #[inline(always)]
     pub fn for_occupied_neighbourhood(&self, cell: u32, mut visit: impl FnMut(u32, DVec3)) {
         let [cx, cy, cz] = unpack(cell);
@@ -284,21 +283,21 @@ impl CellGrid {
         let inner = |c: usize| c.wrapping_sub(1) < n - 2;
         if inner(cx) && inner(cy) && inner(cz) {
             let centre = (cx + n * (cy + n * cz)) as isize;
+            // Gather the occupied heads without a branch per cell (whether
+            // a cell is empty is a coin flip the branch predictor loses
+            // about one time in four), then scan them.
+            let mut firsts = [NONE; 27];
+            let mut occupied = 0;
             for &row in &self.interior_rows {
                 let middle = (centre + row) as usize;
-                let heads = [
-                    self.head(middle - 1),
-                    self.head(middle),
-                    self.head(middle + 1),
-                ];
-                if heads[0] & heads[1] & heads[2] == NONE {
-                    continue;
+                for slot in [middle - 1, middle, middle + 1] {
+                    let first = self.head(slot);
+                    firsts[occupied] = first;
+                    occupied += (first != NONE) as usize;
                 }
-                for first in heads {
-                    if first != NONE {
-                        visit(first, DVec3::ZERO);
-                    }
-                }
+            }
+            for &first in &firsts[..occupied] {
+                visit(first, DVec3::ZERO);
             }
             return;
         }
