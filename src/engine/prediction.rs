@@ -35,15 +35,22 @@ pub fn pair_collision_time(r: DVec3, g: DVec3, sigma_sq: f64) -> f64 {
 /// Time until a coordinate `x` moving at speed `v` leaves the interval
 /// `[lower, upper)`; never negative (a point already outside, moving out,
 /// leaves now), infinite for `v = 0`.
+///
+/// The bound is selected rather than branched to: the sign of a velocity
+/// component is a coin flip the branch predictor loses half the time.
 #[inline(always)]
 pub fn interval_exit_time(x: f64, v: f64, lower: f64, upper: f64) -> f64 {
-    if v > 0.0 {
-        ((upper - x) / v).max(0.0)
-    } else if v < 0.0 {
-        ((lower - x) / v).max(0.0)
-    } else {
-        f64::INFINITY
-    }
+    let bound = select(v > 0.0, upper, lower);
+    let time = ((bound - x) / v).max(0.0);
+    // (not `v != 0.0`: a NaN speed, like zero, never leaves)
+    if v.abs() > 0.0 { time } else { f64::INFINITY }
+}
+
+/// `if condition { a } else { b }` through bit masks, without a branch.
+#[inline(always)]
+fn select(condition: bool, a: f64, b: f64) -> f64 {
+    let mask = (condition as u64).wrapping_neg();
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 #[cfg(test)]

@@ -151,28 +151,25 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // cell re-predicts them): the crossed axis is the first whose exit
         // time is the crossing time (the event being run).
         let mut exits = self.predictions[i].exits;
-        let axis = if exits[0] <= exits[1].min(exits[2]) {
-            0
-        } else if exits[1] <= exits[2] {
-            1
-        } else {
-            2
-        };
+        // (the same choice as "x if it is the earliest, else y if not
+        // later than z, else z", as arithmetic: which axis is crossed is
+        // unpredictable, and so is the direction)
+        let not_x = 1 - (exits[0] <= exits[1].min(exits[2])) as usize;
+        let axis = not_x * (2 - (exits[1] <= exits[2]) as usize);
         let n = self.cells.per_axis;
-        let sign: isize = if v[axis] > 0.0 { 1 } else { -1 };
+        let up = v[axis] > 0.0;
+        let sign: isize = 2 * up as isize - 1;
         let mut position = r;
-        if sign > 0 {
-            if c[axis] + 1 == n {
-                c[axis] = 0;
-                position[axis] -= box_edge;
-            } else {
-                c[axis] += 1;
-            }
-        } else if c[axis] == 0 {
+        let moved = c[axis] as isize + sign;
+        // wrapping through a face is rare: these branches are predictable
+        if moved == n as isize {
+            c[axis] = 0;
+            position[axis] -= box_edge;
+        } else if moved < 0 {
             c[axis] = n - 1;
             position[axis] += box_edge;
         } else {
-            c[axis] -= 1;
+            c[axis] = moved as usize;
         }
         lists::remove(&mut self.cells, &mut self.particles, i);
         let p = &mut self.particles.items[i];
