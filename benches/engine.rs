@@ -6,8 +6,7 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
-use rand::SeedableRng;
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion};
 
 /// An equilibrated elastic gas of `n` unit spheres at packing fraction `phi`.
 fn gas(n: usize, phi: f64) -> Engine<ConstantRestitution> {
@@ -16,15 +15,8 @@ fn gas(n: usize, phi: f64) -> Engine<ConstantRestitution> {
 
 /// [`gas`] with at most `cells_per_particle` cells per particle.
 fn gas_with_cells(n: usize, phi: f64, cells_per_particle: f64) -> Engine<ConstantRestitution> {
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 1);
+    let box_edge = geometry.box_edge;
     let storm = StormCriterion {
         window: 1.0,
         collisions: u32::MAX,
@@ -127,15 +119,9 @@ fn queues(c: &mut Criterion) {
     use edgas::engine::calendar::CalendarQueue;
     use edgas::engine::queue::{BlockQueue, EventQueue, Scheduler};
     fn engine<Q: Scheduler>(n: usize, phi: f64) -> Engine<ConstantRestitution, Q> {
-        let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-        let (positions, velocities) =
-            edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-        let geometry = SystemGeometry {
-            box_edge,
-            diameter: 1.0,
-            mass: 1.0,
-        };
+        let (geometry, positions, velocities) =
+            edgas::scenario::initial::unit_sphere_gas(n, phi, 1);
+        let box_edge = geometry.box_edge;
         let storm = StormCriterion {
             window: 1.0,
             collisions: u32::MAX,

@@ -11,23 +11,13 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use edgas::contact::{NormalLaw, Pair, SolverOptions};
 use edgas::engine::{
     CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt, StormCriterion,
-    SystemGeometry,
 };
 use edgas::rule::cache::{TableCache, required_speeds};
 use edgas::rule::material_spec::ResolvedModel;
 use edgas::rule::resolved::Fallback;
-use rand::SeedableRng;
 
 fn gas<R: CollisionRule>(n: usize, phi: f64, rule: R) -> Engine<R> {
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 1);
     let storm = StormCriterion {
         window: 1.0,
         collisions: u32::MAX,

@@ -4,18 +4,13 @@
 //! (Luding & McNamara 1998; t_c = 10⁻⁵ of the initial mean free time) it
 //! reaches C = 100.
 
-use edgas::engine::{
-    ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion, SystemGeometry,
-};
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion};
 use edgas::theory::gas;
-use rand::SeedableRng;
 
 fn collapse_run(tc_in_mean_free_times: f64, target_c: u64) -> (StopReason, u64, u64, f64) {
     let (n, phi, restitution) = (4000usize, 0.3, 0.3);
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 9);
+    let box_edge = geometry.box_edge;
     // initial mean free time 1/ν(T0), Enskog with Carnahan–Starling g2
     let nu0 = gas::enskog_collision_frequency(
         gas::carnahan_starling_g2(phi),
@@ -25,11 +20,6 @@ fn collapse_run(tc_in_mean_free_times: f64, target_c: u64) -> (StopReason, u64, 
         1.0,
     );
     let mean_free_time = 1.0 / nu0;
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
     // the documented criterion: > 10⁴ collisions of one particle within one
     // initial mean free time
     let storm = StormCriterion {

@@ -4,24 +4,15 @@
 //! N = 40 000, large enough for the engine's arrays to be mapped on
 //! huge-page-advised memory (`edgas::pages`), and 10⁶ at N = 10⁶.
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion};
 use edgas::observe::{TimeSeries, measure};
-use rand::SeedableRng;
 
 fn conservation(phi: f64, seed: u64) {
     conservation_of(4000, phi, seed, 1_000_000);
 }
 
 fn conservation_of(n: usize, phi: f64, seed: u64, collisions: u64) {
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, seed);
     let storm = StormCriterion {
         window: 1.0,
         collisions: 10_000,

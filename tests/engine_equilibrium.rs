@@ -2,12 +2,9 @@
 //! (eccentricity distribution), the Enskog collision frequency, and the
 //! Carnahan–Starling equation of state.
 
-use edgas::engine::{
-    ConstantRestitution, Engine, RunPlan, RunReport, StopAt, StormCriterion, SystemGeometry,
-};
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, RunReport, StopAt, StormCriterion};
 use edgas::observe::measure;
 use edgas::theory::gas;
-use rand::SeedableRng;
 
 struct Measured {
     report: RunReport,
@@ -24,15 +21,8 @@ struct Measured {
 /// `collisions` collisions.
 fn equilibrium(phi: f64, seed: u64, collisions: u64) -> Measured {
     let n = 4000;
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, seed);
+    let box_edge = geometry.box_edge;
     let storm = StormCriterion {
         window: 1.0,
         collisions: 10_000,

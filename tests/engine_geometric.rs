@@ -248,7 +248,6 @@ fn dense_soft_gas_has_conflicts_without_overlap_or_energy_creation() {
 /// at φ = 0.05 with this seed it does not within C = 4.
 #[test]
 fn contact_grid_executes_the_same_contacts_as_large_cells() {
-    use rand::SeedableRng;
     // Unit spheres (R = 0.5, m = 1), dissipative dashpot with τ ≈ 1e-2:
     // at φ = 0.05 and T = 1 contacts have conflicts (asserted below), so
     // the conflict paths are exercised.
@@ -258,15 +257,8 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
     // interpolation), as in `isolated_pair`.
     let (table, fallback) = tiny_table(pair, law);
     let (n, phi) = (1000usize, 0.05);
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 3);
+    let box_edge = geometry.box_edge;
     let storm = StormCriterion {
         window: 1.0,
         collisions: u32::MAX,

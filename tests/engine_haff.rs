@@ -1,10 +1,9 @@
 //! Homogeneous cooling (ε = 0.9, φ = 0.05, N = 10⁴) against Haff's law with
 //! the Sonine correction (van Noije & Ernst, Granular Matter 1, 57 (1998)).
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion};
 use edgas::observe::TimeSeries;
 use edgas::theory::gas;
-use rand::SeedableRng;
 
 /// Start from an equilibrated elastic gas (the lattice melted by 10
 /// collisions per particle, so that the pair correlation and hence the
@@ -26,15 +25,8 @@ use rand::SeedableRng;
 #[test]
 fn cooling_follows_haffs_law() {
     let (n, phi, restitution) = (10_000usize, 0.05, 0.9);
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 3);
+    let box_edge = geometry.box_edge;
     let storm = StormCriterion {
         window: 1.0,
         collisions: 10_000,

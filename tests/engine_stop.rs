@@ -5,9 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use edgas::engine::{
     ConstantRestitution, Engine, Observer, RunPlan, Snapshot, StopAt, StopReason, StormCriterion,
-    SystemGeometry,
 };
-use rand::SeedableRng;
 
 struct Times(Vec<(f64, u64)>);
 
@@ -20,15 +18,7 @@ impl Observer for Times {
 
 fn gas() -> Engine<ConstantRestitution> {
     let (n, phi) = (2000usize, 0.1);
-    let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(8);
-    let (positions, velocities) =
-        edgas::scenario::initial::generate(n, 1.0, box_edge, 1.0, 1.0, &mut rng);
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: 1.0,
-        mass: 1.0,
-    };
+    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 8);
     let storm = StormCriterion {
         window: 1.0,
         collisions: 10_000,

@@ -2,9 +2,10 @@
 //! of a state read from a file.
 
 use glam::DVec3;
-use rand::{Rng, RngExt};
+use rand::{Rng, RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::engine::SystemGeometry;
 use crate::engine::cells::CellGrid;
 
 /// Relative tolerance on contact distance when checking a state for
@@ -136,6 +137,27 @@ pub fn random_positions<G: Rng>(
         kept.sort_by_cached_key(|r| grid.slot(grid.cell_of(*r)));
     }
     Ok(kept)
+}
+
+/// A gas of `particles` unit spheres (σ = 1 m, m = 1 kg) at packing
+/// fraction `phi` (box edge (N π / 6φ)^⅓ m) in a periodic cube, as
+/// [`generate`] places them: lattice sites and Maxwellian velocities at
+/// T = 1 J, from a PCG-64 seeded with `seed`. For tests, benchmarks and
+/// examples that need a gas and no scenario file.
+pub fn unit_sphere_gas(
+    particles: usize,
+    phi: f64,
+    seed: u64,
+) -> (SystemGeometry, Vec<DVec3>, Vec<DVec3>) {
+    let box_edge = (particles as f64 * std::f64::consts::PI / 6.0 / phi).cbrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let (positions, velocities) = generate(particles, 1.0, box_edge, 1.0, 1.0, &mut rng);
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: 1.0,
+        mass: 1.0,
+    };
+    (geometry, positions, velocities)
 }
 
 /// Positions: `particles` sites of an FCC lattice filling the box, chosen at
@@ -296,5 +318,21 @@ mod tests {
             let lower = r.iter().filter(|p| p.x < edge / 2.0).count() as f64;
             assert!((lower - n as f64 / 2.0).abs() < 4.0 * (n as f64).sqrt() / 2.0);
         }
+    }
+
+    #[test]
+    fn unit_sphere_gas_has_the_asked_packing_fraction_and_temperature() {
+        // References: φ = N (π/6) σ³ / L³ by definition; T = m⟨v²⟩/3 = 1 J
+        // exactly (maxwellian_velocities rescales to it); no overlaps
+        // (check_state).
+        let (n, phi) = (4000, 0.2);
+        let (geometry, r, v) = unit_sphere_gas(n, phi, 5);
+        assert_eq!((geometry.diameter, geometry.mass), (1.0, 1.0));
+        let packing = n as f64 * std::f64::consts::PI / 6.0 / geometry.box_edge.powi(3);
+        assert!((packing / phi - 1.0).abs() < 1e-12);
+        let temperature = v.iter().map(|v| v.length_squared()).sum::<f64>() / (3.0 * n as f64);
+        assert!((temperature - 1.0).abs() < 1e-12);
+        assert_eq!(r.len(), n);
+        check_state(&r, 1.0, geometry.box_edge).unwrap();
     }
 }
