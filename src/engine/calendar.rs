@@ -15,7 +15,7 @@
 //! of the first events are at exactly t = 0, sites on cell faces) is sorted
 //! once and costs O(1) per event taken, not O(m) (a binary heap for today
 //! was measured first: 859 against 774 instructions per collision). A
-//! taken day of at most [`SHORT_SORT`] entries (the usual ~8) is sorted by
+//! taken day of at most 32 entries (`SHORT_SORT`; the usual ~8) is sorted by
 //! insertion, a longer one by the general sort.
 //!
 //! Order: the queue always yields the smallest (time, particle) pair, i.e.
@@ -30,7 +30,7 @@
 //! give the mean spacing of events, and the width is reset to
 //! [`EVENTS_PER_DAY`] spacings if it is off by more than 2× either way (a
 //! cooling gas slows by decades; a collapsing one speeds up); a day counts
-//! at most [`DAY_CAP`] entries, so a mass of equal times does not shrink
+//! at most 32 entries (`DAY_CAP`), so a mass of equal times does not shrink
 //! it. A whole year of empty days (a first width set by rounding-level
 //! times after a lattice start, ~10⁻¹⁷ s) widens it at once. Keys at +∞
 //! (no partner, parked) sit in no list and cost nothing. Measured against
@@ -64,7 +64,7 @@ const JUMP_YEARS: f64 = 8.0;
 /// Buckets per particle (rounded to a power of two, at least 16 buckets).
 pub const BUCKETS_PER_PARTICLE: f64 = 0.25;
 
-/// Entries taken (counted at most [`DAY_CAP`] a day) between two width
+/// Entries taken (counted at most 32 a day, `DAY_CAP`) between two width
 /// checks.
 pub const CHECK_EVENTS: u32 = 256;
 
