@@ -6,7 +6,8 @@
 #     --set scene.packing_fraction=0.1 --set run.samples=2 --set run.collisions_per_particle=C
 # run at C = C1 and C = C2; per collision = (count(C2) - count(C1)) /
 # (collisions(C2) - collisions(C1)), which removes set-up and lattice melting.
-# D1 = 64 KB 4-way and LL = the host's 8 MB L3 (valgrind's default LL here is
+# D1 = the host's 32 KB 8-way L1d per core (lscpu sums both cores: 64 KiB) and
+# LL = the host's 8 MB L3 (valgrind's default LL here is
 # 64 MB); L2 is not simulated, prefetches are not modelled.
 # Usage: tools/bench-engine-ir.sh N C1 C2 BINARY...
 #   e.g. tools/bench-engine-ir.sh 32000 2.0 6.0 /tmp/edgas-old target/release/edgas
@@ -19,7 +20,7 @@ trap 'rm -rf "$work"' EXIT
 for b in "$@"; do
   for c in "$c1" "$c2"; do
     valgrind --tool=cachegrind --cache-sim=yes --branch-sim=yes \
-      --D1=65536,4,64 --LL=8388608,16,64 --cachegrind-out-file=/dev/null \
+      --D1=32768,8,64 --LL=8388608,16,64 --cachegrind-out-file=/dev/null \
       "$b" run scenarios/hcs-elastic.toml --json --quiet \
       --set "scene.particles=$n" --set scene.packing_fraction=0.1 --set run.samples=2 \
       --set "run.collisions_per_particle=$c" --set "output.dir=\"$work/out-$c\"" \
