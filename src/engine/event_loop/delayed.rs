@@ -338,7 +338,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         member_touch_time(-centre, -g, &arc, self.geometry.diameter, from, window)
     }
 
-    /// [`Self::scan_cell`] for delayed rules: a member of a pair in contact
+    /// [`Self::scan_list`] for delayed rules: a member of a pair in contact
     /// is its bounding sphere ([`member_bound`], DESIGN.md §3).
     #[inline(always)]
     fn scan_cell_delayed(

@@ -32,7 +32,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         })
     }
 
-    /// [`Self::scan_cell`] of the cell at head-array index `slot`, for a
+    /// [`Self::scan_list`] of the cell at head-array index `slot`, for a
     /// free particle `i` when pairs in contact live in the contact grid:
     /// members are skipped (their conflicts with `i` are found through the
     /// contact grid, on their release arcs).
@@ -46,44 +46,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        self.scan_cell_skipping::<true>(i, t, slot, shift, best, partner)
-    }
-
-    /// The scan of the cell at head-array index `slot`; with `SKIP_MEMBERS`
-    /// members of pairs in contact are passed over ([`Self::scan_cell_free`]).
-    #[inline(always)]
-    fn scan_cell_skipping<const SKIP_MEMBERS: bool>(
-        &self,
-        i: usize,
-        t: f64,
-        slot: usize,
-        shift: DVec3,
-        best: &mut f64,
-        partner: &mut u32,
-    ) {
-        let first = self.cells.head(slot);
-        self.scan_list_skipping::<SKIP_MEMBERS>(i, t, first, shift, best, partner)
+        self.scan_list::<true>(i, t, self.cells.head(slot), shift, best, partner)
     }
 
     /// Earliest collision of particle `i` (updated at `t`) with the
     /// particles of the cell list that starts at particle `first`, whose
     /// image is shifted by `shift`; improves (`best`, `partner`) in place.
+    /// With `SKIP_MEMBERS` members of pairs in contact are passed over
+    /// ([`Self::scan_cell_free`]).
     #[inline(always)]
-    fn scan_cell(
-        &self,
-        i: usize,
-        t: f64,
-        first: u32,
-        shift: DVec3,
-        best: &mut f64,
-        partner: &mut u32,
-    ) {
-        self.scan_list_skipping::<false>(i, t, first, shift, best, partner)
-    }
-
-    /// The scan of [`Self::scan_cell_skipping`], from particle `first`.
-    #[inline(always)]
-    fn scan_list_skipping<const SKIP_MEMBERS: bool>(
+    fn scan_list<const SKIP_MEMBERS: bool>(
         &self,
         i: usize,
         t: f64,
@@ -121,7 +93,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_cell(i, t, first, shift, &mut best, &mut partner)
+                    self.scan_list::<false>(i, t, first, shift, &mut best, &mut partner)
                 });
         }
         let partner_collisions = if partner == NO_PARTNER {
@@ -197,7 +169,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 self.cells
                     .for_new_layer(new_cell, axis, sign, |slot, shift| {
-                        self.scan_cell_skipping::<false>(i, t, slot, shift, &mut best, &mut partner)
+                        self.scan_list::<false>(
+                            i,
+                            t,
+                            self.cells.head(slot),
+                            shift,
+                            &mut best,
+                            &mut partner,
+                        )
                     });
             }
             if t + best < old.collision_time {
