@@ -227,18 +227,7 @@ impl CalendarQueue {
         if len <= SHORT_DAY {
             // shift the earlier entries up by one, from the end
             self.today.push(e);
-            let mut k = len;
-            while k > 0 {
-                let below = self.entry(k - 1);
-                if !below.before(e) {
-                    break;
-                }
-                // SAFETY: k ≤ len < today.len().
-                unsafe { *self.today.get_unchecked_mut(k) = below };
-                k -= 1;
-            }
-            // SAFETY: as above.
-            unsafe { *self.today.get_unchecked_mut(k) = e };
+            self.settle(len);
         } else {
             let at = self.today.partition_point(|x| e.before(*x));
             self.today.insert(at, e);
@@ -257,25 +246,31 @@ impl CalendarQueue {
         self.today.remove(at);
     }
 
+    /// Move today's entry at `from` down to its place among the entries
+    /// below it (sorted latest first), shifting the earlier ones up by one.
+    #[inline(always)]
+    fn settle(&mut self, from: usize) {
+        let e = self.entry(from);
+        let mut k = from;
+        while k > 0 {
+            let below = self.entry(k - 1);
+            if !below.before(e) {
+                break;
+            }
+            // SAFETY: k ≤ from < today.len().
+            unsafe { *self.today.get_unchecked_mut(k) = below };
+            k -= 1;
+        }
+        // SAFETY: as above.
+        unsafe { *self.today.get_unchecked_mut(k) = e };
+    }
+
     /// Sort a short today's list latest first by insertion (fewer
     /// instructions than the general sort for a handful of entries).
     #[inline(always)]
     fn insertion_sort_today(&mut self) {
-        let len = self.today.len();
-        for k0 in 1..len {
-            let e = self.entry(k0);
-            let mut k = k0;
-            while k > 0 {
-                let below = self.entry(k - 1);
-                if !below.before(e) {
-                    break;
-                }
-                // SAFETY: k ≤ k0 < len.
-                unsafe { *self.today.get_unchecked_mut(k) = below };
-                k -= 1;
-            }
-            // SAFETY: as above.
-            unsafe { *self.today.get_unchecked_mut(k) = e };
+        for from in 1..self.today.len() {
+            self.settle(from);
         }
     }
 
