@@ -108,6 +108,23 @@ pub struct RunReport {
     pub sample_seconds: f64,
 }
 
+/// Collision count at which observation `k` of `count` (≥ 2, equally
+/// spaced over a run of `total` collisions from `start`, the first at the
+/// start and the last at the end) falls, rounded up.
+fn spaced_collisions(start: u64, total: u64, k: usize, count: usize) -> u64 {
+    start + (total as u128 * k as u128).div_ceil((count - 1) as u128) as u64
+}
+
+/// Time (s) of observation `k` of `count` (≥ 2, equally spaced over a run
+/// of `total` s from `start`); the last exactly at the end.
+fn spaced_time(start: f64, total: f64, k: usize, count: usize) -> f64 {
+    if k == count - 1 {
+        start + total
+    } else {
+        start + total * k as f64 / (count - 1) as f64
+    }
+}
+
 /// The event bookkeeping of one particle, in one 64-byte record (one cache
 /// line per touched particle instead of several arrays): its next event
 /// — best collision candidate and cell crossing (absolute times, s; the
@@ -417,26 +434,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         sample_seconds += self.sample(self.now, observers)?;
         let mut next_sample = 1usize;
         let mut next_frame = if frames > 0 { 1 } else { 0 };
-        let frame_collisions = |k: usize, total: u64| -> u64 {
-            start_collisions + (total as u128 * k as u128).div_ceil((frames - 1) as u128) as u64
-        };
-        let frame_time = |k: usize, total: f64| -> f64 {
-            if k == frames - 1 {
-                start_time + total
-            } else {
-                start_time + total * k as f64 / (frames - 1) as f64
-            }
-        };
-        let sample_collisions = |k: usize, total: u64| -> u64 {
-            start_collisions + (total as u128 * k as u128).div_ceil((samples - 1) as u128) as u64
-        };
-        let sample_time = |k: usize, total: f64| -> f64 {
-            if k == samples - 1 {
-                start_time + total
-            } else {
-                start_time + total * k as f64 / (samples - 1) as f64
-            }
-        };
+        let frame_collisions = |k, total| spaced_collisions(start_collisions, total, k, frames);
+        let frame_time = |k, total| spaced_time(start_time, total, k, frames);
+        let sample_collisions = |k, total| spaced_collisions(start_collisions, total, k, samples);
+        let sample_time = |k, total| spaced_time(start_time, total, k, samples);
         let mut reason = StopReason::Completed;
         let mut polls: u32 = 0;
         // Guard against runs that wait for collisions that never come
