@@ -337,3 +337,55 @@ fn find_run(report: &serde_json::Value, rule: &str, method: &str) -> serde_json:
         .cloned()
         .unwrap()
 }
+
+/// `--set compare.…` acts on the comparison itself (before, each run's
+/// scenario got the key and refused it): two constant-ε rules, DSMC only.
+/// References: the runs are the overridden rules × methods, and each run's
+/// theory is the closed form (1 − ε²)/3 of its own ε (0.9, 0.5), so the
+/// rules did come from the override and not from the file.
+#[test]
+fn set_overrides_the_compare_section() {
+    let report = compare_dashpot(
+        "set-compare",
+        &[
+            "scene.particles=2000",
+            "compare.rules=[{kind = \"constant\", restitution = 0.9}, {kind = \"constant\", restitution = 0.5}]",
+            "compare.methods=[\"dsmc\"]",
+        ],
+    );
+    let runs = report["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for (run, restitution) in runs.iter().zip([0.9f64, 0.5]) {
+        assert_eq!(
+            (run["rule"].as_str(), run["method"].as_str()),
+            (Some("constant"), Some("dsmc"))
+        );
+        let theory = run["theory_cooling_per_collision"].as_f64().unwrap();
+        assert!((theory - (1.0 - restitution * restitution) / 3.0).abs() < 1e-12);
+    }
+}
+
+/// A bad `--set compare.…` value is bad input like a bad file entry: exit
+/// status 2, one message naming the argument and the key, nothing written.
+#[test]
+fn a_bad_compare_override_names_the_argument() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-set-compare");
+    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args(["compare", "scenarios/compare-dashpot.toml", "--quiet"])
+        .args(["--set", "compare.methods=[\"md\"]"])
+        .args(["--set", &format!("output.dir=\"{}\"", dir.display())])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        message.starts_with(
+            "edgas: --set compare.methods=[\"md\"]: compare.methods[0]: \"md\" is not a method"
+        ),
+        "{message}"
+    );
+    assert_eq!(message.lines().count(), 1, "one message: {message}");
+    assert!(!dir.exists());
+}

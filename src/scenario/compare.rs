@@ -26,6 +26,13 @@ pub struct Variant {
 
 const METHODS: &[&str] = &["dsmc", "event-driven"];
 
+/// Whether a `--set key.path=value` argument sets a key of `[compare]`.
+fn sets_compare(argument: &str) -> bool {
+    argument
+        .split_once('=')
+        .is_some_and(|(key, _)| key.split('.').next().map(str::trim) == Some("compare"))
+}
+
 fn bad(file: &str, what: impl std::fmt::Display) -> Error {
     Error::input(format!("{file}: compare: {what}"))
 }
@@ -38,8 +45,16 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(format!("{file}: cannot read the scenario file: {e}")))?;
-    // Parsed for the place (line:column) of every key in messages.
-    let doc = Document::parse(&file, text.clone())?;
+    // Parsed for the place (line:column) of every key in messages; the
+    // `--set compare.…` arguments act on this section here (the runs'
+    // scenarios have no [compare]), every other one on each run.
+    let mut doc = Document::parse(&file, text.clone())?;
+    let (compare_sets, run_sets): (Vec<String>, Vec<String>) =
+        overrides.iter().cloned().partition(|o| sets_compare(o));
+    for argument in &compare_sets {
+        doc.apply_override(argument)?;
+    }
+    let overrides = &run_sets[..];
     let root = doc.root();
     let Some(compare) = root.get("compare") else {
         return Err(bad(
