@@ -389,3 +389,28 @@ fn a_bad_compare_override_names_the_argument() {
     assert_eq!(message.lines().count(), 1, "one message: {message}");
     assert!(!dir.exists());
 }
+
+/// A bad key inside a rule entry given by `--set compare.rules=…` is found
+/// when the run's scenario is validated; the message names that argument,
+/// not the place of the file's own `[compare]` rules (which it replaced).
+#[test]
+fn a_bad_rule_in_a_compare_override_names_the_argument() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-set-compare-rule");
+    let argument = "compare.rules=[{kind = \"constant\", restitution = 2.0}]";
+    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args(["compare", "scenarios/compare-dashpot.toml", "--quiet"])
+        .args(["--set", argument])
+        .args(["--set", &format!("output.dir=\"{}\"", dir.display())])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&out.stderr);
+    let expected = format!(
+        "edgas: compare rules[0] (kind \"constant\") with method \"dsmc\": --set {argument}: compare.rules[0].restitution: 2 is out of range"
+    );
+    assert!(message.starts_with(&expected), "{message}");
+    assert_eq!(message.lines().count(), 1, "one message: {message}");
+    assert!(!dir.exists());
+}

@@ -173,7 +173,7 @@ pub fn variants(path: &Path, overrides: &[String]) -> Result<Vec<Variant>> {
                 (r, rule),
                 (method, origin),
                 &output_dir,
-                overrides,
+                (&compare_sets, overrides),
             )
             .map_err(|e| {
                 Error::input(format!(

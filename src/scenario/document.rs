@@ -192,19 +192,43 @@ impl Document {
         Ok(())
     }
 
+    /// Record that the key of a `--set key.path=value` argument was set by
+    /// that argument elsewhere (e.g. `compare.rules`, applied to the
+    /// comparison before its runs' documents are built), so that messages
+    /// about keys placed from it ([`Document::place`]) name the argument
+    /// instead of the file. The value is not applied here.
+    pub fn note_override(&mut self, argument: &str) {
+        if let Some((key, _)) = argument.split_once('=') {
+            let path = key
+                .trim()
+                .split('.')
+                .map(|s| s.trim().to_string())
+                .collect();
+            self.overrides.insert(path, argument.to_string());
+        }
+    }
+
+    /// The `--set` argument that set `path` or one of its parents.
+    fn override_of(&self, path: &[String]) -> Option<&String> {
+        (1..=path.len())
+            .rev()
+            .find_map(|depth| self.overrides.get(&path[..depth]))
+    }
+
     /// Where a key comes from: the `--set` argument, `file:line:column`, or
     /// just the file when the key is missing.
     pub fn locate(&self, path: &[&str]) -> String {
         let owned: Vec<String> = path.iter().map(|s| s.to_string()).collect();
-        for depth in (1..=owned.len()).rev() {
-            if let Some(argument) = self.overrides.get(&owned[..depth]) {
-                return format!("--set {argument}");
-            }
+        if let Some(argument) = self.override_of(&owned) {
+            return format!("--set {argument}");
         }
         if let Some(alias) = self.alias_of(&owned) {
             // The key itself if the entry has it, else the entry.
             let mut origin = alias.origin.clone();
             origin.extend_from_slice(&owned[alias.from.len()..]);
+            if let Some(argument) = self.override_of(&origin) {
+                return format!("--set {argument}");
+            }
             return self
                 .place_in_file(&origin)
                 .or_else(|| self.place_in_file(&alias.origin))

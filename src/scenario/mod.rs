@@ -293,18 +293,26 @@ pub enum Placement {
 /// `[compare]` removed, `[rule]` = `compare.rules[rule_index]` (`rule`),
 /// `scene.kind` = `method`, `output.dir` = `output_dir`, then `overrides`,
 /// validated as a scenario file. Every message names the user's file and
-/// the key's place in it (`compare.rules[0].restitution` at its line).
+/// the key's place in it (`compare.rules[0].restitution` at its line), or
+/// the `--set` argument the key came from: `compare_overrides` are the
+/// `--set compare.…` arguments, already applied to `rule` and `method` by
+/// the caller (recorded here for messages only).
 pub fn load_variant(
     path: &Path,
     text: &str,
     (rule_index, rule): (usize, &toml::Value),
     (method, origin): (&str, MethodOrigin),
     output_dir: &str,
-    overrides: &[String],
+    (compare_overrides, overrides): (&[String], &[String]),
 ) -> Result<Scenario> {
     let file = path.display().to_string();
     let mut doc = Document::parse(&file, text.to_string())?;
     doc.remove("compare");
+    // keys placed from `[compare]` that a `--set compare.…` argument gave
+    // are attributed to it in messages
+    for argument in compare_overrides {
+        doc.note_override(argument);
+    }
     let r = rule_index.to_string();
     doc.place(
         &["rule"],
