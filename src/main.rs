@@ -21,7 +21,7 @@ enum Command {
     Sweep(cli::contact::SweepArgs),
     /// Build, check and inspect collision-rule tables.
     Table(cli::table::TableArgs),
-    /// Run a scenario file with the event-driven engine.
+    /// Run a scenario file: the event-driven engine or DSMC, as its [scene] kind says.
     Run(cli::run::RunArgs),
     /// Run a scenario once per rule and method of its [compare] section.
     Compare(cli::compare::CompareArgs),

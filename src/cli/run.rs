@@ -1,4 +1,4 @@
-//! `edgas run`: run a scenario file with the event-driven engine.
+//! `edgas run`: run a scenario file (event-driven engine or DSMC).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
