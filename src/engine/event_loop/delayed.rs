@@ -60,6 +60,10 @@ pub(super) struct Contact {
     n0: DVec3,
     t0: DVec3,
     rotation: f64,
+    /// the release normal n* = n(φ*) (unit), from the rule's release
+    /// normal: a normal release places the members along it without
+    /// turning n0 by φ* again (a `sin_cos` less per contact).
+    n_star: DVec3,
 }
 
 pub(super) const NO_CONTACT: Contact = Contact {
@@ -81,6 +85,7 @@ pub(super) const NO_CONTACT: Contact = Contact {
     n0: DVec3::ZERO,
     t0: DVec3::ZERO,
     rotation: 0.0,
+    n_star: DVec3::ZERO,
 };
 
 /// Time until centre distance `d` (`d_sq` = d²) with a composite (a pair
@@ -743,6 +748,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // a sin_cos less per contact).
         let [cos, sin] = out.release_normal;
         let n_star = n0 * cos + t0 * sin;
+        let common = Contact { n_star, ..common };
         let half = 0.5 * self.geometry.diameter;
         let bound = |side: f64| member_bound(n0, n_star, common.rotation, half, half, side);
         let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
@@ -869,17 +875,22 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             rotation,
             n0,
             t0,
+            n_star,
             g_in,
             g_out,
             ..
         } = self.contacts[first];
-        let fraction = if conflict && release > start {
-            ((t - start) / (release - start)).clamp(0.0, 1.0)
+        let n = if conflict {
+            let fraction = if release > start {
+                ((t - start) / (release - start)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let (sin, cos) = (rotation * fraction).sin_cos();
+            n0 * cos + t0 * sin
         } else {
-            1.0
+            n_star
         };
-        let (sin, cos) = (rotation * fraction).sin_cos();
-        let n = n0 * cos + t0 * sin;
         let mut g = g_out;
         if conflict {
             let gn = g.dot(n);
