@@ -551,3 +551,224 @@ fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_dissipat
         assert!(((last + report.counters.energy_dissipated - e0) / e0).abs() < 1e-12);
     }
 }
+
+/// The isolated pair of [`isolated_pair`] (sphere 0 at rest at the box
+/// centre, sphere 1 coming along +x at `v` with impact parameter e·l,
+/// touching at t_c = 0.3 l / v) in closed form from the contact solver:
+/// (t_c, solver outcome, n0, t0, g, initial positions and velocities).
+#[allow(clippy::type_complexity)]
+fn pair_frame(
+    pair: &Pair,
+    law: &NormalLaw,
+    e: f64,
+    v: f64,
+    box_edge: f64,
+) -> (
+    f64,
+    edgas::contact::Outcome,
+    DVec3,
+    DVec3,
+    DVec3,
+    [DVec3; 2],
+    [DVec3; 2],
+) {
+    let l = 2.0 * pair.radius1;
+    let centre = DVec3::splat(0.5 * box_edge);
+    let b = e * l;
+    let gap = 0.3 * l;
+    let positions = [
+        centre,
+        centre + DVec3::new(-(l * l - b * b).sqrt() - gap, b, 0.0),
+    ];
+    let velocities = [DVec3::ZERO, DVec3::new(v, 0.0, 0.0)];
+    let exact = solve(pair, law, None, v, e, &SolverOptions::default()).unwrap();
+    let n0 = DVec3::new(-(l * l - b * b).sqrt(), b, 0.0) / l;
+    let g = DVec3::new(v, 0.0, 0.0);
+    let gt = g - n0 * g.dot(n0);
+    let t0 = if gt.length() > 0.0 {
+        gt.normalize()
+    } else {
+        n0.any_orthonormal_vector()
+    };
+    (gap / v, exact, n0, t0, g, positions, velocities)
+}
+
+#[test]
+fn third_sphere_aimed_at_a_member_just_after_its_release_hits_it_on_time() {
+    // Reference, closed form from the contact solver (φ*, τ*, g*) and
+    // straight lines: after the release at t_r = t_c + τ*, member 0 moves
+    // on p0(t) = C(t) − (l n* + g* (t − t_r))/2 with velocity V − g*/2 (C,
+    // V: centre of mass). A third sphere aimed at it along −n* (outward
+    // from the pair) with relative speed w touches it, centre distance l,
+    // exactly at t_hit = t_r + 1.5 l / w: at the release it is 2.5 l from
+    // the member's release point, outside every member's bounding sphere
+    // reach (≤ 1.71 l, event_loop::DELAYED_CELL_EDGE) during the contact
+    // even with the members' drift off their outgoing lines during τ*
+    // (≤ |g| τ*/2 + l/2 |n* − n0|, checked below). So the engine must
+    // execute that second contact, at t_hit (1e-9 relative: rounding of
+    // the lines), with no conflict; with the contact grid (box of 40 σ:
+    // 39 cells per axis) and without (13 cells, edge 3.1 σ ≥ 2.5 σ).
+    let (radius, density) = (0.1, 1140.0);
+    let pair = Pair::equal(radius, density).unwrap();
+    let l = 2.0 * radius;
+    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let (table, fallback) = tiny_table(pair, law);
+    let (v, w, e) = (5.0, 10.0, 0.5);
+    let box_edge = 40.0 * l;
+    let (t_c, exact, n0, t0, g, pos, vel) = pair_frame(&pair, &law, e, v, box_edge);
+    let (s, c) = exact.release_rotation.sin_cos();
+    let n_star = n0 * c + t0 * s;
+    let g_star = (n0 * exact.out_normal + t0 * exact.out_tangential) * v;
+    let t_r = t_c + exact.release_time;
+    let t_hit = t_r + 1.5 * l / w;
+    let com = |t: f64| 0.5 * (pos[0] + pos[1]) + 0.5 * g * t;
+    let member = |t: f64| com(t) - 0.5 * (l * n_star + g_star * (t - t_r));
+    let u_member = 0.5 * g - 0.5 * g_star;
+    let u_third = u_member - w * (-n_star);
+    let third_at_hit = member(t_hit) + l * (-n_star);
+    let third0 = third_at_hit - u_third * t_hit;
+    // the drift bound quoted above, from the solver's outcome
+    let drift = 0.5 * v * exact.release_time + 0.5 * l * (n_star - n0).length();
+    assert!(2.5 * l - drift > 1.71 * l, "drift {drift}");
+    let positions = [pos[0], pos[1], third0];
+    let velocities = [vel[0], vel[1], u_third];
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: l,
+        mass: pair.mass1,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: 1_000_000,
+    };
+    for cells in [None, Some(13)] {
+        let rule = GeometricRule::new(table.clone(), fallback.clone());
+        let mut engine = match cells {
+            None => Engine::new(&positions, &velocities, geometry, rule, storm).unwrap(),
+            Some(n) => {
+                Engine::with_cells(&positions, &velocities, geometry, rule, storm, n).unwrap()
+            }
+        };
+        engine.record_collisions();
+        let plan = RunPlan {
+            stop: StopAt::Time(t_hit + 0.5 * l / w),
+            samples: 2,
+        };
+        let report = engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+        assert_eq!(report.counters.conflicts, 0, "cells {cells:?}");
+        let log = engine.collision_log().unwrap();
+        assert_eq!(log.len(), 2, "cells {cells:?}: {log:?}");
+        let (t, a, b) = log[1];
+        let mut hit = [a, b];
+        hit.sort();
+        assert_eq!(
+            hit,
+            [0, 2],
+            "cells {cells:?}: the third sphere meets member 0"
+        );
+        assert!(
+            ((t - t_hit) / t_hit).abs() < 1e-9,
+            "cells {cells:?}: second contact at {t}, expected {t_hit}"
+        );
+    }
+}
+
+/// Times, positions and velocities at each sample.
+#[derive(Default)]
+struct Record {
+    times: Vec<f64>,
+    positions: Vec<Vec<DVec3>>,
+    velocities: Vec<Vec<DVec3>>,
+}
+
+impl edgas::engine::Observer for Record {
+    fn observe(&mut self, s: &edgas::engine::Snapshot) -> edgas::Result<()> {
+        self.times.push(s.time);
+        self.positions.push(s.positions.to_vec());
+        self.velocities.push(s.velocities.to_vec());
+        Ok(())
+    }
+}
+
+#[test]
+fn sample_inside_a_contact_shows_the_members_on_their_arcs_with_incoming_energy() {
+    // DESIGN.md §3: energy is booked at the release, so a sample during the
+    // contact sees the members' incoming velocities (kinetic energy = the
+    // initial m v²/2), and positions on their release arcs: member 0 at
+    // C(t) − (l/2) n(f φ*), member 1 at C(t) + (l/2) n(f φ*), f the elapsed
+    // fraction of τ*, n(θ) = n0 cos θ + t0 sin θ. After the release the
+    // energy is m v²/2 − m (v² − |g*|²)/4 (Eq. 1's loss for equal masses).
+    // Reference: the contact solver's φ*, τ*, g* and straight lines. The
+    // samples at t = 0, t_c + τ*/2 (f = 1/2) and 2 t_c + τ* (after the
+    // release) of a time-planned run with 3 samples. Dissipative Fig. 4
+    // dashpot, e = 0.5, with and without the contact grid.
+    let (radius, density) = (0.1, 1140.0);
+    let pair = Pair::equal(radius, density).unwrap();
+    let l = 2.0 * radius;
+    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let (table, fallback) = tiny_table(pair, law);
+    let (v, e) = (5.0, 0.5);
+    let box_edge = 40.0 * l;
+    let (t_c, exact, n0, t0, g, pos, vel) = pair_frame(&pair, &law, e, v, box_edge);
+    let t_mid = t_c + 0.5 * exact.release_time;
+    let t_end = 2.0 * t_mid;
+    let m = pair.mass1;
+    let e0 = 0.5 * m * v * v;
+    let g_star = (n0 * exact.out_normal + t0 * exact.out_tangential) * v;
+    let e_after = e0 - 0.25 * m * (v * v - g_star.length_squared());
+    let (s, c) = (0.5 * exact.release_rotation).sin_cos();
+    let n_half = n0 * c + t0 * s;
+    let com = 0.5 * (pos[0] + pos[1]) + 0.5 * g * t_mid;
+    let expected_mid = [com - 0.5 * l * n_half, com + 0.5 * l * n_half];
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: l,
+        mass: m,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: 1_000_000,
+    };
+    for cells in [None, Some(13)] {
+        let rule = GeometricRule::new(table.clone(), fallback.clone());
+        let mut engine = match cells {
+            None => Engine::new(&pos, &vel, geometry, rule, storm).unwrap(),
+            Some(n) => Engine::with_cells(&pos, &vel, geometry, rule, storm, n).unwrap(),
+        };
+        let plan = RunPlan {
+            stop: StopAt::Time(t_end),
+            samples: 3,
+        };
+        let mut record = Record::default();
+        let report = engine
+            .run(&plan, &mut [&mut record], None, &mut |_| {})
+            .unwrap();
+        assert_eq!(report.counters.contacts, 1);
+        assert_eq!(record.times.len(), 3);
+        assert!(((record.times[1] - t_mid) / t_mid).abs() < 1e-12);
+        let energy = |k: usize| {
+            0.5 * m
+                * record.velocities[k]
+                    .iter()
+                    .map(|u| u.length_squared())
+                    .sum::<f64>()
+        };
+        assert!(
+            ((energy(1) - e0) / e0).abs() < 1e-12,
+            "cells {cells:?}: energy in contact {} against {e0}",
+            energy(1)
+        );
+        assert!(
+            ((energy(2) - e_after) / e0).abs() < 1e-9,
+            "cells {cells:?}: energy after release {} against {e_after}",
+            energy(2)
+        );
+        for k in 0..2 {
+            let dr = (record.positions[1][k] - expected_mid[k]).length() / l;
+            assert!(
+                dr < 1e-9,
+                "cells {cells:?}: member {k} off its arc by {dr:e} σ"
+            );
+        }
+    }
+}
