@@ -327,8 +327,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let from = composite_time(ball, g, reach * reach);
         let window = contact.release - t;
         if from >= window {
-            // after the release, when both members are predicted afresh
-            return from;
+            // No touch before the release. After it the member is a free
+            // sphere on its outgoing line, which the released members'
+            // fresh predictions test against every free sphere of their 27
+            // cells, and any other sphere crossing into their reach tests
+            // as it crosses (the cell-list rule of the constant rule): no
+            // candidate here (a time ≥ the release would only be an event
+            // that the release makes stale).
+            return f64::INFINITY;
         }
         let duration = contact.release - contact.start;
         let rate = contact.rotation / duration;
