@@ -763,8 +763,8 @@ fn sample_inside_a_contact_shows_the_members_on_their_arcs_with_incoming_energy(
             "cells {cells:?}: energy after release {} against {e_after}",
             energy(2)
         );
-        for k in 0..2 {
-            let dr = (record.positions[1][k] - expected_mid[k]).length() / l;
+        for (k, expected) in expected_mid.iter().enumerate() {
+            let dr = (record.positions[1][k] - *expected).length() / l;
             assert!(
                 dr < 1e-9,
                 "cells {cells:?}: member {k} off its arc by {dr:e} σ"
