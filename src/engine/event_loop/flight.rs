@@ -72,7 +72,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         while k != NONE {
             // SAFETY: cell lists only hold particle indices < items.len().
             let q = unsafe { items.get_unchecked(k as usize) };
-            if k as usize != i && !(SKIP_MEMBERS && self.contacts[k as usize].partner != NONE) {
+            // Under the constant rule (no members to skip) `i` itself is
+            // not excluded: a full prediction runs with `i` updated at `t`,
+            // so its own term is r = 0, b = 0, "receding", +∞, which never
+            // beats `best` (and the 9-cell layer of a crossing never holds
+            // `i`): one coin-flip branch per candidate less, same result.
+            if !SKIP_MEMBERS || (k as usize != i && self.contacts[k as usize].partner == NONE) {
                 let r = q.position + q.velocity * (t - q.time) - origin;
                 let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
                 if dt < *best {
@@ -86,6 +91,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Full prediction for particle `i`, whose state is at `t`.
     pub(super) fn predict(&mut self, i: usize, t: f64) {
+        debug_assert!(R::DELAYED || self.particles.items[i].time == t);
         let mut best = f64::INFINITY;
         let mut partner = NO_PARTNER;
         if R::DELAYED {
@@ -96,11 +102,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     self.scan_list::<false>(i, t, first, shift, &mut best, &mut partner)
                 });
         }
-        let partner_collisions = if partner == NO_PARTNER {
-            0
-        } else {
-            self.predictions[partner as usize].collisions
-        };
+        // (without a branch: whether a partner was found is a coin flip)
+        let found = partner != NO_PARTNER;
+        let counter_of = std::hint::select_unpredictable(found, partner as usize, i);
+        let partner_collisions =
+            std::hint::select_unpredictable(found, self.predictions[counter_of].collisions, 0);
         let exits = self.exit_times(i, t);
         let p = &mut self.predictions[i];
         p.collision_time = t + best;
@@ -118,7 +124,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         p.advance(t);
         let old_cell = p.cell;
         let mut c = unpack(old_cell);
-        let (r, v) = (p.position, p.velocity);
+        // (arrays: indexing a DVec3 by a run-time axis is a three-way
+        // branch on the axis, a coin flip)
+        let (r, v) = (p.position.to_array(), p.velocity.to_array());
         // The stored exit times (every change of a particle's motion or
         // cell re-predicts them): the crossed axis is the first whose exit
         // time is the crossing time (the event being run).
@@ -145,7 +153,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         lists::remove(&mut self.cells, &mut self.particles, i);
         let p = &mut self.particles.items[i];
-        p.position = position;
+        p.position = DVec3::from_array(position);
         p.cell = crate::engine::cells::pack(c);
         let new_cell = p.cell;
         lists::insert(&mut self.cells, &mut self.particles, i);

@@ -705,14 +705,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     #[inline]
     fn watch_storm(&mut self, i: usize, t: f64) {
         let p = &mut self.predictions[i];
-        if t - p.storm_start > self.storm.window {
-            p.storm_start = t;
-            p.storm_base = p.collisions;
-        } else {
-            let count = p.collisions.wrapping_sub(p.storm_base);
-            if count > self.storm.collisions && self.storm_hit.is_none() {
-                self.storm_hit = Some((i, count));
-            }
+        // (selects, not a branch: whether the window has passed is a coin
+        // flip when a particle collides about once per window)
+        let reopen = t - p.storm_start > self.storm.window;
+        let count = p.collisions.wrapping_sub(p.storm_base);
+        p.storm_start = std::hint::select_unpredictable(reopen, t, p.storm_start);
+        p.storm_base = std::hint::select_unpredictable(reopen, p.collisions, p.storm_base);
+        if !reopen && count > self.storm.collisions && self.storm_hit.is_none() {
+            self.storm_hit = Some((i, count));
         }
     }
 }
