@@ -139,10 +139,13 @@ pub struct CalendarQueue {
 /// Day number of time `t` (s) for days of `1 / inverse_width` s from
 /// `origin` (earlier times give day 0, huge ones saturate at [`MAX_DAY`]).
 #[inline(always)]
-#[allow(clippy::manual_clamp)] // max/min map NaN to 0, clamp keeps it
 fn day_number(t: f64, origin: f64, inverse_width: f64) -> u64 {
-    let days = ((t - origin) * inverse_width).max(0.0).min(MAX_DAY);
-    // SAFETY: `days` is in [0, 2⁶²] (max/min map NaN to a bound), so it
+    let days = (t - origin) * inverse_width;
+    // (two selects, `maxsd`/`minsd`: the first maps NaN to 0; `f64::max`
+    // and `min` would add about four instructions each for NaN)
+    let days = if days > 0.0 { days } else { 0.0 };
+    let days = if days < MAX_DAY { days } else { MAX_DAY };
+    // SAFETY: `days` is in [0, 2⁶²] (NaN went to 0 above), so it
     // fits an i64; this skips the saturation checks of `as` (a sixth of
     // the queue's instructions).
     unsafe { days.to_int_unchecked::<i64>() as u64 }

@@ -317,13 +317,28 @@ impl CellGrid {
         cell: u32,
         axis: usize,
         sign: isize,
+        visit: impl FnMut(usize, DVec3),
+    ) {
+        self.for_new_layer_at(unpack(cell), self.slot(cell), axis, sign, visit)
+    }
+
+    /// [`CellGrid::for_new_layer`] of the cell with coordinates `c` and
+    /// head-array index `centre` (= `slot(pack(c))`; a crossing has both at
+    /// hand, so they are not unpacked and recomputed).
+    #[inline(always)]
+    pub fn for_new_layer_at(
+        &self,
+        c: [usize; 3],
+        centre: usize,
+        axis: usize,
+        sign: isize,
         mut visit: impl FnMut(usize, DVec3),
     ) {
-        let c = unpack(cell);
+        debug_assert_eq!(centre, self.slot(pack(c)));
         let n = self.per_axis;
         let inner = |c: usize| c.wrapping_sub(1) < n - 2;
         if inner(c[0]) && inner(c[1]) && inner(c[2]) {
-            let centre = (c[0] + n * (c[1] + n * c[2])) as isize;
+            let centre = centre as isize;
             let layer = &self.interior_layers[2 * axis + (sign > 0) as usize];
             for &offset in layer {
                 visit((centre + offset) as usize, DVec3::ZERO);
@@ -425,6 +440,14 @@ pub mod lists {
     #[inline]
     pub fn insert(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
         let slot = grid.slot(particles.items[i].cell);
+        insert_at(grid, particles, i, slot)
+    }
+
+    /// [`insert`] where the head-array index `slot` of the particle's cell
+    /// is known.
+    #[inline(always)]
+    pub fn insert_at(grid: &mut CellGrid, particles: &mut Particles, i: usize, slot: usize) {
+        debug_assert_eq!(slot, grid.slot(particles.items[i].cell));
         let first = grid.head(slot);
         particles.items[i].next = first;
         if !particles.prev.is_empty() {
@@ -442,6 +465,14 @@ pub mod lists {
     #[inline]
     pub fn remove(grid: &mut CellGrid, particles: &mut Particles, i: usize) {
         let slot = grid.slot(particles.items[i].cell);
+        remove_at(grid, particles, i, slot)
+    }
+
+    /// [`remove`] where the head-array index `slot` of the particle's cell
+    /// is known.
+    #[inline]
+    pub fn remove_at(grid: &mut CellGrid, particles: &mut Particles, i: usize, slot: usize) {
+        debug_assert_eq!(slot, grid.slot(particles.items[i].cell));
         let n = particles.items[i].next;
         if particles.prev.is_empty() {
             let mut k = grid.head(slot);

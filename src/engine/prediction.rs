@@ -46,6 +46,14 @@ pub fn interval_exit_time(x: f64, v: f64, lower: f64, upper: f64) -> f64 {
     if v.abs() > 0.0 { time } else { f64::INFINITY }
 }
 
+/// The earlier of two times (s): one `minsd`, where `f64::min` adds the
+/// handling of NaN (about four more instructions). Equal to `a.min(b)`
+/// unless `a` is NaN (then NaN) or both are zeros of opposite signs.
+#[inline(always)]
+pub fn earlier(a: f64, b: f64) -> f64 {
+    if b < a { b } else { a }
+}
+
 /// `if condition { a } else { b }` through bit masks, without a branch.
 #[inline(always)]
 fn select(condition: bool, a: f64, b: f64) -> f64 {
@@ -107,5 +115,20 @@ mod tests {
         assert_eq!(interval_exit_time(0.25, -0.5, 0.0, 1.0), 0.5);
         assert_eq!(interval_exit_time(0.25, 0.0, 0.0, 1.0), f64::INFINITY);
         assert_eq!(interval_exit_time(1.1, 1.0, 0.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn earlier_is_the_minimum_of_ordered_times() {
+        // the definition of a minimum, including +∞ ("never")
+        for (a, b) in [
+            (1.0, 2.0),
+            (2.0, 1.0),
+            (3.0, 3.0),
+            (f64::INFINITY, 0.5),
+            (0.5, f64::INFINITY),
+        ] {
+            assert_eq!(earlier(a, b), if a < b { a } else { b });
+        }
+        assert_eq!(earlier(f64::INFINITY, f64::INFINITY), f64::INFINITY);
     }
 }

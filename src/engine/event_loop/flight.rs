@@ -6,7 +6,7 @@ use glam::DVec3;
 use super::{Engine, NO_PARTNER};
 use crate::engine::cells::{lists, unpack};
 use crate::engine::observer::CollisionEvent;
-use crate::engine::prediction::{interval_exit_time, pair_collision_time};
+use crate::engine::prediction::{earlier, interval_exit_time, pair_collision_time};
 use crate::engine::queue::Scheduler;
 use crate::engine::rule::CollisionRule;
 use crate::engine::state::NONE;
@@ -15,7 +15,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     #[inline]
     pub(super) fn requeue(&mut self, i: usize) {
         let p = &self.predictions[i];
-        self.queue.update(i, p.collision_time.min(p.crossing_time));
+        self.queue
+            .update(i, earlier(p.collision_time, p.crossing_time));
     }
 
     /// Absolute times at which particle `i` (updated at `t`) leaves its
@@ -113,7 +114,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         p.partner = partner;
         p.partner_collisions = partner_collisions;
         p.exits = exits;
-        p.crossing_time = exits[0].min(exits[1]).min(exits[2]);
+        p.crossing_time = earlier(earlier(exits[0], exits[1]), exits[2]);
     }
 
     /// Particle `i` leaves its cell at `t`.
@@ -134,29 +135,37 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // (the same choice as "x if it is the earliest, else y if not
         // later than z, else z", as arithmetic: which axis is crossed is
         // unpredictable, and so is the direction)
-        let not_x = 1 - (exits[0] <= exits[1].min(exits[2])) as usize;
+        let not_x = 1 - (exits[0] <= earlier(exits[1], exits[2])) as usize;
         let axis = not_x * (2 - (exits[1] <= exits[2]) as usize);
         let n = self.cells.per_axis;
         let up = v[axis] > 0.0;
         let sign: isize = 2 * up as isize - 1;
         let mut position = r;
+        // head-array indices of the old and the new cell, from the
+        // coordinates at hand (not unpacked again by the list operations)
+        let old_slot = c[0] + n * (c[1] + n * c[2]);
+        let stride = [1, n, n * n][axis];
         let moved = c[axis] as isize + sign;
         // wrapping through a face is rare: these branches are predictable
+        let new_slot;
         if moved == n as isize {
             c[axis] = 0;
             position[axis] -= box_edge;
+            new_slot = old_slot - (n - 1) * stride;
         } else if moved < 0 {
             c[axis] = n - 1;
             position[axis] += box_edge;
+            new_slot = old_slot + (n - 1) * stride;
         } else {
             c[axis] = moved as usize;
+            new_slot = (old_slot as isize + sign * stride as isize) as usize;
         }
-        lists::remove(&mut self.cells, &mut self.particles, i);
+        lists::remove_at(&mut self.cells, &mut self.particles, i, old_slot);
         let p = &mut self.particles.items[i];
         p.position = DVec3::from_array(position);
         p.cell = crate::engine::cells::pack(c);
         let new_cell = p.cell;
-        lists::insert(&mut self.cells, &mut self.particles, i);
+        lists::insert_at(&mut self.cells, &mut self.particles, i, new_slot);
         if R::DELAYED && self.contacts[i].partner != NONE && self.contact_grid.is_some() {
             self.cross_member(i, old_cell, new_cell, t);
             return;
@@ -176,7 +185,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.delayed_new_layer(i, t, new_cell, axis, sign, &mut best, &mut partner);
             } else {
                 self.cells
-                    .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                    .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
                         self.scan_list::<false>(
                             i,
                             t,
@@ -198,7 +207,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let (lower, upper) = self.cells.bounds(c[axis]);
             exits[axis] = t + interval_exit_time(position[axis], v[axis], lower, upper);
             self.predictions[i].exits = exits;
-            self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
+            self.predictions[i].crossing_time = earlier(earlier(exits[0], exits[1]), exits[2]);
         } else {
             self.predict(i, t);
         }
