@@ -464,9 +464,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             }
             // Samples due before the next event (time-planned runs), and the
             // end of a collision-planned run that asks for no collisions.
+            // (The queue is looked at once per event: samples and frames do
+            // not change it.)
+            let next = self.queue.peek();
             match plan.stop {
                 StopAt::Time(total) => {
-                    let (t_next, _) = self.queue.peek().unwrap_or((f64::INFINITY, 0));
+                    let (t_next, _) = next.unwrap_or((f64::INFINITY, 0));
                     loop {
                         // Frames and samples in time order (a frame first
                         // when both are due at once).
@@ -492,7 +495,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     }
                 }
                 StopAt::Collisions(total) => {
-                    if total == 0 || self.queue.peek().is_none_or(|(t, _)| !t.is_finite()) {
+                    if total == 0 || next.is_none_or(|(t, _)| !t.is_finite()) {
                         while next_frame < frames {
                             sample_seconds += self.frame(self.now, frame_observers)?;
                             next_frame += 1;
@@ -505,7 +508,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     }
                 }
             }
-            let Some((t, i)) = self.queue.peek() else {
+            let Some((t, i)) = next else {
                 break;
             };
             self.now = t;
