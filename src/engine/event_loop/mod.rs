@@ -464,9 +464,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             }
             // Samples due before the next event (time-planned runs), and the
             // end of a collision-planned run that asks for no collisions.
+            // (The queue is looked at once per event: samples and frames do
+            // not change it.)
+            let next = self.queue.peek();
             match plan.stop {
                 StopAt::Time(total) => {
-                    let (t_next, _) = self.queue.peek().unwrap_or((f64::INFINITY, 0));
+                    let (t_next, _) = next.unwrap_or((f64::INFINITY, 0));
                     loop {
                         // Frames and samples in time order (a frame first
                         // when both are due at once).
@@ -492,7 +495,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     }
                 }
                 StopAt::Collisions(total) => {
-                    if total == 0 || self.queue.peek().is_none_or(|(t, _)| !t.is_finite()) {
+                    if total == 0 || next.is_none_or(|(t, _)| !t.is_finite()) {
                         while next_frame < frames {
                             sample_seconds += self.frame(self.now, frame_observers)?;
                             next_frame += 1;
@@ -505,7 +508,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     }
                 }
             }
-            let Some((t, i)) = self.queue.peek() else {
+            let Some((t, i)) = next else {
                 break;
             };
             self.now = t;
@@ -705,14 +708,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     #[inline]
     fn watch_storm(&mut self, i: usize, t: f64) {
         let p = &mut self.predictions[i];
-        if t - p.storm_start > self.storm.window {
-            p.storm_start = t;
-            p.storm_base = p.collisions;
-        } else {
-            let count = p.collisions.wrapping_sub(p.storm_base);
-            if count > self.storm.collisions && self.storm_hit.is_none() {
-                self.storm_hit = Some((i, count));
-            }
+        // (selects, not a branch: whether the window has passed is a coin
+        // flip when a particle collides about once per window)
+        let reopen = t - p.storm_start > self.storm.window;
+        let count = p.collisions.wrapping_sub(p.storm_base);
+        p.storm_start = std::hint::select_unpredictable(reopen, t, p.storm_start);
+        p.storm_base = std::hint::select_unpredictable(reopen, p.collisions, p.storm_base);
+        if !reopen && count > self.storm.collisions && self.storm_hit.is_none() {
+            self.storm_hit = Some((i, count));
         }
     }
 }
