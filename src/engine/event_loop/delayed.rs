@@ -238,7 +238,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// rigid position).
     pub(super) fn min_separation_delayed(&self, t: f64) -> f64 {
         let items = &self.particles.items;
-        let in_contact = |k: usize| self.contacts[k].partner != NONE;
+        let in_contact = |k: usize| self.contact_partner[k] != NONE;
         let sigma = self.geometry.diameter;
         let radius = (3.0 * sigma / self.cells.width).ceil() as usize;
         let whole_box = 2 * radius + 1 > self.cells.per_axis;
@@ -377,8 +377,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         while k != NONE {
             let q = &items[k as usize];
             if k as usize != i && !(me_in && k == mine.partner) {
+                // (the record itself only for a member)
                 let theirs = &self.contacts[k as usize];
-                let q_in = theirs.partner != NONE;
+                let q_in = self.contact_partner[k as usize] != NONE;
                 let r = q.position + q.velocity * (t - q.time) - origin;
                 let dt = if me_in && q_in {
                     // two pairs in contact: their bounding spheres
@@ -544,7 +545,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         while k != NONE {
             let q = &items[k as usize];
             // members (i and its partner among them) are found as composites
-            if self.contacts[k as usize].partner == NONE {
+            if self.contact_partner[k as usize] == NONE {
                 let d = q.position + q.velocity * (t - q.time) - me.position;
                 // from the free sphere (nearest image: positions lie within
                 // a cell of [0, L), so one fold per axis) to i's sphere,
@@ -663,8 +664,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// pair in contact, a conflict (a third particle touches a composite),
     /// or the start of a contact.
     pub(super) fn collide_delayed(&mut self, i: usize, j: usize, t: f64) {
-        let pi = self.contacts[i].partner;
-        let pj = self.contacts[j].partner;
+        let pi = self.contact_partner[i];
+        let pj = self.contact_partner[j];
         if pi == j as u32 {
             self.release(i, t, false);
             for k in [i, j] {
@@ -824,6 +825,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             incoming: vj,
             ..common
         };
+        self.contact_partner[i] = j as u32;
+        self.contact_partner[j] = i as u32;
         items[i].velocity = centre_velocity;
         items[j].velocity = centre_velocity;
         let (cell_i, cell_j) = (items[i].cell, items[j].cell);
@@ -934,6 +937,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             }
             // every reader of a contact record asks `partner` first
             self.contacts[k].partner = NONE;
+            self.contact_partner[k] = NONE;
             self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
         }
         let mass = self.geometry.mass;

@@ -78,7 +78,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // so its own term is r = 0, b = 0, "receding", +∞, which never
             // beats `best` (and the 9-cell layer of a crossing never holds
             // `i`): one coin-flip branch per candidate less, same result.
-            if !SKIP_MEMBERS || (k as usize != i && self.contacts[k as usize].partner == NONE) {
+            if !SKIP_MEMBERS || (k as usize != i && self.contact_partner[k as usize] == NONE) {
                 let r = q.position + q.velocity * (t - q.time) - origin;
                 let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
                 if dt < *best {
@@ -166,7 +166,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         p.cell = crate::engine::cells::pack(c);
         let new_cell = p.cell;
         lists::insert_at(&mut self.cells, &mut self.particles, i, new_slot);
-        if R::DELAYED && self.contacts[i].partner != NONE && self.contact_grid.is_some() {
+        if R::DELAYED && self.contact_partner[i] != NONE && self.contact_grid.is_some() {
             self.cross_member(i, old_cell, new_cell, t);
             return;
         }

@@ -170,6 +170,12 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     collision_log: Option<Vec<(f64, u32, u32)>>,
     /// pairs in contact (delayed rules only; empty otherwise).
     contacts: Vec<Contact>,
+    /// `contacts[k].partner` of every particle (delayed rules only): the
+    /// free particles' scans and crossings test it once per candidate and
+    /// per crossing, and a contact record is ~330 bytes, so reading it
+    /// there costs a cache line per test (BENCHMARKS.md, "Lead, sixth
+    /// session"). Written only with the record (`start_contact`, `release`).
+    contact_partner: Vec<u32>,
     /// the coarse grid of pairs in contact, when the cells are too small
     /// for member spheres (delayed rules with cells of edge < 2.5σ).
     contact_grid: Option<ContactGrid>,
@@ -290,6 +296,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 Vec::new()
             },
+            contact_partner: if R::DELAYED {
+                vec![NONE; n]
+            } else {
+                Vec::new()
+            },
             contact_grid: None,
             collision_watcher: None,
             frame_scratch: (Vec::new(), Vec::new()),
@@ -388,6 +399,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             + own as f64 / n
             + self.rule.bytes_per_particle() as f64
             + (std::mem::size_of::<Contact>() * self.contacts.capacity()) as f64 / n
+            + (4 * self.contact_partner.capacity()) as f64 / n
             + self.contact_grid.as_ref().map_or(0, ContactGrid::bytes) as f64 / n
     }
 
@@ -596,7 +608,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             }
             // Energy is booked at release: a pair in contact counts with its
             // incoming velocities (DESIGN.md §3).
-            if R::DELAYED && self.contacts[i].partner != NONE {
+            if R::DELAYED && self.contact_partner[i] != NONE {
                 velocities.push(self.contacts[i].incoming);
             } else {
                 velocities.push(p.velocity);
