@@ -1008,16 +1008,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     }
 
     /// The new collision candidates of free particle `i` (state at `t`)
-    /// that entered `new_cell` along `axis` in direction `sign` (±1), under
-    /// a delayed rule: the 9 newly adjacent cells and, when flagged, the
-    /// members of the 27 coarse cells; improves (`best`, `partner`).
+    /// that entered `new_cell` (coordinates `c`, head-array index
+    /// `new_slot`) along `axis` in direction `sign` (±1), under a delayed
+    /// rule: the 9 newly adjacent cells and, when flagged, the members of
+    /// the 27 coarse cells; improves (`best`, `partner`).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn delayed_new_layer(
         &self,
         i: usize,
         t: f64,
-        new_cell: u32,
+        (new_cell, c, new_slot): (u32, [usize; 3], usize),
         axis: usize,
         sign: isize,
         best: &mut f64,
@@ -1027,10 +1028,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // A free particle: the new fine layer as under the constant
             // rule (free particles only), and the members if in reach.
             self.cells
-                .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
                     self.scan_cell_free(i, t, slot, shift, best, partner)
                 });
-            if grid.near(self.cells.slot(new_cell), t) {
+            if grid.near(new_slot, t) {
                 // A member may have come within reach since the last
                 // scan (reach flags, contact_grid.rs): the coarse cells
                 // within a free sphere's reach (else all 27).
@@ -1051,7 +1052,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // collision at φ = 0.001, tools/bench-geometric-ir.sh).
             let mut layer = OccupiedCells::<9>::new();
             self.cells
-                .for_new_layer(new_cell, axis, sign, |slot, shift| {
+                .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
                     layer.push(&self.cells, slot, shift)
                 });
             for &(slot, shift) in layer.as_slice() {

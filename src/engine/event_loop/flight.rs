@@ -182,7 +182,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             let mut best = f64::INFINITY;
             let mut partner = NO_PARTNER;
             if R::DELAYED {
-                self.delayed_new_layer(i, t, new_cell, axis, sign, &mut best, &mut partner);
+                self.delayed_new_layer(
+                    i,
+                    t,
+                    (new_cell, c, new_slot),
+                    axis,
+                    sign,
+                    &mut best,
+                    &mut partner,
+                );
             } else {
                 self.cells
                     .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
