@@ -350,6 +350,32 @@ impl edgas::engine::Observer for Watch {
     }
 }
 
+/// An engine under the geometric rule of `table` for a few spheres of
+/// diameter `l` and mass `mass` in a box of edge `box_edge`: the default
+/// cells (`None`; a contact grid in boxes that need one) or `Some(n)` cells
+/// per axis; no event-storm stop.
+fn few_body_engine(
+    (positions, velocities): (&[DVec3], &[DVec3]),
+    (box_edge, l, mass): (f64, f64, f64),
+    (table, fallback): (Arc<RuleTable>, Fallback),
+    cells: Option<usize>,
+) -> Engine<GeometricRule> {
+    let geometry = SystemGeometry {
+        box_edge,
+        diameter: l,
+        mass,
+    };
+    let storm = StormCriterion {
+        window: 1.0,
+        collisions: 1_000_000,
+    };
+    let rule = GeometricRule::new(table, fallback);
+    match cells {
+        None => Engine::new(positions, velocities, geometry, rule, storm).unwrap(),
+        Some(n) => Engine::with_cells(positions, velocities, geometry, rule, storm, n).unwrap(),
+    }
+}
+
 /// A pair A (index 0), B (index 1) meeting at `t_c` = 0.3 l / v at the box
 /// centre c with impact parameter e·l (n0 from A to B in the x–y plane, g
 /// along +x, centre of mass at rest), and a third sphere C (index 2) on the
@@ -390,20 +416,12 @@ fn three_bodies(
         c + DVec3::new(0.0, 0.0, h + w * t_c),
     ];
     let velocities = [-0.5 * g, 0.5 * g, DVec3::new(0.0, 0.0, -w)];
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: l,
-        mass: pair.mass1,
-    };
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 1_000_000,
-    };
-    let rule = GeometricRule::new(table, fallback);
-    let mut engine = match cells {
-        None => Engine::new(&positions, &velocities, geometry, rule, storm).unwrap(),
-        Some(n) => Engine::with_cells(&positions, &velocities, geometry, rule, storm, n).unwrap(),
-    };
+    let mut engine = few_body_engine(
+        (&positions, &velocities),
+        (box_edge, l, pair.mass1),
+        (table, fallback),
+        cells,
+    );
     let t_end = t_c + exact.release_time + 2.0 * l / v;
     let plan = RunPlan {
         stop: StopAt::Time(t_end),
@@ -632,23 +650,13 @@ fn third_sphere_aimed_at_a_member_just_after_its_release_hits_it_on_time() {
     assert!(2.5 * l - drift > 1.71 * l, "drift {drift}");
     let positions = [pos[0], pos[1], third0];
     let velocities = [vel[0], vel[1], u_third];
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: l,
-        mass: pair.mass1,
-    };
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 1_000_000,
-    };
     for cells in [None, Some(13)] {
-        let rule = GeometricRule::new(table.clone(), fallback.clone());
-        let mut engine = match cells {
-            None => Engine::new(&positions, &velocities, geometry, rule, storm).unwrap(),
-            Some(n) => {
-                Engine::with_cells(&positions, &velocities, geometry, rule, storm, n).unwrap()
-            }
-        };
+        let mut engine = few_body_engine(
+            (&positions, &velocities),
+            (box_edge, l, pair.mass1),
+            (table.clone(), fallback.clone()),
+            cells,
+        );
         engine.record_collisions();
         let plan = RunPlan {
             stop: StopAt::Time(t_hit + 0.5 * l / w),
@@ -720,21 +728,13 @@ fn sample_inside_a_contact_shows_the_members_on_their_arcs_with_incoming_energy(
     let n_half = n0 * c + t0 * s;
     let com = 0.5 * (pos[0] + pos[1]) + 0.5 * g * t_mid;
     let expected_mid = [com - 0.5 * l * n_half, com + 0.5 * l * n_half];
-    let geometry = SystemGeometry {
-        box_edge,
-        diameter: l,
-        mass: m,
-    };
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 1_000_000,
-    };
     for cells in [None, Some(13)] {
-        let rule = GeometricRule::new(table.clone(), fallback.clone());
-        let mut engine = match cells {
-            None => Engine::new(&pos, &vel, geometry, rule, storm).unwrap(),
-            Some(n) => Engine::with_cells(&pos, &vel, geometry, rule, storm, n).unwrap(),
-        };
+        let mut engine = few_body_engine(
+            (&pos, &vel),
+            (box_edge, l, m),
+            (table.clone(), fallback.clone()),
+            cells,
+        );
         let plan = RunPlan {
             stop: StopAt::Time(t_end),
             samples: 3,
