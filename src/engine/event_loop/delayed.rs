@@ -462,8 +462,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return false;
         };
         let cell = self.particles.items[i].cell;
-        let contact = &self.contacts[i];
-        if contact.partner != NONE {
+        if self.contact_partner[i] != NONE {
+            let contact = &self.contacts[i];
             if contact.sign < 0.0 {
                 // The first member scans the pair's box for free particles,
                 // for both members' spheres.
@@ -494,8 +494,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 return false;
             }
         } else {
-            self.cells.for_neighbourhood(cell, |slot, shift| {
-                self.scan_cell_free(i, t, slot, shift, best, partner)
+            // (the occupied cells gathered first, in the same order, as in
+            // the constant rule's prediction: no branch per empty cell)
+            self.cells.for_occupied_neighbourhood(cell, |first, shift| {
+                self.scan_list::<true>(i, t, first, shift, best, partner)
             });
             if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
@@ -957,9 +959,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
+        // (a contact record is ~330 bytes: read only for members)
+        let member = self.contact_partner[i] != NONE;
         if let Some(grid) = self.contact_grid.as_mut() {
-            let c = &self.contacts[i];
-            let first = c.partner != NONE && c.sign < 0.0;
+            let first = member && self.contacts[i].sign < 0.0;
             let mut flags = if first { grid.take_flags() } else { Vec::new() };
             let alone = self.predict_with_contact_grid(i, t, &mut flags, best, partner);
             if first && let Some(grid) = self.contact_grid.as_mut() {
@@ -977,10 +980,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 });
         }
         // A member's release is its event unless a conflict comes first.
-        let c = &self.contacts[i];
-        if c.partner != NONE && c.release - t <= *best {
-            *best = (c.release - t).max(0.0);
-            *partner = c.partner;
+        if member {
+            let c = &self.contacts[i];
+            if c.release - t <= *best {
+                *best = (c.release - t).max(0.0);
+                *partner = c.partner;
+            }
         }
     }
 

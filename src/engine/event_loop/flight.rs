@@ -56,7 +56,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// With `SKIP_MEMBERS` members of pairs in contact are passed over
     /// ([`Self::scan_cell_free`]).
     #[inline(always)]
-    fn scan_list<const SKIP_MEMBERS: bool>(
+    pub(super) fn scan_list<const SKIP_MEMBERS: bool>(
         &self,
         i: usize,
         t: f64,
