@@ -194,6 +194,10 @@ pub fn member_bound(
 /// [`ContactGrid`] (cells per axis a multiple of 3, at least 9).
 pub const DELAYED_CELL_EDGE: f64 = 2.5;
 
+/// Boxes of at most this many fine cells gather their occupied cells
+/// before the first member's box scan (larger ones scan cell by cell).
+const BOX_GATHER: usize = 128;
+
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
 /// down to a multiple of 3 for the contact grid) when there are at least 9,
 /// else cells of edge ≥ [`DELAYED_CELL_EDGE`] σ without a contact grid.
@@ -478,11 +482,42 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 // release (reach flags, contact_grid.rs; again at a rescan).
                 let until = contact.release;
                 let mut flagged = false;
-                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
-                    flagged |= flags[slot] > t;
-                    flag(flags, slot, until);
-                    self.scan_free_for_composite(i, t, slot, hull_reach_sq, best, partner)
-                });
+                let b = &contact.scan_box;
+                let cells = (1..=3)
+                    .map(|a| (b[a + 2] - b[a - 1] + 1).max(0) as usize)
+                    .product::<usize>();
+                if cells <= BOX_GATHER {
+                    // the occupied cells' first particles gathered first, in
+                    // the box's order (no branch per empty cell), then scanned
+                    let mut firsts = [NONE; BOX_GATHER];
+                    let mut occupied = 0;
+                    for_box(self.cells.per_axis, b, |slot| {
+                        flagged |= flags[slot] > t;
+                        flag(flags, slot, until);
+                        let first = self.cells.head(slot);
+                        firsts[occupied] = first;
+                        occupied += (first != NONE) as usize;
+                    });
+                    for &first in &firsts[..occupied] {
+                        self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
+                    }
+                } else {
+                    for_box(self.cells.per_axis, b, |slot| {
+                        flagged |= flags[slot] > t;
+                        flag(flags, slot, until);
+                        let first = self.cells.head(slot);
+                        if first != NONE {
+                            self.scan_free_list_for_composite(
+                                i,
+                                t,
+                                first,
+                                hull_reach_sq,
+                                best,
+                                partner,
+                            )
+                        }
+                    });
+                }
                 if !flagged {
                     // no other pair within reach (see above)
                     return true;
@@ -519,24 +554,22 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     }
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
-    /// its partner, with the free particles of fine cell `slot` (nearest
-    /// image; DESIGN.md §3, conflict policy); `hull_reach_sq` (m²) is the
+    /// its partner, with the free particles of the fine cell list that
+    /// starts at particle `first` (nearest image; DESIGN.md §3, conflict
+    /// policy); `hull_reach_sq` (m²) is the
     /// squared touch distance of a free sphere with the sphere about the
     /// centre of mass that holds both members' bounding spheres.
     #[inline(always)]
-    fn scan_free_for_composite(
+    fn scan_free_list_for_composite(
         &self,
         i: usize,
         t: f64,
-        slot: usize,
+        first: u32,
         hull_reach_sq: f64,
         best: &mut f64,
         partner: &mut u32,
     ) {
-        let mut k = self.cells.head(slot);
-        if k == NONE {
-            return;
-        }
+        let mut k = first;
         let items = &self.particles.items;
         let contact = &self.contacts[i];
         let me = &items[i];
