@@ -295,8 +295,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// particle's position, m; radius, m.)
     #[inline(always)]
     fn prediction_sphere(&self, i: usize) -> (DVec3, f64) {
-        let c = &self.contacts[i];
-        if c.partner != NONE {
+        if self.contact_partner[i] != NONE {
+            let c = &self.contacts[i];
             (c.bound, c.bound_radius)
         } else {
             (DVec3::ZERO, 0.5 * self.geometry.diameter)
@@ -353,34 +353,31 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         member_touch_time(-centre, -g, &arc, self.geometry.diameter, from, window)
     }
 
-    /// [`Self::scan_list`] for delayed rules: a member of a pair in contact
-    /// is its bounding sphere ([`member_bound`], DESIGN.md §3).
+    /// [`Self::scan_list`] for delayed rules, of the cell list that starts
+    /// at particle `first` (not [`NONE`]): a member of a pair in contact is
+    /// its bounding sphere ([`member_bound`], DESIGN.md §3).
     #[inline(always)]
-    fn scan_cell_delayed(
+    fn scan_list_delayed(
         &self,
         i: usize,
         t: f64,
-        slot: usize,
+        first: u32,
         shift: DVec3,
         best: &mut f64,
         partner: &mut u32,
     ) {
-        let mut k = self.cells.head(slot);
-        if k == NONE {
-            // Most cells are empty in the dilute gases this path serves
-            // (cells of edge ≥ 2.5σ): skip the set-up below.
-            return;
-        }
+        let mut k = first;
         let items = &self.particles.items;
         let me = &items[i];
+        // (a contact record is ~330 bytes: its fields are read for members only)
         let mine = &self.contacts[i];
-        let me_in = mine.partner != NONE;
+        let me_in = self.contact_partner[i] != NONE;
         let (offset, my_radius) = self.prediction_sphere(i);
         let origin = me.position - shift + offset;
         let vi = me.velocity;
         while k != NONE {
             let q = &items[k as usize];
-            if k as usize != i && !(me_in && k == mine.partner) {
+            if k as usize != i && !(me_in && k == self.contact_partner[i]) {
                 // (the record itself only for a member)
                 let theirs = &self.contacts[k as usize];
                 let q_in = self.contact_partner[k as usize] != NONE;
@@ -1007,9 +1004,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.contacts[p].alone = alone;
             }
         } else {
+            // (the occupied cells gathered first, in the same order)
             self.cells
-                .for_neighbourhood(self.particles.items[i].cell, |slot, shift| {
-                    self.scan_cell_delayed(i, t, slot, shift, best, partner)
+                .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
+                    self.scan_list_delayed(i, t, first, shift, best, partner)
                 });
         }
         // A member's release is its event unless a conflict comes first.
@@ -1094,7 +1092,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     layer.push(&self.cells, slot, shift)
                 });
             for &(slot, shift) in layer.as_slice() {
-                self.scan_cell_delayed(i, t, slot, shift, best, partner);
+                self.scan_list_delayed(i, t, self.cells.head(slot), shift, best, partner);
             }
         }
     }
