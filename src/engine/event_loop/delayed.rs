@@ -1025,6 +1025,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// the contact grid. Its box and the reach flags hold for the whole
     /// contact, so only a new coarse cell (other pairs' members in reach,
     /// see `predict_with_contact_grid`) calls for a new prediction.
+    #[inline(never)]
     pub(super) fn cross_member(&mut self, i: usize, old_cell: u32, new_cell: u32, t: f64) {
         let coarse_changed =
             ContactGrid::coarse_cell(old_cell) != ContactGrid::coarse_cell(new_cell);
