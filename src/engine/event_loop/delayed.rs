@@ -17,11 +17,11 @@ use crate::engine::state::NONE;
 
 /// A pair in contact under a delayed (geometric) rule, as seen by one
 /// member (DESIGN.md §3). Both members keep a copy; `sign` is −1 for the
-/// first (i) and +1 for the second (j), with n0 from i to j.
+/// first (i) and +1 for the second (j), with n0 from i to j. The other
+/// member is `Engine::contact_partner` (NONE when not in contact); the
+/// record is only meaningful while that is set.
 #[derive(Clone, Copy)]
 pub(super) struct Contact {
-    /// the other member, NONE when not in contact.
-    pub(super) partner: u32,
     sign: f64,
     /// contact start t0 and release t0 + τ*, s.
     start: f64,
@@ -67,7 +67,6 @@ pub(super) struct Contact {
 }
 
 pub(super) const NO_CONTACT: Contact = Contact {
-    partner: NONE,
     sign: 0.0,
     start: 0.0,
     release: 0.0,
@@ -194,8 +193,8 @@ pub fn member_bound(
 /// [`ContactGrid`] (cells per axis a multiple of 3, at least 9).
 pub const DELAYED_CELL_EDGE: f64 = 2.5;
 
-/// Boxes of at most this many fine cells gather their occupied cells
-/// before the first member's box scan (larger ones scan cell by cell).
+/// The first member's box scan gathers up to this many occupied cells
+/// before testing their particles (boxes hold ~40 cells).
 const BOX_GATHER: usize = 128;
 
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
@@ -226,7 +225,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// release it), minus its rigidly moved position, m; zero when free.
     pub(super) fn arc_displacement(&self, i: usize, t: f64) -> DVec3 {
         let c = &self.contacts[i];
-        if c.partner == NONE || c.release <= c.start {
+        if self.contact_partner[i] == NONE || c.release <= c.start {
             return DVec3::ZERO;
         }
         let fraction = ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0);
@@ -479,31 +478,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 // release (reach flags, contact_grid.rs; again at a rescan).
                 let until = contact.release;
                 let mut flagged = false;
-                let b = &contact.scan_box;
-                let cells = (1..=3)
-                    .map(|a| (b[a + 2] - b[a - 1] + 1).max(0) as usize)
-                    .product::<usize>();
-                if cells <= BOX_GATHER {
-                    // the occupied cells' first particles gathered first, in
-                    // the box's order (no branch per empty cell), then scanned
-                    let mut firsts = [NONE; BOX_GATHER];
-                    let mut occupied = 0;
-                    for_box(self.cells.per_axis, b, |slot| {
-                        flagged |= flags[slot] > t;
-                        flag(flags, slot, until);
-                        let first = self.cells.head(slot);
-                        firsts[occupied] = first;
-                        occupied += (first != NONE) as usize;
-                    });
-                    for &first in &firsts[..occupied] {
-                        self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
-                    }
-                } else {
-                    for_box(self.cells.per_axis, b, |slot| {
-                        flagged |= flags[slot] > t;
-                        flag(flags, slot, until);
-                        let first = self.cells.head(slot);
-                        if first != NONE {
+                // The occupied cells' first particles are gathered (no
+                // branch per empty cell) and scanned in the box's order, a
+                // batch of up to BOX_GATHER at a time.
+                let mut firsts = [NONE; BOX_GATHER];
+                let mut occupied = 0;
+                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+                    flagged |= flags[slot] > t;
+                    flag(flags, slot, until);
+                    let first = self.cells.head(slot);
+                    firsts[occupied] = first;
+                    occupied += (first != NONE) as usize;
+                    if occupied == BOX_GATHER {
+                        for &first in &firsts {
                             self.scan_free_list_for_composite(
                                 i,
                                 t,
@@ -513,7 +500,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                                 partner,
                             )
                         }
-                    });
+                        occupied = 0;
+                    }
+                });
+                for &first in &firsts[..occupied] {
+                    self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
                 }
                 if !flagged {
                     // no other pair within reach (see above)
@@ -646,7 +637,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let items = &self.particles.items;
         let me = &items[i];
         let mine = &self.contacts[i];
-        let me_in = mine.partner != NONE;
+        let my_partner = self.contact_partner[i];
+        let me_in = my_partner != NONE;
         let (offset, my_radius) = self.prediction_sphere(i);
         let origin = me.position - shift + offset;
         let vi = me.velocity;
@@ -654,7 +646,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let both = me_in && mine.single;
         let origin2 = me.position - shift + mine.partner_bound;
         while k != NONE {
-            if k as usize != i && k != mine.partner {
+            if k as usize != i && k != my_partner {
                 let q = &items[k as usize];
                 let theirs = &self.contacts[k as usize];
                 let now = q.position + q.velocity * (t - q.time);
@@ -769,7 +761,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let g_out = (n0 * out.velocity[0] + t0 * out.velocity[1]) * v;
         let centre_velocity = 0.5 * (vi + vj);
         let common = Contact {
-            partner: NONE,
             sign: 0.0,
             start: t,
             release: t + out.release_time,
@@ -832,7 +823,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             scan_box[axis + 3] = hi;
         }
         self.contacts[i] = Contact {
-            partner: j as u32,
             sign: -1.0,
             offset: offset_i,
             bound: own_i,
@@ -845,7 +835,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             ..common
         };
         self.contacts[j] = Contact {
-            partner: i as u32,
             sign: 1.0,
             offset: offset_j,
             bound: own_j,
@@ -903,7 +892,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// the untouched centre of mass, with g*. Books the energy change.
     /// The caller re-predicts.
     fn release(&mut self, i: usize, t: f64, conflict: bool) {
-        let p = self.contacts[i].partner as usize;
+        let p = self.contact_partner[i] as usize;
         let (first, second) = if self.contacts[i].sign < 0.0 {
             (i, p)
         } else {
@@ -967,8 +956,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.particles.items[k].cell = new_cell;
                 lists::insert(&mut self.cells, &mut self.particles, k);
             }
-            // every reader of a contact record asks `partner` first
-            self.contacts[k].partner = NONE;
+            // every reader of a contact record asks `contact_partner` first
             self.contact_partner[k] = NONE;
             self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
         }
@@ -999,7 +987,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 grid.put_flags(flags);
                 // for both members (the second predicts after the first at
                 // the start; a rescan finds the pair's own flags: false)
-                let p = self.contacts[i].partner as usize;
+                let p = self.contact_partner[i] as usize;
                 self.contacts[i].alone = alone;
                 self.contacts[p].alone = alone;
             }
@@ -1012,10 +1000,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         // A member's release is its event unless a conflict comes first.
         if member {
-            let c = &self.contacts[i];
-            if c.release - t <= *best {
-                *best = (c.release - t).max(0.0);
-                *partner = c.partner;
+            let release = self.contacts[i].release;
+            if release - t <= *best {
+                *best = (release - t).max(0.0);
+                *partner = self.contact_partner[i];
             }
         }
     }
@@ -1038,8 +1026,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             self.predict(i, t);
         } else {
             let exits = self.exit_times(i, t);
-            self.predictions[i].exits = exits;
-            self.predictions[i].crossing_time = exits[0].min(exits[1]).min(exits[2]);
+            self.predictions[i].set_exits(exits);
         }
         self.requeue(i);
     }

@@ -113,8 +113,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         p.collision_time = t + best;
         p.partner = partner;
         p.partner_collisions = partner_collisions;
-        p.exits = exits;
-        p.crossing_time = earlier(earlier(exits[0], exits[1]), exits[2]);
+        p.set_exits(exits);
     }
 
     /// Particle `i` leaves its cell at `t`.
@@ -214,8 +213,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // times are unchanged (same velocity and bounds; absolute).
             let (lower, upper) = self.cells.bounds(c[axis]);
             exits[axis] = t + interval_exit_time(position[axis], v[axis], lower, upper);
-            self.predictions[i].exits = exits;
-            self.predictions[i].crossing_time = earlier(earlier(exits[0], exits[1]), exits[2]);
+            self.predictions[i].set_exits(exits);
         } else {
             self.predict(i, t);
         }

@@ -152,6 +152,17 @@ struct Prediction {
     storm_start: f64,
 }
 
+impl Prediction {
+    /// Store the exit times along each axis (absolute, s) and their
+    /// earliest as the crossing time.
+    #[inline(always)]
+    fn set_exits(&mut self, exits: [f64; 3]) {
+        use crate::engine::prediction::earlier;
+        self.exits = exits;
+        self.crossing_time = earlier(earlier(exits[0], exits[1]), exits[2]);
+    }
+}
+
 /// Event-driven engine for equal hard spheres in a periodic cube, generic
 /// over the collision rule (monomorphised, no per-collision dispatch).
 pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
@@ -170,11 +181,13 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     collision_log: Option<Vec<(f64, u32, u32)>>,
     /// pairs in contact (delayed rules only; empty otherwise).
     contacts: Vec<Contact>,
-    /// `contacts[k].partner` of every particle (delayed rules only): the
-    /// free particles' scans and crossings test it once per candidate and
-    /// per crossing, and a contact record is ~330 bytes, so reading it
-    /// there costs a cache line per test (BENCHMARKS.md, "Lead, sixth
-    /// session"). Written only with the record (`start_contact`, `release`).
+    /// the other member of each particle's pair in contact, NONE when free
+    /// (delayed rules only; set by `start_contact`, cleared by `release`;
+    /// `contacts[k]` means something only while it is set). Kept apart
+    /// from the ~330-byte contact records: the free particles' scans and
+    /// crossings test it once per candidate and per crossing, and in a
+    /// record that test costs a cache line (BENCHMARKS.md, "Lead, sixth
+    /// session").
     contact_partner: Vec<u32>,
     /// the coarse grid of pairs in contact, when the cells are too small
     /// for member spheres (delayed rules with cells of edge < 2.5σ).
