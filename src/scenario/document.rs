@@ -65,6 +65,15 @@ fn record_value_spans(
     }
 }
 
+/// The key path of a `--set` argument's key (`rule.restitution` →
+/// `["rule", "restitution"]`), each part trimmed.
+fn key_path(key: &str) -> Vec<String> {
+    key.trim()
+        .split('.')
+        .map(|s| s.trim().to_string())
+        .collect()
+}
+
 /// A dotted key path for messages; array indices as `[i]`
 /// (`compare.rules[0].kind`).
 pub fn dotted(path: &[&str]) -> String {
@@ -158,11 +167,7 @@ impl Document {
         let (key, value_text) = argument
             .split_once('=')
             .ok_or_else(|| bad("expected key.path=value".into()))?;
-        let path: Vec<String> = key
-            .trim()
-            .split('.')
-            .map(|s| s.trim().to_string())
-            .collect();
+        let path = key_path(key);
         if path.iter().any(String::is_empty) {
             return Err(bad(format!(
                 "`{}` is not a key path like rule.restitution",
@@ -199,12 +204,7 @@ impl Document {
     /// instead of the file. The value is not applied here.
     pub fn note_override(&mut self, argument: &str) {
         if let Some((key, _)) = argument.split_once('=') {
-            let path = key
-                .trim()
-                .split('.')
-                .map(|s| s.trim().to_string())
-                .collect();
-            self.overrides.insert(path, argument.to_string());
+            self.overrides.insert(key_path(key), argument.to_string());
         }
     }
 
