@@ -365,39 +365,12 @@ fn set_overrides_the_compare_section() {
     }
 }
 
-/// A bad `--set compare.…` value is bad input like a bad file entry: exit
-/// status 2, one message naming the argument and the key, nothing written.
-#[test]
-fn a_bad_compare_override_names_the_argument() {
+/// `edgas compare scenarios/compare-dashpot.toml --quiet --set <argument>`
+/// that must be refused as bad input: exit status 2, one message line,
+/// nothing written; returns the message.
+fn refused_compare_override(dir_name: &str, argument: &str) -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-set-compare");
-    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(["compare", "scenarios/compare-dashpot.toml", "--quiet"])
-        .args(["--set", "compare.methods=[\"md\"]"])
-        .args(["--set", &format!("output.dir=\"{}\"", dir.display())])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let message = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        message.starts_with(
-            "edgas: --set compare.methods=[\"md\"]: compare.methods[0]: \"md\" is not a method"
-        ),
-        "{message}"
-    );
-    assert_eq!(message.lines().count(), 1, "one message: {message}");
-    assert!(!dir.exists());
-}
-
-/// A bad key inside a rule entry given by `--set compare.rules=…` is found
-/// when the run's scenario is validated; the message names that argument,
-/// not the place of the file's own `[compare]` rules (which it replaced).
-#[test]
-fn a_bad_rule_in_a_compare_override_names_the_argument() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-set-compare-rule");
-    let argument = "compare.rules=[{kind = \"constant\", restitution = 2.0}]";
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(dir_name);
     let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
         .args(["compare", "scenarios/compare-dashpot.toml", "--quiet"])
         .args(["--set", argument])
@@ -406,11 +379,34 @@ fn a_bad_rule_in_a_compare_override_names_the_argument() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let message = String::from_utf8_lossy(&out.stderr);
+    let message = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(message.lines().count(), 1, "one message: {message}");
+    assert!(!dir.exists());
+    message
+}
+
+/// A bad `--set compare.…` value is bad input like a bad file entry: exit
+/// status 2, one message naming the argument and the key, nothing written.
+#[test]
+fn a_bad_compare_override_names_the_argument() {
+    let message = refused_compare_override("bad-set-compare", "compare.methods=[\"md\"]");
+    assert!(
+        message.starts_with(
+            "edgas: --set compare.methods=[\"md\"]: compare.methods[0]: \"md\" is not a method"
+        ),
+        "{message}"
+    );
+}
+
+/// A bad key inside a rule entry given by `--set compare.rules=…` is found
+/// when the run's scenario is validated; the message names that argument,
+/// not the place of the file's own `[compare]` rules (which it replaced).
+#[test]
+fn a_bad_rule_in_a_compare_override_names_the_argument() {
+    let argument = "compare.rules=[{kind = \"constant\", restitution = 2.0}]";
+    let message = refused_compare_override("bad-set-compare-rule", argument);
     let expected = format!(
         "edgas: compare rules[0] (kind \"constant\") with method \"dsmc\": --set {argument}: compare.rules[0].restitution: 2 is out of range"
     );
     assert!(message.starts_with(&expected), "{message}");
-    assert_eq!(message.lines().count(), 1, "one message: {message}");
-    assert!(!dir.exists());
 }
