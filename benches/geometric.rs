@@ -1,6 +1,7 @@
 //! Geometric against constant rule: collisions per second of the event loop
 //! in the same scene (elastic gas of unit spheres, m = 1, T = 1; elastic
-//! dashpot with τ ≈ 1e-2 of a unit time for the geometric rule).
+//! dashpot with τ ≈ 1e-2 of a unit time for the geometric rule), at
+//! φ = 0.001 (cells ≥ 2.5σ, no contact grid), 0.01 and 0.1 (contact grid).
 //!
 //! `cargo bench --bench geometric`
 
@@ -81,7 +82,7 @@ fn rule_cost(c: &mut Criterion) {
         options: SolverOptions::default(),
         use_low_speed_limit: true,
     };
-    for (n, phi) in [(10_000usize, 0.01), (10_000, 0.1)] {
+    for (n, phi) in [(10_000usize, 0.001), (10_000, 0.01), (10_000, 0.1)] {
         let constant = gas(n, phi, ConstantRestitution::new(1.0, 0.0, n));
         measure(c, &format!("constant/N={n}/phi={phi}"), constant, n);
         let geometric = gas(

@@ -12,45 +12,6 @@ use crate::pages::PageVec;
 /// Most cells per axis (10 bits per packed coordinate).
 pub const MAX_CELLS_PER_AXIS: usize = 1024;
 
-/// The occupied cells among those a neighbourhood iterator visits (at most
-/// `N`), gathered so that a scan too large to inline is only called for
-/// cells that hold particles (in dilute gases most cells are empty).
-pub struct OccupiedCells<const N: usize> {
-    cells: [(usize, DVec3); N],
-    len: usize,
-}
-
-impl<const N: usize> OccupiedCells<N> {
-    /// None yet.
-    #[inline(always)]
-    pub fn new() -> Self {
-        OccupiedCells {
-            cells: [(0, DVec3::ZERO); N],
-            len: 0,
-        }
-    }
-
-    /// Keep cell `slot` (image shift `shift`, m) of `grid` if it holds a
-    /// particle. At most `N` calls.
-    #[inline(always)]
-    pub fn push(&mut self, grid: &CellGrid, slot: usize, shift: DVec3) {
-        self.cells[self.len] = (slot, shift);
-        self.len += (grid.head(slot) != NONE) as usize;
-    }
-
-    /// The occupied cells kept, in visiting order.
-    #[inline(always)]
-    pub fn as_slice(&self) -> &[(usize, DVec3)] {
-        &self.cells[..self.len]
-    }
-}
-
-impl<const N: usize> Default for OccupiedCells<N> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 /// Cell grid over the periodic cube `[0, L)³`.
 pub struct CellGrid {
     /// cells per axis (≥ 3, so that the 27 neighbours are distinct).
@@ -365,6 +326,66 @@ impl CellGrid {
         }
     }
 
+    /// For a cell away from the faces (else `None`): the first particles of
+    /// the occupied cells among the 9 of [`CellGrid::for_new_layer_at`], in
+    /// its order (image shifts zero), gathered without a branch per cell (in
+    /// dilute gases most cells are empty, and which is a coin flip), and
+    /// their number. A caller that loops over them itself has its scan
+    /// inlined, which a closure called from two sites (interior and face)
+    /// may not be.
+    #[inline(always)]
+    pub fn interior_new_layer_heads(
+        &self,
+        c: [usize; 3],
+        centre: usize,
+        axis: usize,
+        sign: isize,
+    ) -> Option<([u32; 9], usize)> {
+        debug_assert_eq!(centre, self.slot(pack(c)));
+        let n = self.per_axis;
+        let inner = |c: usize| c.wrapping_sub(1) < n - 2;
+        if !(inner(c[0]) && inner(c[1]) && inner(c[2])) {
+            return None;
+        }
+        let centre = centre as isize;
+        let layer = &self.interior_layers[2 * axis + (sign > 0) as usize];
+        let mut firsts = [NONE; 9];
+        let mut occupied = 0;
+        for &offset in layer {
+            let first = self.head((centre + offset) as usize);
+            firsts[occupied] = first;
+            occupied += (first != NONE) as usize;
+        }
+        Some((firsts, occupied))
+    }
+
+    /// Call `visit(first, shift)` for the occupied cells among the 9 of
+    /// [`CellGrid::for_new_layer_at`], in its order, with the first particle
+    /// of each (not [`NONE`]) and its image shift. Away from the faces the
+    /// heads are gathered ([`CellGrid::interior_new_layer_heads`]).
+    #[inline(always)]
+    pub fn for_occupied_new_layer_at(
+        &self,
+        c: [usize; 3],
+        centre: usize,
+        axis: usize,
+        sign: isize,
+        mut visit: impl FnMut(u32, DVec3),
+    ) {
+        if let Some((firsts, occupied)) = self.interior_new_layer_heads(c, centre, axis, sign) {
+            for &first in &firsts[..occupied] {
+                visit(first, DVec3::ZERO);
+            }
+            return;
+        }
+        self.for_new_layer_at(c, centre, axis, sign, |slot, shift| {
+            let first = self.head(slot);
+            if first != NONE {
+                visit(first, shift);
+            }
+        });
+    }
+
     /// Call `visit(slot, shift)` for the (2r + 1)³ cells within `radius` = r
     /// cells of `cell` along every axis (r = 2 for the 125 cells a member
     /// of a pair in contact scans), with the image shift of each. Needs
@@ -632,6 +653,59 @@ mod tests {
                             seen.push((first, shift))
                         });
                         assert_eq!(seen, occupied(&all), "n = {n}, cell ({cx}, {cy}, {cz})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The occupied cells among the 9 new neighbours after every crossing,
+    /// in order, with their first particles: [`CellGrid::for_new_layer`]
+    /// (itself checked against the 27-neighbourhood above) restricted to
+    /// the cells whose head is set, on a grid where a fixed pseudo-random
+    /// third of the cells hold a particle.
+    #[test]
+    fn occupied_new_layer_is_the_occupied_part_of_the_new_layer() {
+        for n in [3usize, 4, 6] {
+            let mut grid = CellGrid::new(1.5 * n as f64, n);
+            // a fixed linear congruential sequence (Knuth's MMIX constants)
+            let mut state: u64 = 7;
+            for slot in 0..n * n * n {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                if (state >> 33).is_multiple_of(3) {
+                    grid.set_head(slot, 1000 + slot as u32);
+                }
+            }
+            for cz in 0..n {
+                for cy in 0..n {
+                    for cx in 0..n {
+                        let c = [cx, cy, cz];
+                        let cell = pack(c);
+                        for axis in 0..3 {
+                            for sign in [-1isize, 1] {
+                                let mut expected = Vec::new();
+                                grid.for_new_layer(cell, axis, sign, |slot, shift| {
+                                    if grid.head(slot) != NONE {
+                                        expected.push((1000 + slot as u32, shift));
+                                    }
+                                });
+                                let slot = grid.slot(cell);
+                                let mut seen = Vec::new();
+                                grid.for_occupied_new_layer_at(
+                                    c,
+                                    slot,
+                                    axis,
+                                    sign,
+                                    |first, shift| seen.push((first, shift)),
+                                );
+                                assert_eq!(
+                                    seen, expected,
+                                    "n = {n}, cell {c:?}, axis {axis}, sign {sign}"
+                                );
+                            }
+                        }
                     }
                 }
             }

@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use super::wrap;
 use super::{Engine, SystemGeometry, check_geometry};
-use crate::engine::cells::{OccupiedCells, lists};
+use crate::engine::cells::lists;
 use crate::engine::conflict::{MemberArc, member_touch_time};
 use crate::engine::contact_grid::{ContactGrid, flag};
 use crate::engine::observer::CollisionEvent;
@@ -416,6 +416,64 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             }
             k = q.next;
         }
+    }
+
+    /// [`Self::scan_list_delayed`] for a free particle `i` (no contact
+    /// grid): free candidates as in [`Self::scan_list`], members (rare) out
+    /// of line ([`Self::free_against_member`]); the same times in the same
+    /// order. `SKIP_SELF`: the list may hold `i` (a full prediction; a
+    /// crossing's new layer never does).
+    #[inline(always)]
+    fn scan_list_for_free<const SKIP_SELF: bool>(
+        &self,
+        i: usize,
+        t: f64,
+        first: u32,
+        shift: DVec3,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        let items = &self.particles.items;
+        let me = &items[i];
+        let (origin, vi) = (me.position - shift, me.velocity);
+        let mut k = first;
+        while k != NONE {
+            let q = &items[k as usize];
+            if SKIP_SELF && k as usize == i {
+                k = q.next;
+                continue;
+            }
+            let r = q.position + q.velocity * (t - q.time) - origin;
+            let g = q.velocity - vi;
+            let dt = if self.contact_partner[k as usize] == NONE {
+                pair_collision_time(r, g, self.sigma_sq)
+            } else {
+                self.free_against_member(k as usize, r, g, t)
+            };
+            if dt < *best {
+                *best = dt;
+                *partner = k;
+            }
+            k = q.next;
+        }
+    }
+
+    /// Earliest conflict (s from `t`) of a free sphere with member `k`:
+    /// `r` from the free sphere's centre to the member's rigidly moved
+    /// position at `t`, `g` = member velocity − free velocity, as in
+    /// [`Self::scan_list_delayed`].
+    #[cold]
+    #[inline(never)]
+    fn free_against_member(&self, k: usize, r: DVec3, g: DVec3, t: f64) -> f64 {
+        let theirs = &self.contacts[k];
+        self.free_member_time(
+            r + theirs.bound,
+            r + theirs.offset,
+            g,
+            theirs,
+            theirs.sign,
+            t,
+        )
     }
 
     /// Collision candidates of particle `i` (state at `t`) when pairs in
@@ -991,8 +1049,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.contacts[i].alone = alone;
                 self.contacts[p].alone = alone;
             }
+        } else if !member {
+            // (the occupied cells gathered first, in the same order; the
+            // lean scan of a free particle, which skips `i` itself here)
+            self.cells
+                .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
+                    self.scan_list_for_free::<true>(i, t, first, shift, best, partner)
+                });
         } else {
-            // (the occupied cells gathered first, in the same order)
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
                     self.scan_list_delayed(i, t, first, shift, best, partner)
@@ -1071,16 +1135,33 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 }
             }
         } else {
-            // Only occupied cells cost a call of the (not inlined) scan
-            // (with the members' early return in `cross`: −18% instructions per
-            // collision at φ = 0.001, tools/bench-geometric-ir.sh).
-            let mut layer = OccupiedCells::<9>::new();
-            self.cells
-                .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
-                    layer.push(&self.cells, slot, shift)
-                });
-            for &(slot, shift) in layer.as_slice() {
-                self.scan_list_delayed(i, t, self.cells.head(slot), shift, best, partner);
+            if self.contact_partner[i] == NONE {
+                // A free particle: the scan inlined, in loops of its own
+                // over the occupied cells (members, rare, out of line).
+                if let Some((firsts, occupied)) =
+                    self.cells.interior_new_layer_heads(c, new_slot, axis, sign)
+                {
+                    for &first in &firsts[..occupied] {
+                        self.scan_list_for_free::<false>(i, t, first, DVec3::ZERO, best, partner);
+                    }
+                } else {
+                    self.cells.for_occupied_new_layer_at(
+                        c,
+                        new_slot,
+                        axis,
+                        sign,
+                        |first, shift| {
+                            self.scan_list_for_free::<false>(i, t, first, shift, best, partner)
+                        },
+                    );
+                }
+            } else {
+                // A member (its bounding sphere): the scan, too large to
+                // inline, is called for occupied cells only.
+                self.cells
+                    .for_occupied_new_layer_at(c, new_slot, axis, sign, |first, shift| {
+                        self.scan_list_delayed(i, t, first, shift, best, partner)
+                    });
             }
         }
     }
