@@ -465,47 +465,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if self.contact_partner[i] != NONE {
             let contact = &self.contacts[i];
             if contact.sign < 0.0 {
-                // The first member scans the pair's box for free particles,
-                // for both members' spheres.
-                // Both bounding spheres lie in the sphere of radius `hull`
-                // about the centre of mass (mirror images of each other): a
-                // free sphere that does not reach it before the release
-                // meets neither.
-                let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
-                let hull_reach = hull + 0.5 * self.geometry.diameter;
-                let hull_reach_sq = hull_reach * hull_reach;
-                // The same pass flags the box for free particles until the
-                // release (reach flags, contact_grid.rs; again at a rescan).
-                let until = contact.release;
-                let mut flagged = false;
-                // The occupied cells' first particles are gathered (no
-                // branch per empty cell) and scanned in the box's order, a
-                // batch of up to BOX_GATHER at a time.
-                let mut firsts = [NONE; BOX_GATHER];
-                let mut occupied = 0;
-                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
-                    flagged |= flags[slot] > t;
-                    flag(flags, slot, until);
-                    let first = self.cells.head(slot);
-                    firsts[occupied] = first;
-                    occupied += (first != NONE) as usize;
-                    if occupied == BOX_GATHER {
-                        for &first in &firsts {
-                            self.scan_free_list_for_composite(
-                                i,
-                                t,
-                                first,
-                                hull_reach_sq,
-                                best,
-                                partner,
-                            )
-                        }
-                        occupied = 0;
-                    }
-                });
-                for &first in &firsts[..occupied] {
-                    self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
-                }
+                let flagged = self.scan_box_first_member(i, t, flags, best, partner);
                 if !flagged {
                     // no other pair within reach (see above)
                     return true;
@@ -539,6 +499,59 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.scan_composites(grid, i, t, slot, shift, best, partner)
             });
         false
+    }
+
+    /// The first member's box scan of [`Self::predict_with_contact_grid`]
+    /// (`i` a first member, state at `t`): flags the box (`flags`) and
+    /// improves (`best`, `partner`); returns whether a cell of the box was
+    /// flagged (by another pair, with a release after `t`) before. Kept out
+    /// of line: inlined into `predict` it cost every prediction's registers
+    /// (−500 Ir per collision at φ = 0.1, tools/bench-geometric-ir.sh).
+    #[inline(never)]
+    fn scan_box_first_member(
+        &self,
+        i: usize,
+        t: f64,
+        flags: &mut [f64],
+        best: &mut f64,
+        partner: &mut u32,
+    ) -> bool {
+        let contact = &self.contacts[i];
+        // The first member scans the pair's box for free particles,
+        // for both members' spheres.
+        // Both bounding spheres lie in the sphere of radius `hull`
+        // about the centre of mass (mirror images of each other): a
+        // free sphere that does not reach it before the release
+        // meets neither.
+        let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+        let hull_reach = hull + 0.5 * self.geometry.diameter;
+        let hull_reach_sq = hull_reach * hull_reach;
+        // The same pass flags the box for free particles until the
+        // release (reach flags, contact_grid.rs; again at a rescan).
+        let until = contact.release;
+        let mut flagged = false;
+        // The occupied cells' first particles are gathered (no
+        // branch per empty cell) and scanned in the box's order, a
+        // batch of up to BOX_GATHER at a time.
+        let mut firsts = [NONE; BOX_GATHER];
+        let mut occupied = 0;
+        for_box(self.cells.per_axis, &contact.scan_box, |slot| {
+            flagged |= flags[slot] > t;
+            flag(flags, slot, until);
+            let first = self.cells.head(slot);
+            firsts[occupied] = first;
+            occupied += (first != NONE) as usize;
+            if occupied == BOX_GATHER {
+                for &first in &firsts {
+                    self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
+                }
+                occupied = 0;
+            }
+        });
+        for &first in &firsts[..occupied] {
+            self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
+        }
+        flagged
     }
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
