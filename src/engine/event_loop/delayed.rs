@@ -542,16 +542,30 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             firsts[occupied] = first;
             occupied += (first != NONE) as usize;
             if occupied == BOX_GATHER {
-                for &first in &firsts {
-                    self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
-                }
+                self.scan_box_lists(i, t, &firsts, hull_reach_sq, best, partner);
                 occupied = 0;
             }
         });
-        for &first in &firsts[..occupied] {
+        self.scan_box_lists(i, t, &firsts[..occupied], hull_reach_sq, best, partner);
+        flagged
+    }
+
+    /// [`Self::scan_free_list_for_composite`] of the lists that start at
+    /// `firsts` (not [`NONE`]), in order. Out of line, so that the box
+    /// walk that gathers them keeps its own registers.
+    #[inline(never)]
+    fn scan_box_lists(
+        &self,
+        i: usize,
+        t: f64,
+        firsts: &[u32],
+        hull_reach_sq: f64,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        for &first in firsts {
             self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
         }
-        flagged
     }
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
