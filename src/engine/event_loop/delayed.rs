@@ -8,7 +8,7 @@ use super::wrap;
 use super::{Engine, SystemGeometry, check_geometry};
 use crate::engine::cells::{OccupiedCells, lists};
 use crate::engine::conflict::{MemberArc, member_touch_time};
-use crate::engine::contact_grid::{ContactGrid, flag};
+use crate::engine::contact_grid::ContactGrid;
 use crate::engine::observer::CollisionEvent;
 use crate::engine::prediction::pair_collision_time;
 use crate::engine::queue::Scheduler;
@@ -196,6 +196,7 @@ pub const DELAYED_CELL_EDGE: f64 = 2.5;
 /// The first member's box scan gathers up to this many occupied cells
 /// before testing their particles (boxes hold ~40 cells).
 const BOX_GATHER: usize = 128;
+const _: () = assert!(BOX_GATHER.is_power_of_two());
 
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
 /// down to a multiple of 3 for the contact grid) when there are at least 9,
@@ -529,23 +530,47 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // The same pass flags the box for free particles until the
         // release (reach flags, contact_grid.rs; again at a rescan).
         let until = contact.release;
-        let mut flagged = false;
+        // the latest flag met (flags are never NaN: `>` selects `maxsd`)
+        let mut latest = 0.0f64;
         // The occupied cells' first particles are gathered (no
         // branch per empty cell) and scanned in the box's order, a
-        // batch of up to BOX_GATHER at a time.
+        // batch of up to BOX_GATHER at a time; a box of at most
+        // BOX_GATHER cells (boxes hold ~40; with cells of edge ≥ σ a
+        // box spans ≤ 3.71σ + |V| τ* per axis, so ≤ 5 cells unless the
+        // pair drifts by > 0.29σ during τ*) in one batch, without a test
+        // per cell.
         let mut firsts = [NONE; BOX_GATHER];
         let mut occupied = 0;
-        for_box(self.cells.per_axis, &contact.scan_box, |slot| {
-            flagged |= flags[slot] > t;
-            flag(flags, slot, until);
+        let mut visit = |slot: usize, firsts: &mut [u32; BOX_GATHER], occupied: &mut usize| {
+            let cell = flags[slot];
+            // (in this order each select is a `maxsd` into its own operand)
+            latest = if latest > cell { latest } else { cell };
+            // (`flag`, as a select and a store: the same value)
+            flags[slot] = if cell > until { cell } else { until };
             let first = self.cells.head(slot);
-            firsts[occupied] = first;
-            occupied += (first != NONE) as usize;
-            if occupied == BOX_GATHER {
-                self.scan_box_lists(i, t, &firsts, hull_reach_sq, best, partner);
-                occupied = 0;
-            }
-        });
+            // (the caller keeps occupied < BOX_GATHER, a power of two:
+            // the mask only spares a bounds check)
+            firsts[*occupied & (BOX_GATHER - 1)] = first;
+            *occupied += (first != NONE) as usize;
+        };
+        let b = &contact.scan_box;
+        let cells = (0..3)
+            .map(|k| (b[k + 3] - b[k] + 1).max(0) as usize)
+            .product::<usize>();
+        if cells <= BOX_GATHER {
+            for_box(self.cells.per_axis, b, |slot| {
+                visit(slot, &mut firsts, &mut occupied)
+            });
+        } else {
+            for_box(self.cells.per_axis, b, |slot| {
+                visit(slot, &mut firsts, &mut occupied);
+                if occupied == BOX_GATHER {
+                    self.scan_box_lists(i, t, &firsts, hull_reach_sq, best, partner);
+                    occupied = 0;
+                }
+            });
+        }
+        let flagged = latest > t;
         self.scan_box_lists(i, t, &firsts[..occupied], hull_reach_sq, best, partner);
         flagged
     }
