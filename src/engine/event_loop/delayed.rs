@@ -636,7 +636,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 };
                 let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
                 let g = vi - q.velocity;
-                if composite_time(contact.offset - d, g, hull_reach_sq) >= window {
+                // The hull test, its common rejections first: outside the
+                // hull's reach (c > 0) and receding (b ≥ 0), or approaching
+                // too slowly to close the gap within the window: |r + g τ|²
+                // ≥ r² + 2 b τ, so a touch at τ ≤ window needs c ≤ −2 b
+                // window (no root, no division).
+                let r = contact.offset - d;
+                let b = r.dot(g);
+                let c = r.length_squared() - hull_reach_sq;
+                if (c > 0.0 && (b >= 0.0 || c > -2.0 * b * window))
+                    || composite_time(r, g, hull_reach_sq) >= window
+                {
                     k = q.next;
                     continue;
                 }
