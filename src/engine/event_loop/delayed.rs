@@ -127,12 +127,15 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
     // box scan was a call per cell: ~60 instructions per cell).
     // Along x a running wrapped index (a fold per cell cost ~12
     // instructions).
-    let x_first = wrap(scan_box[0]);
-    let x_cells = (scan_box[3] - scan_box[0] + 1).max(0);
-    for z in scan_box[2]..=scan_box[5] {
-        let z = wrap(z);
-        for y in scan_box[1]..=scan_box[4] {
-            let row = per_axis * (wrap(y) + per_axis * z);
+    // So are y and z (counted loops: a `..=` range costs a test more).
+    let count = |axis: usize| (scan_box[axis + 3] - scan_box[axis] + 1).max(0);
+    let (x_first, y_first) = (wrap(scan_box[0]), wrap(scan_box[1]));
+    let (x_cells, y_cells) = (count(0), count(1));
+    let mut z = wrap(scan_box[2]);
+    for _ in 0..count(2) {
+        let mut y = y_first;
+        for _ in 0..y_cells {
+            let row = per_axis * (y + per_axis * z);
             let mut x = x_first;
             for _ in 0..x_cells {
                 visit(row + x);
@@ -141,6 +144,14 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
                     x = 0;
                 }
             }
+            y += 1;
+            if y == per_axis {
+                y = 0;
+            }
+        }
+        z += 1;
+        if z == per_axis {
+            z = 0;
         }
     }
 }
