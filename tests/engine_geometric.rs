@@ -248,6 +248,38 @@ fn dense_soft_gas_has_conflicts_without_overlap_or_energy_creation() {
 /// at φ = 0.05 with this seed it does not within C = 4.
 #[test]
 fn contact_grid_executes_the_same_contacts_as_large_cells() {
+    grid_against_large_cells(DVec3::ZERO, 2);
+}
+
+/// The first member's box scan walks boxes of more than 128 cells
+/// (`BOX_GATHER`) in batches: a common drift V of the whole gas stretches
+/// every pair's box by |V_k| τ* along each axis k (the members move with
+/// the centre of mass, DESIGN.md §3). A box spans at least 2σ along each
+/// axis (one member's bounding sphere, radius ≥ σ/2, dilated by σ/2).
+/// Here V = 600 σ/s along each axis, the centre of mass moves at ≥ 590 σ/s
+/// along each (thermal speeds ≈ 1 σ/s) and τ* ≥ the dashpot's contact time
+/// π/ω (checked below), so each axis spans > 6 fine cells of edge 1.217σ,
+/// i.e. ≥ 7 cells, and every box holds ≥ 343 cells. The physics is
+/// Galilean: the same contacts as with large cells (no contact grid).
+#[test]
+fn contact_grid_with_boxes_of_many_cells_executes_the_same_contacts_as_large_cells() {
+    // the gas of `grid_against_large_cells`: m = 1, k = 5e4 N/m, γ = 20 kg/s;
+    // contact time of the linear dashpot π / √(k/μ − (γ/2μ)²), μ = m/2
+    let (mu, k, gamma): (f64, f64, f64) = (0.5, 5e4, 20.0);
+    let contact_time = std::f64::consts::PI / (k / mu - (gamma / (2.0 * mu)).powi(2)).sqrt();
+    let width = 21.9 / 18.0;
+    assert!(
+        (2.0 + 590.0 * contact_time) / width > 6.0,
+        "τ = {contact_time}"
+    );
+    grid_against_large_cells(DVec3::splat(600.0), 1);
+}
+
+/// The engine with the contact grid (fine cells) against large cells of
+/// edge ≥ 2.5σ: unit spheres, dissipative dashpot, N = 1000, φ = 0.05
+/// (melted lattice, then every velocity plus `drift`), the same contacts
+/// at the same times (1e-9) over `per_particle` collisions per particle.
+fn grid_against_large_cells(drift: DVec3, per_particle: u64) {
     // Unit spheres (R = 0.5, m = 1), dissipative dashpot with τ ≈ 1e-2:
     // at φ = 0.05 and T = 1 contacts have conflicts (asserted below), so
     // the conflict paths are exercised.
@@ -278,9 +310,10 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
         samples: 2,
     };
     melt.run(&melt_plan, &mut [], None, &mut |_| {}).unwrap();
-    let (positions, velocities) = (melt.positions(), melt.velocities());
+    let positions = melt.positions();
+    let velocities: Vec<DVec3> = melt.velocities().iter().map(|&v| v + drift).collect();
     let plan = RunPlan {
-        stop: StopAt::Collisions(2 * n as u64),
+        stop: StopAt::Collisions(per_particle * n as u64),
         samples: 2,
     };
     let mut logs = Vec::new();
