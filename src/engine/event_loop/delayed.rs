@@ -110,7 +110,26 @@ fn floor_cell(x: f64) -> i32 {
 /// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
 /// per axis (x fastest).
 #[inline(always)]
-pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMut(usize)) {
+pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], visit: impl FnMut(usize)) {
+    for_box_rows::<true>(per_axis, scan_box, visit)
+}
+
+/// [`for_box`] for a box that does not wrap along x (`scan_box[0]` ≥ 0,
+/// `scan_box[3]` < `per_axis`): each row's slots counted up without the
+/// wrap test (3 instructions per cell less).
+#[inline(always)]
+pub(crate) fn for_box_inside_x(per_axis: usize, scan_box: &[i32; 6], visit: impl FnMut(usize)) {
+    debug_assert!(scan_box[0] >= 0 && scan_box[3] < per_axis as i32);
+    for_box_rows::<false>(per_axis, scan_box, visit)
+}
+
+/// [`for_box`] (`WRAP_X`), or [`for_box_inside_x`].
+#[inline(always)]
+fn for_box_rows<const WRAP_X: bool>(
+    per_axis: usize,
+    scan_box: &[i32; 6],
+    mut visit: impl FnMut(usize),
+) {
     let n = per_axis as i32;
     // a box spans at most `per_axis` cells from ≥ −per_axis: one fold each
     let wrap = |c: i32| {
@@ -136,12 +155,19 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
         let mut y = y_first;
         for _ in 0..y_cells {
             let row = per_axis * (y + per_axis * z);
-            let mut x = x_first;
-            for _ in 0..x_cells {
-                visit(row + x);
-                x += 1;
-                if x == per_axis {
-                    x = 0;
+            if WRAP_X {
+                let mut x = x_first;
+                for _ in 0..x_cells {
+                    visit(row + x);
+                    x += 1;
+                    if x == per_axis {
+                        x = 0;
+                    }
+                }
+            } else {
+                let first = row + x_first;
+                for slot in first..first + x_cells as usize {
+                    visit(slot);
                 }
             }
             y += 1;
@@ -568,10 +594,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let cells = (0..3)
             .map(|k| (b[k + 3] - b[k] + 1).max(0) as usize)
             .product::<usize>();
-        if cells <= BOX_GATHER {
-            for_box(self.cells.per_axis, b, |slot| {
-                visit(slot, &mut firsts, &mut occupied)
-            });
+        let n = self.cells.per_axis;
+        if cells <= BOX_GATHER && b[0] >= 0 && b[3] < n as i32 {
+            for_box_inside_x(n, b, |slot| visit(slot, &mut firsts, &mut occupied));
+        } else if cells <= BOX_GATHER {
+            for_box(n, b, |slot| visit(slot, &mut firsts, &mut occupied));
         } else {
             for_box(self.cells.per_axis, b, |slot| {
                 visit(slot, &mut firsts, &mut occupied);
