@@ -8,7 +8,7 @@ use super::wrap;
 use super::{Engine, SystemGeometry, check_geometry};
 use crate::engine::cells::lists;
 use crate::engine::conflict::{MemberArc, member_touch_time};
-use crate::engine::contact_grid::{ContactGrid, flag};
+use crate::engine::contact_grid::ContactGrid;
 use crate::engine::observer::CollisionEvent;
 use crate::engine::prediction::pair_collision_time;
 use crate::engine::queue::Scheduler;
@@ -110,7 +110,26 @@ fn floor_cell(x: f64) -> i32 {
 /// [`Contact`]: x, y, z from–to, unwrapped) in a grid of `per_axis` cells
 /// per axis (x fastest).
 #[inline(always)]
-pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMut(usize)) {
+pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], visit: impl FnMut(usize)) {
+    for_box_rows::<true>(per_axis, scan_box, visit)
+}
+
+/// [`for_box`] for a box that does not wrap along x (`scan_box[0]` ≥ 0,
+/// `scan_box[3]` < `per_axis`): each row's slots counted up without the
+/// wrap test (3 instructions per cell less).
+#[inline(always)]
+pub(crate) fn for_box_inside_x(per_axis: usize, scan_box: &[i32; 6], visit: impl FnMut(usize)) {
+    debug_assert!(scan_box[0] >= 0 && scan_box[3] < per_axis as i32);
+    for_box_rows::<false>(per_axis, scan_box, visit)
+}
+
+/// [`for_box`] (`WRAP_X`), or [`for_box_inside_x`].
+#[inline(always)]
+fn for_box_rows<const WRAP_X: bool>(
+    per_axis: usize,
+    scan_box: &[i32; 6],
+    mut visit: impl FnMut(usize),
+) {
     let n = per_axis as i32;
     // a box spans at most `per_axis` cells from ≥ −per_axis: one fold each
     let wrap = |c: i32| {
@@ -127,20 +146,38 @@ pub(crate) fn for_box(per_axis: usize, scan_box: &[i32; 6], mut visit: impl FnMu
     // box scan was a call per cell: ~60 instructions per cell).
     // Along x a running wrapped index (a fold per cell cost ~12
     // instructions).
-    let x_first = wrap(scan_box[0]);
-    let x_cells = (scan_box[3] - scan_box[0] + 1).max(0);
-    for z in scan_box[2]..=scan_box[5] {
-        let z = wrap(z);
-        for y in scan_box[1]..=scan_box[4] {
-            let row = per_axis * (wrap(y) + per_axis * z);
-            let mut x = x_first;
-            for _ in 0..x_cells {
-                visit(row + x);
-                x += 1;
-                if x == per_axis {
-                    x = 0;
+    // So are y and z (counted loops: a `..=` range costs a test more).
+    let count = |axis: usize| (scan_box[axis + 3] - scan_box[axis] + 1).max(0);
+    let (x_first, y_first) = (wrap(scan_box[0]), wrap(scan_box[1]));
+    let (x_cells, y_cells) = (count(0), count(1));
+    let mut z = wrap(scan_box[2]);
+    for _ in 0..count(2) {
+        let mut y = y_first;
+        for _ in 0..y_cells {
+            let row = per_axis * (y + per_axis * z);
+            if WRAP_X {
+                let mut x = x_first;
+                for _ in 0..x_cells {
+                    visit(row + x);
+                    x += 1;
+                    if x == per_axis {
+                        x = 0;
+                    }
+                }
+            } else {
+                let first = row + x_first;
+                for slot in first..first + x_cells as usize {
+                    visit(slot);
                 }
             }
+            y += 1;
+            if y == per_axis {
+                y = 0;
+            }
+        }
+        z += 1;
+        if z == per_axis {
+            z = 0;
         }
     }
 }
@@ -196,6 +233,7 @@ pub const DELAYED_CELL_EDGE: f64 = 2.5;
 /// The first member's box scan gathers up to this many occupied cells
 /// before testing their particles (boxes hold ~40 cells).
 const BOX_GATHER: usize = 128;
+const _: () = assert!(BOX_GATHER.is_power_of_two());
 
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
 /// down to a multiple of 3 for the contact grid) when there are at least 9,
@@ -523,47 +561,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if self.contact_partner[i] != NONE {
             let contact = &self.contacts[i];
             if contact.sign < 0.0 {
-                // The first member scans the pair's box for free particles,
-                // for both members' spheres.
-                // Both bounding spheres lie in the sphere of radius `hull`
-                // about the centre of mass (mirror images of each other): a
-                // free sphere that does not reach it before the release
-                // meets neither.
-                let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
-                let hull_reach = hull + 0.5 * self.geometry.diameter;
-                let hull_reach_sq = hull_reach * hull_reach;
-                // The same pass flags the box for free particles until the
-                // release (reach flags, contact_grid.rs; again at a rescan).
-                let until = contact.release;
-                let mut flagged = false;
-                // The occupied cells' first particles are gathered (no
-                // branch per empty cell) and scanned in the box's order, a
-                // batch of up to BOX_GATHER at a time.
-                let mut firsts = [NONE; BOX_GATHER];
-                let mut occupied = 0;
-                for_box(self.cells.per_axis, &contact.scan_box, |slot| {
-                    flagged |= flags[slot] > t;
-                    flag(flags, slot, until);
-                    let first = self.cells.head(slot);
-                    firsts[occupied] = first;
-                    occupied += (first != NONE) as usize;
-                    if occupied == BOX_GATHER {
-                        for &first in &firsts {
-                            self.scan_free_list_for_composite(
-                                i,
-                                t,
-                                first,
-                                hull_reach_sq,
-                                best,
-                                partner,
-                            )
-                        }
-                        occupied = 0;
-                    }
-                });
-                for &first in &firsts[..occupied] {
-                    self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
-                }
+                let flagged = self.scan_box_first_member(i, t, flags, best, partner);
                 if !flagged {
                     // no other pair within reach (see above)
                     return true;
@@ -597,6 +595,98 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 self.scan_composites(grid, i, t, slot, shift, best, partner)
             });
         false
+    }
+
+    /// The first member's box scan of [`Self::predict_with_contact_grid`]
+    /// (`i` a first member, state at `t`): flags the box (`flags`) and
+    /// improves (`best`, `partner`); returns whether a cell of the box was
+    /// flagged (by another pair, with a release after `t`) before. Kept out
+    /// of line: inlined into `predict` it cost every prediction's registers
+    /// (−500 Ir per collision at φ = 0.1, tools/bench-geometric-ir.sh).
+    #[inline(never)]
+    fn scan_box_first_member(
+        &self,
+        i: usize,
+        t: f64,
+        flags: &mut [f64],
+        best: &mut f64,
+        partner: &mut u32,
+    ) -> bool {
+        let contact = &self.contacts[i];
+        // The first member scans the pair's box for free particles,
+        // for both members' spheres.
+        // Both bounding spheres lie in the sphere of radius `hull`
+        // about the centre of mass (mirror images of each other): a
+        // free sphere that does not reach it before the release
+        // meets neither.
+        let hull = (contact.bound - contact.offset).length() + contact.bound_radius;
+        let hull_reach = hull + 0.5 * self.geometry.diameter;
+        let hull_reach_sq = hull_reach * hull_reach;
+        // The same pass flags the box for free particles until the
+        // release (reach flags, contact_grid.rs; again at a rescan).
+        let until = contact.release;
+        // the latest flag met (flags are never NaN: `>` selects `maxsd`)
+        let mut latest = 0.0f64;
+        // The occupied cells' first particles are gathered (no
+        // branch per empty cell) and scanned in the box's order, a
+        // batch of up to BOX_GATHER at a time; a box of at most
+        // BOX_GATHER cells (boxes hold ~40; with cells of edge ≥ σ a
+        // box spans ≤ 3.71σ + |V| τ* per axis, so ≤ 5 cells unless the
+        // pair drifts by > 0.29σ during τ*) in one batch, without a test
+        // per cell.
+        let mut firsts = [NONE; BOX_GATHER];
+        let mut occupied = 0;
+        let mut visit = |slot: usize, firsts: &mut [u32; BOX_GATHER], occupied: &mut usize| {
+            let cell = flags[slot];
+            // (in this order each select is a `maxsd` into its own operand)
+            latest = if latest > cell { latest } else { cell };
+            // (`flag`, as a select and a store: the same value)
+            flags[slot] = if cell > until { cell } else { until };
+            let first = self.cells.head(slot);
+            // (the caller keeps occupied < BOX_GATHER, a power of two:
+            // the mask only spares a bounds check)
+            firsts[*occupied & (BOX_GATHER - 1)] = first;
+            *occupied += (first != NONE) as usize;
+        };
+        let b = &contact.scan_box;
+        let cells = (0..3)
+            .map(|k| (b[k + 3] - b[k] + 1).max(0) as usize)
+            .product::<usize>();
+        let n = self.cells.per_axis;
+        if cells <= BOX_GATHER && b[0] >= 0 && b[3] < n as i32 {
+            for_box_inside_x(n, b, |slot| visit(slot, &mut firsts, &mut occupied));
+        } else if cells <= BOX_GATHER {
+            for_box(n, b, |slot| visit(slot, &mut firsts, &mut occupied));
+        } else {
+            for_box(self.cells.per_axis, b, |slot| {
+                visit(slot, &mut firsts, &mut occupied);
+                if occupied == BOX_GATHER {
+                    self.scan_box_lists(i, t, &firsts, hull_reach_sq, best, partner);
+                    occupied = 0;
+                }
+            });
+        }
+        let flagged = latest > t;
+        self.scan_box_lists(i, t, &firsts[..occupied], hull_reach_sq, best, partner);
+        flagged
+    }
+
+    /// [`Self::scan_free_list_for_composite`] of the lists that start at
+    /// `firsts` (not [`NONE`]), in order. Out of line, so that the box
+    /// walk that gathers them keeps its own registers.
+    #[inline(never)]
+    fn scan_box_lists(
+        &self,
+        i: usize,
+        t: f64,
+        firsts: &[u32],
+        hull_reach_sq: f64,
+        best: &mut f64,
+        partner: &mut u32,
+    ) {
+        for &first in firsts {
+            self.scan_free_list_for_composite(i, t, first, hull_reach_sq, best, partner)
+        }
     }
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
@@ -642,7 +732,17 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 };
                 let d = DVec3::new(fold(d.x), fold(d.y), fold(d.z));
                 let g = vi - q.velocity;
-                if composite_time(contact.offset - d, g, hull_reach_sq) >= window {
+                // The hull test, its common rejections first: outside the
+                // hull's reach (c > 0) and receding (b ≥ 0), or approaching
+                // too slowly to close the gap within the window: |r + g τ|²
+                // ≥ r² + 2 b τ, so a touch at τ ≤ window needs c ≤ −2 b
+                // window (no root, no division).
+                let r = contact.offset - d;
+                let b = r.dot(g);
+                let c = r.length_squared() - hull_reach_sq;
+                if (c > 0.0 && (b >= 0.0 || c > -2.0 * b * window))
+                    || composite_time(r, g, hull_reach_sq) >= window
+                {
                     k = q.next;
                     continue;
                 }
