@@ -38,13 +38,13 @@ use super::state::NONE;
 
 /// Flag the fine cell at slot `slot` of the reach flags `flags`
 /// ([`ContactGrid::take_flags`]) as within reach of a pair in contact
-/// until `until` (its release time, s).
+/// until `until` (its release time, s); returns the flag it had (s).
 #[inline(always)]
-pub fn flag(flags: &mut [f64], slot: usize, until: f64) {
-    let cell = &mut flags[slot];
-    if *cell < until {
-        *cell = until;
-    }
+pub fn flag(flags: &mut [f64], slot: usize, until: f64) -> f64 {
+    let cell = flags[slot];
+    // (a select and a store, no branch: flags are never NaN)
+    flags[slot] = if cell > until { cell } else { until };
+    cell
 }
 
 /// Fine cells per coarse cell along each axis.
@@ -294,9 +294,15 @@ mod tests {
         let a = [-1, -2, 3, 1, 0, 4];
         let b = [4, 4, 7, 6, 5, 9];
         let (until_a, until_b) = (2.0, 1.0);
-        for_box(9, &a, |slot| flag(&mut flags, slot, until_a));
-        for_box(9, &b, |slot| flag(&mut flags, slot, until_b));
-        for_box(9, &b, |slot| flag(&mut flags, slot, until_b));
+        for_box(9, &a, |slot| {
+            flag(&mut flags, slot, until_a);
+        });
+        for_box(9, &b, |slot| {
+            flag(&mut flags, slot, until_b);
+        });
+        for_box(9, &b, |slot| {
+            flag(&mut flags, slot, until_b);
+        });
         g.put_flags(flags);
         let inside = |c: [usize; 3], bx: &[i32; 6]| {
             (0..3).all(|k| (bx[k]..=bx[k + 3]).any(|u| u.rem_euclid(9) as usize == c[k]))

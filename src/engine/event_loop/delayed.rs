@@ -8,7 +8,7 @@ use super::wrap;
 use super::{Engine, SystemGeometry, check_geometry};
 use crate::engine::cells::lists;
 use crate::engine::conflict::{MemberArc, member_touch_time};
-use crate::engine::contact_grid::ContactGrid;
+use crate::engine::contact_grid::{ContactGrid, flag};
 use crate::engine::observer::CollisionEvent;
 use crate::engine::prediction::pair_collision_time;
 use crate::engine::queue::Scheduler;
@@ -637,11 +637,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let mut firsts = [NONE; BOX_GATHER];
         let mut occupied = 0;
         let mut visit = |slot: usize, firsts: &mut [u32; BOX_GATHER], occupied: &mut usize| {
-            let cell = flags[slot];
-            // (in this order each select is a `maxsd` into its own operand)
+            let cell = flag(flags, slot, until);
+            // (in this order the select is a `maxsd` into its own operand)
             latest = if latest > cell { latest } else { cell };
-            // (`flag`, as a select and a store: the same value)
-            flags[slot] = if cell > until { cell } else { until };
             let first = self.cells.head(slot);
             // (the caller keeps occupied < BOX_GATHER, a power of two:
             // the mask only spares a bounds check)
