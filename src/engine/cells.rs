@@ -616,6 +616,23 @@ mod tests {
         }
     }
 
+    /// `grid` with a fixed pseudo-random third of its cells holding a
+    /// particle (cell `slot` heads particle 1000 + `slot`), from a linear
+    /// congruential sequence (Knuth's MMIX constants) started at `seed`.
+    fn third_occupied(mut grid: CellGrid, seed: u64) -> CellGrid {
+        let mut state = seed;
+        let n = grid.per_axis;
+        for slot in 0..n * n * n {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            if (state >> 33).is_multiple_of(3) {
+                grid.set_head(slot, 1000 + slot as u32);
+            }
+        }
+        grid
+    }
+
     /// The occupied cells among the 27 neighbours of every cell, in order,
     /// with their first particles: the [`modular_block`] construction
     /// restricted to the cells whose head is set (independent of the grid
@@ -625,17 +642,7 @@ mod tests {
     fn occupied_cells_match_modular_construction() {
         for n in [3usize, 4, 5, 7] {
             let l = 2.0 * n as f64;
-            let mut grid = CellGrid::new(l, n);
-            // a fixed linear congruential sequence (Knuth's MMIX constants)
-            let mut state: u64 = 99;
-            for slot in 0..n * n * n {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                if (state >> 33).is_multiple_of(3) {
-                    grid.set_head(slot, 1000 + slot as u32);
-                }
-            }
+            let grid = third_occupied(CellGrid::new(l, n), 99);
             for cz in 0..n {
                 for cy in 0..n {
                     for cx in 0..n {
@@ -667,17 +674,7 @@ mod tests {
     #[test]
     fn occupied_new_layer_is_the_occupied_part_of_the_new_layer() {
         for n in [3usize, 4, 6] {
-            let mut grid = CellGrid::new(1.5 * n as f64, n);
-            // a fixed linear congruential sequence (Knuth's MMIX constants)
-            let mut state: u64 = 7;
-            for slot in 0..n * n * n {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                if (state >> 33).is_multiple_of(3) {
-                    grid.set_head(slot, 1000 + slot as u32);
-                }
-            }
+            let grid = third_occupied(CellGrid::new(1.5 * n as f64, n), 7);
             for cz in 0..n {
                 for cy in 0..n {
                     for cx in 0..n {

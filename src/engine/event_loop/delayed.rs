@@ -4,6 +4,7 @@
 
 use glam::DVec3;
 
+use super::flight::{MEMBERS_SKIPPED, MEMBERS_TESTED};
 use super::wrap;
 use super::{Engine, SystemGeometry, check_geometry};
 use crate::engine::cells::lists;
@@ -456,53 +457,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
     }
 
-    /// [`Self::scan_list_delayed`] for a free particle `i` (no contact
-    /// grid): free candidates as in [`Self::scan_list`], members (rare) out
-    /// of line ([`Self::free_against_member`]); the same times in the same
-    /// order. `SKIP_SELF`: the list may hold `i` (a full prediction; a
-    /// crossing's new layer never does).
-    #[inline(always)]
-    fn scan_list_for_free<const SKIP_SELF: bool>(
-        &self,
-        i: usize,
-        t: f64,
-        first: u32,
-        shift: DVec3,
-        best: &mut f64,
-        partner: &mut u32,
-    ) {
-        let items = &self.particles.items;
-        let me = &items[i];
-        let (origin, vi) = (me.position - shift, me.velocity);
-        let mut k = first;
-        while k != NONE {
-            let q = &items[k as usize];
-            if SKIP_SELF && k as usize == i {
-                k = q.next;
-                continue;
-            }
-            let r = q.position + q.velocity * (t - q.time) - origin;
-            let g = q.velocity - vi;
-            let dt = if self.contact_partner[k as usize] == NONE {
-                pair_collision_time(r, g, self.sigma_sq)
-            } else {
-                self.free_against_member(k as usize, r, g, t)
-            };
-            if dt < *best {
-                *best = dt;
-                *partner = k;
-            }
-            k = q.next;
-        }
-    }
-
     /// Earliest conflict (s from `t`) of a free sphere with member `k`:
     /// `r` from the free sphere's centre to the member's rigidly moved
     /// position at `t`, `g` = member velocity − free velocity, as in
-    /// [`Self::scan_list_delayed`].
+    /// [`Self::scan_list_delayed`] (for [`Self::scan_list`]'s
+    /// `MEMBERS_TESTED`).
     #[cold]
     #[inline(never)]
-    fn free_against_member(&self, k: usize, r: DVec3, g: DVec3, t: f64) -> f64 {
+    pub(super) fn free_against_member(&self, k: usize, r: DVec3, g: DVec3, t: f64) -> f64 {
         let theirs = &self.contacts[k];
         self.free_member_time(
             r + theirs.bound,
@@ -576,7 +538,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // (the occupied cells gathered first, in the same order, as in
             // the constant rule's prediction: no branch per empty cell)
             self.cells.for_occupied_neighbourhood(cell, |first, shift| {
-                self.scan_list::<true>(i, t, first, shift, best, partner)
+                self.scan_list::<MEMBERS_SKIPPED, true>(i, t, first, shift, best, partner)
             });
             if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
@@ -1152,7 +1114,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // lean scan of a free particle, which skips `i` itself here)
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list_for_free::<true>(i, t, first, shift, best, partner)
+                    self.scan_list::<MEMBERS_TESTED, true>(i, t, first, shift, best, partner)
                 });
         } else {
             self.cells
@@ -1240,7 +1202,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     self.cells.interior_new_layer_heads(c, new_slot, axis, sign)
                 {
                     for &first in &firsts[..occupied] {
-                        self.scan_list_for_free::<false>(i, t, first, DVec3::ZERO, best, partner);
+                        self.scan_list::<MEMBERS_TESTED, false>(
+                            i,
+                            t,
+                            first,
+                            DVec3::ZERO,
+                            best,
+                            partner,
+                        );
                     }
                 } else {
                     self.cells.for_occupied_new_layer_at(
@@ -1249,7 +1218,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                         axis,
                         sign,
                         |first, shift| {
-                            self.scan_list_for_free::<false>(i, t, first, shift, best, partner)
+                            self.scan_list::<MEMBERS_TESTED, false>(
+                                i, t, first, shift, best, partner,
+                            )
                         },
                     );
                 }

@@ -11,6 +11,13 @@ use crate::engine::queue::Scheduler;
 use crate::engine::rule::CollisionRule;
 use crate::engine::state::NONE;
 
+/// [`Engine::scan_list`]: no members of pairs in contact (the constant rule).
+pub(super) const MEMBERS_NONE: u8 = 0;
+/// [`Engine::scan_list`]: members passed over (found through the contact grid).
+pub(super) const MEMBERS_SKIPPED: u8 = 1;
+/// [`Engine::scan_list`]: members tested against the free particle `i`.
+pub(super) const MEMBERS_TESTED: u8 = 2;
+
 impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     #[inline]
     pub(super) fn requeue(&mut self, i: usize) {
@@ -47,16 +54,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        self.scan_list::<true>(i, t, self.cells.head(slot), shift, best, partner)
+        self.scan_list::<MEMBERS_SKIPPED, true>(i, t, self.cells.head(slot), shift, best, partner)
     }
 
     /// Earliest collision of particle `i` (updated at `t`) with the
     /// particles of the cell list that starts at particle `first`, whose
     /// image is shifted by `shift`; improves (`best`, `partner`) in place.
-    /// With `SKIP_MEMBERS` members of pairs in contact are passed over
-    /// ([`Self::scan_cell_free`]).
+    /// `MEMBERS` says what a member of a pair in contact in the list is:
+    /// [`MEMBERS_NONE`] (the constant rule has none), [`MEMBERS_SKIPPED`]
+    /// (found through the contact grid, [`Self::scan_cell_free`]) or
+    /// [`MEMBERS_TESTED`] (no contact grid: `i` free, each member tested on
+    /// its release arc out of line, [`Self::free_against_member`]; with
+    /// `SKIP_SELF` the list may hold `i`, as in a full prediction).
     #[inline(always)]
-    pub(super) fn scan_list<const SKIP_MEMBERS: bool>(
+    pub(super) fn scan_list<const MEMBERS: u8, const SKIP_SELF: bool>(
         &self,
         i: usize,
         t: f64,
@@ -78,9 +89,19 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // so its own term is r = 0, b = 0, "receding", +∞, which never
             // beats `best` (and the 9-cell layer of a crossing never holds
             // `i`): one coin-flip branch per candidate less, same result.
-            if !SKIP_MEMBERS || (k as usize != i && self.contact_partner[k as usize] == NONE) {
+            let candidate = match MEMBERS {
+                MEMBERS_SKIPPED => k as usize != i && self.contact_partner[k as usize] == NONE,
+                MEMBERS_TESTED => !SKIP_SELF || k as usize != i,
+                _ => true,
+            };
+            if candidate {
                 let r = q.position + q.velocity * (t - q.time) - origin;
-                let dt = pair_collision_time(r, q.velocity - vi, self.sigma_sq);
+                let g = q.velocity - vi;
+                let dt = if MEMBERS == MEMBERS_TESTED && self.contact_partner[k as usize] != NONE {
+                    self.free_against_member(k as usize, r, g, t)
+                } else {
+                    pair_collision_time(r, g, self.sigma_sq)
+                };
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -100,7 +121,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list::<false>(i, t, first, shift, &mut best, &mut partner)
+                    self.scan_list::<MEMBERS_NONE, false>(
+                        i,
+                        t,
+                        first,
+                        shift,
+                        &mut best,
+                        &mut partner,
+                    )
                 });
         }
         // (without a branch: whether a partner was found is a coin flip)
@@ -193,7 +221,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 self.cells
                     .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
-                        self.scan_list::<false>(
+                        self.scan_list::<MEMBERS_NONE, false>(
                             i,
                             t,
                             self.cells.head(slot),
