@@ -328,9 +328,9 @@ impl CellGrid {
 
     /// For a cell away from the faces (else `None`): the first particles of
     /// the occupied cells among the 9 of [`CellGrid::for_new_layer_at`], in
-    /// its order (image shifts zero), gathered without a branch per cell (in
-    /// dilute gases most cells are empty, and which is a coin flip), and
-    /// their number. A caller that loops over them itself has its scan
+    /// its order (image shifts zero), gathered without a branch per cell
+    /// (whether a cell is empty is a coin flip the branch predictor loses),
+    /// and their number. A caller that loops over them itself has its scan
     /// inlined, which a closure called from two sites (interior and face)
     /// may not be.
     #[inline(always)]
