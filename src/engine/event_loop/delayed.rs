@@ -426,14 +426,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     composite_time(r + theirs.bound, q.velocity - vi, d * d)
                 } else if q_in {
                     // free `i` against member `k` (vectors from `i`)
-                    self.free_member_time(
-                        r + theirs.bound,
-                        r + theirs.offset,
-                        q.velocity - vi,
-                        theirs,
-                        theirs.sign,
-                        t,
-                    )
+                    self.free_against_member(k as usize, r, q.velocity - vi, t)
                 } else if me_in {
                     // member `i` against free `k` (vectors from `k`; `r`
                     // is from `i`'s bounding-sphere centre)
@@ -459,9 +452,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Earliest conflict (s from `t`) of a free sphere with member `k`:
     /// `r` from the free sphere's centre to the member's rigidly moved
-    /// position at `t`, `g` = member velocity − free velocity, as in
-    /// [`Self::scan_list_delayed`] (for [`Self::scan_list`]'s
-    /// `MEMBERS_TESTED`).
+    /// position at `t`, `g` = member velocity − free velocity (for
+    /// [`Self::scan_list_delayed`] and [`Self::scan_list`]'s
+    /// `MEMBERS_TESTED`; rare, out of line).
     #[cold]
     #[inline(never)]
     pub(super) fn free_against_member(&self, k: usize, r: DVec3, g: DVec3, t: f64) -> f64 {
@@ -538,7 +531,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // (the occupied cells gathered first, in the same order, as in
             // the constant rule's prediction: no branch per empty cell)
             self.cells.for_occupied_neighbourhood(cell, |first, shift| {
-                self.scan_list::<MEMBERS_SKIPPED, true>(i, t, first, shift, best, partner)
+                self.scan_list::<MEMBERS_SKIPPED>(i, t, first, shift, best, partner)
             });
             if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
@@ -618,7 +611,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else if cells <= BOX_GATHER {
             for_box(n, b, |slot| visit(slot, &mut firsts, &mut occupied));
         } else {
-            for_box(self.cells.per_axis, b, |slot| {
+            for_box(n, b, |slot| {
                 visit(slot, &mut firsts, &mut occupied);
                 if occupied == BOX_GATHER {
                     self.scan_box_lists(i, t, &firsts, hull_reach_sq, best, partner);
@@ -1111,10 +1104,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             }
         } else if !member {
             // (the occupied cells gathered first, in the same order; the
-            // lean scan of a free particle, which skips `i` itself here)
+            // free particle's scan of a crossing, members out of line)
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list::<MEMBERS_TESTED, true>(i, t, first, shift, best, partner)
+                    self.scan_list::<MEMBERS_TESTED>(i, t, first, shift, best, partner)
                 });
         } else {
             self.cells
@@ -1194,44 +1187,31 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                         });
                 }
             }
-        } else {
-            if self.contact_partner[i] == NONE {
-                // A free particle: the scan inlined, in loops of its own
-                // over the occupied cells (members, rare, out of line).
-                if let Some((firsts, occupied)) =
-                    self.cells.interior_new_layer_heads(c, new_slot, axis, sign)
-                {
-                    for &first in &firsts[..occupied] {
-                        self.scan_list::<MEMBERS_TESTED, false>(
-                            i,
-                            t,
-                            first,
-                            DVec3::ZERO,
-                            best,
-                            partner,
-                        );
-                    }
-                } else {
-                    self.cells.for_occupied_new_layer_at(
-                        c,
-                        new_slot,
-                        axis,
-                        sign,
-                        |first, shift| {
-                            self.scan_list::<MEMBERS_TESTED, false>(
-                                i, t, first, shift, best, partner,
-                            )
-                        },
-                    );
+        } else if self.contact_partner[i] == NONE {
+            // A free particle: the scan inlined, in a loop of its own over
+            // the interior's gathered heads (through the closure of
+            // `for_occupied_new_layer_at` it was not inlined: 72 873
+            // against 68 554 Ir per collision at φ = 0.001, BENCHMARKS
+            // "Lead, seventh session"); members, rare, out of line.
+            if let Some((firsts, occupied)) =
+                self.cells.interior_new_layer_heads(c, new_slot, axis, sign)
+            {
+                for &first in &firsts[..occupied] {
+                    self.scan_list::<MEMBERS_TESTED>(i, t, first, DVec3::ZERO, best, partner);
                 }
             } else {
-                // A member (its bounding sphere): the scan, too large to
-                // inline, is called for occupied cells only.
                 self.cells
                     .for_occupied_new_layer_at(c, new_slot, axis, sign, |first, shift| {
-                        self.scan_list_delayed(i, t, first, shift, best, partner)
+                        self.scan_list::<MEMBERS_TESTED>(i, t, first, shift, best, partner)
                     });
             }
+        } else {
+            // A member (its bounding sphere): the scan, too large to
+            // inline, is called for occupied cells only.
+            self.cells
+                .for_occupied_new_layer_at(c, new_slot, axis, sign, |first, shift| {
+                    self.scan_list_delayed(i, t, first, shift, best, partner)
+                });
         }
     }
 }

@@ -54,7 +54,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        self.scan_list::<MEMBERS_SKIPPED, true>(i, t, self.cells.head(slot), shift, best, partner)
+        self.scan_list::<MEMBERS_SKIPPED>(i, t, self.cells.head(slot), shift, best, partner)
     }
 
     /// Earliest collision of particle `i` (updated at `t`) with the
@@ -64,10 +64,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// [`MEMBERS_NONE`] (the constant rule has none), [`MEMBERS_SKIPPED`]
     /// (found through the contact grid, [`Self::scan_cell_free`]) or
     /// [`MEMBERS_TESTED`] (no contact grid: `i` free, each member tested on
-    /// its release arc out of line, [`Self::free_against_member`]; with
-    /// `SKIP_SELF` the list may hold `i`, as in a full prediction).
+    /// its release arc out of line, [`Self::free_against_member`]).
     #[inline(always)]
-    pub(super) fn scan_list<const MEMBERS: u8, const SKIP_SELF: bool>(
+    pub(super) fn scan_list<const MEMBERS: u8>(
         &self,
         i: usize,
         t: f64,
@@ -91,7 +90,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // `i`): one coin-flip branch per candidate less, same result.
             let candidate = match MEMBERS {
                 MEMBERS_SKIPPED => k as usize != i && self.contact_partner[k as usize] == NONE,
-                MEMBERS_TESTED => !SKIP_SELF || k as usize != i,
+                MEMBERS_TESTED => k as usize != i,
                 _ => true,
             };
             if candidate {
@@ -121,14 +120,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list::<MEMBERS_NONE, false>(
-                        i,
-                        t,
-                        first,
-                        shift,
-                        &mut best,
-                        &mut partner,
-                    )
+                    self.scan_list::<MEMBERS_NONE>(i, t, first, shift, &mut best, &mut partner)
                 });
         }
         // (without a branch: whether a partner was found is a coin flip)
@@ -221,7 +213,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 self.cells
                     .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
-                        self.scan_list::<MEMBERS_NONE, false>(
+                        self.scan_list::<MEMBERS_NONE>(
                             i,
                             t,
                             self.cells.head(slot),
