@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use super::flight::{MEMBERS_SKIPPED, MEMBERS_TESTED};
+use super::flight::{MEMBERS_REPORTED, MEMBERS_SKIPPED};
 use super::wrap;
 use super::{Engine, SystemGeometry, check_geometry};
 use crate::engine::cells::lists;
@@ -453,8 +453,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// Earliest conflict (s from `t`) of a free sphere with member `k`:
     /// `r` from the free sphere's centre to the member's rigidly moved
     /// position at `t`, `g` = member velocity − free velocity (for
-    /// [`Self::scan_list_delayed`] and [`Self::scan_list`]'s
-    /// `MEMBERS_TESTED`; rare, out of line).
+    /// [`Self::scan_list_delayed`]; rare, out of line).
     #[cold]
     #[inline(never)]
     pub(super) fn free_against_member(&self, k: usize, r: DVec3, g: DVec3, t: f64) -> f64 {
@@ -467,6 +466,36 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             theirs.sign,
             t,
         )
+    }
+
+    /// The earliest collision or conflict (s from `t`, partner) of free
+    /// particle `i` (state at `t`; no contact grid) with the particles of
+    /// its 27 cells, or (`layer` = the entered cell's coordinates, head-array
+    /// index, axis and direction) of the 9 it met on a crossing; members on
+    /// their release arcs, improving `before` (the (best, partner) the
+    /// caller had before that scan: the result is the one-pass scan's, ties
+    /// included). The rescan of a [`MEMBERS_REPORTED`] scan that met a
+    /// member; rare, out of line.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn free_with_members(
+        &self,
+        i: usize,
+        t: f64,
+        layer: Option<([usize; 3], usize, usize, isize)>,
+        (mut best, mut partner): (f64, u32),
+    ) -> (f64, u32) {
+        let mut scan =
+            |first, shift| self.scan_list_delayed(i, t, first, shift, &mut best, &mut partner);
+        match layer {
+            Some((c, slot, axis, sign)) => self
+                .cells
+                .for_occupied_new_layer_at(c, slot, axis, sign, &mut scan),
+            None => self
+                .cells
+                .for_occupied_neighbourhood(self.particles.items[i].cell, &mut scan),
+        }
+        (best, partner)
     }
 
     /// Collision candidates of particle `i` (state at `t`) when pairs in
@@ -531,7 +560,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // (the occupied cells gathered first, in the same order, as in
             // the constant rule's prediction: no branch per empty cell)
             self.cells.for_occupied_neighbourhood(cell, |first, shift| {
-                self.scan_list::<MEMBERS_SKIPPED>(i, t, first, shift, best, partner)
+                self.scan_list::<MEMBERS_SKIPPED>(i, t, first, shift, best, partner, &mut false)
             });
             if !grid.near(self.cells.slot(cell), t) {
                 // no member within reach (reach flags, contact_grid.rs)
@@ -1105,10 +1134,14 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else if !member {
             // (the occupied cells gathered first, in the same order; the
             // free particle's scan of a crossing, members out of line)
+            let (mut met, before) = (false, (*best, *partner));
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list::<MEMBERS_TESTED>(i, t, first, shift, best, partner)
+                    self.scan_list::<MEMBERS_REPORTED>(i, t, first, shift, best, partner, &mut met)
                 });
+            if met {
+                (*best, *partner) = self.free_with_members(i, t, None, before);
+            }
         } else {
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
@@ -1193,17 +1226,32 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // `for_occupied_new_layer_at` it was not inlined: 72 873
             // against 68 554 Ir per collision at φ = 0.001, BENCHMARKS
             // "Lead, seventh session"); members, rare, out of line.
+            let (mut met, before) = (false, (*best, *partner));
             if let Some((firsts, occupied)) =
                 self.cells.interior_new_layer_heads(c, new_slot, axis, sign)
             {
                 for &first in &firsts[..occupied] {
-                    self.scan_list::<MEMBERS_TESTED>(i, t, first, DVec3::ZERO, best, partner);
+                    self.scan_list::<MEMBERS_REPORTED>(
+                        i,
+                        t,
+                        first,
+                        DVec3::ZERO,
+                        best,
+                        partner,
+                        &mut met,
+                    );
                 }
             } else {
                 self.cells
                     .for_occupied_new_layer_at(c, new_slot, axis, sign, |first, shift| {
-                        self.scan_list::<MEMBERS_TESTED>(i, t, first, shift, best, partner)
+                        self.scan_list::<MEMBERS_REPORTED>(
+                            i, t, first, shift, best, partner, &mut met,
+                        )
                     });
+            }
+            if met {
+                (*best, *partner) =
+                    self.free_with_members(i, t, Some((c, new_slot, axis, sign)), before);
             }
         } else {
             // A member (its bounding sphere): the scan, too large to

@@ -15,8 +15,10 @@ use crate::engine::state::NONE;
 pub(super) const MEMBERS_NONE: u8 = 0;
 /// [`Engine::scan_list`]: members passed over (found through the contact grid).
 pub(super) const MEMBERS_SKIPPED: u8 = 1;
-/// [`Engine::scan_list`]: members tested against the free particle `i`.
-pub(super) const MEMBERS_TESTED: u8 = 2;
+/// [`Engine::scan_list`]: members passed over and reported (`members_met`):
+/// the caller, a free particle `i` without a contact grid, rescans with
+/// the members on their release arcs ([`Engine::free_with_members`]).
+pub(super) const MEMBERS_REPORTED: u8 = 2;
 
 impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     #[inline]
@@ -54,7 +56,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        self.scan_list::<MEMBERS_SKIPPED>(i, t, self.cells.head(slot), shift, best, partner)
+        self.scan_list::<MEMBERS_SKIPPED>(
+            i,
+            t,
+            self.cells.head(slot),
+            shift,
+            best,
+            partner,
+            &mut false,
+        )
     }
 
     /// Earliest collision of particle `i` (updated at `t`) with the
@@ -63,9 +73,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// `MEMBERS` says what a member of a pair in contact in the list is:
     /// [`MEMBERS_NONE`] (the constant rule has none), [`MEMBERS_SKIPPED`]
     /// (found through the contact grid, [`Self::scan_cell_free`]) or
-    /// [`MEMBERS_TESTED`] (no contact grid: `i` free, each member tested on
-    /// its release arc out of line, [`Self::free_against_member`]).
+    /// [`MEMBERS_REPORTED`] (no contact grid: `i` free, members passed over
+    /// and `members_met` set; no call in the loop, which made it reload the
+    /// engine's fields at every cell, BENCHMARKS.md "Lead, eighth session").
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn scan_list<const MEMBERS: u8>(
         &self,
         i: usize,
@@ -74,6 +86,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         shift: DVec3,
         best: &mut f64,
         partner: &mut u32,
+        members_met: &mut bool,
     ) {
         let items = &self.particles.items;
         let me = &items[i];
@@ -90,17 +103,18 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // `i`): one coin-flip branch per candidate less, same result.
             let candidate = match MEMBERS {
                 MEMBERS_SKIPPED => k as usize != i && self.contact_partner[k as usize] == NONE,
-                MEMBERS_TESTED => k as usize != i,
+                MEMBERS_REPORTED => k as usize != i,
                 _ => true,
             };
             if candidate {
                 let r = q.position + q.velocity * (t - q.time) - origin;
                 let g = q.velocity - vi;
-                let dt = if MEMBERS == MEMBERS_TESTED && self.contact_partner[k as usize] != NONE {
-                    self.free_against_member(k as usize, r, g, t)
-                } else {
-                    pair_collision_time(r, g, self.sigma_sq)
-                };
+                let mut dt = pair_collision_time(r, g, self.sigma_sq);
+                if MEMBERS == MEMBERS_REPORTED {
+                    let member = self.contact_partner[k as usize] != NONE;
+                    *members_met |= member;
+                    dt = if member { f64::INFINITY } else { dt };
+                }
                 if dt < *best {
                     *best = dt;
                     *partner = k;
@@ -120,7 +134,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else {
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list::<MEMBERS_NONE>(i, t, first, shift, &mut best, &mut partner)
+                    self.scan_list::<MEMBERS_NONE>(
+                        i,
+                        t,
+                        first,
+                        shift,
+                        &mut best,
+                        &mut partner,
+                        &mut false,
+                    )
                 });
         }
         // (without a branch: whether a partner was found is a coin flip)
@@ -220,6 +242,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                             shift,
                             &mut best,
                             &mut partner,
+                            &mut false,
                         )
                     });
             }
