@@ -2,6 +2,8 @@
 //! contact record, member bounding spheres, predictions against members,
 //! conflicts, contact start and release.
 
+use std::mem::MaybeUninit;
+
 use glam::DVec3;
 
 use super::flight::{MEMBERS_REPORTED, MEMBERS_SKIPPED};
@@ -57,14 +59,25 @@ pub(super) struct Contact {
     /// incoming and outgoing relative velocity g = v_j − v_i, m/s.
     g_in: DVec3,
     g_out: DVec3,
-    /// collision frame and φ* (rad).
+    /// collision frame and the release normal (cos φ*, sin φ*) in it, from
+    /// the rule (φ* itself, an `atan2`, only where an arc is followed:
+    /// [`Contact::rotation`]).
     n0: DVec3,
     t0: DVec3,
-    rotation: f64,
+    release_normal: [f64; 2],
     /// the release normal n* = n(φ*) (unit), from the rule's release
     /// normal: a normal release places the members along it without
     /// turning n0 by φ* again (a `sin_cos` less per contact).
     n_star: DVec3,
+}
+
+impl Contact {
+    /// φ* (rad, positive towards t0): the arc's angle, for conflicts and
+    /// positions during the contact (not per contact: an `atan2` is ~90
+    /// instructions).
+    fn rotation(&self) -> f64 {
+        self.release_normal[1].atan2(self.release_normal[0])
+    }
 }
 
 pub(super) const NO_CONTACT: Contact = Contact {
@@ -84,7 +97,7 @@ pub(super) const NO_CONTACT: Contact = Contact {
     g_out: DVec3::ZERO,
     n0: DVec3::ZERO,
     t0: DVec3::ZERO,
-    rotation: 0.0,
+    release_normal: [1.0, 0.0],
     n_star: DVec3::ZERO,
 };
 
@@ -186,29 +199,34 @@ fn for_box_rows<const WRAP_X: bool>(
 /// The bounding sphere of one member of a pair in contact (DESIGN.md §3,
 /// conflict policy): every position the member can be released at, on the
 /// arc of radius `a` (the member's distance from the centre of mass, m)
-/// around the centre from n0 to n* (rotation `rotation` = φ*, rad), as a
-/// sphere of the member's radius `radius` (m) lies inside it. Returns the
-/// sphere's centre minus the centre of mass (`side` = ∓1 for the member
-/// at c ∓ a n) and its radius, m.
+/// around the centre from n0 to n* (`release_normal` = (cos φ*, sin φ*),
+/// unit, in the (n0, t0) frame), as a sphere of the member's radius
+/// `radius` (m) lies inside it. Returns the sphere's centre minus the
+/// centre of mass (`side` = ∓1 for the member at c ∓ a n) and its radius,
+/// m.
 ///
-/// For |φ*| ≤ π/2 the centre is the chord midpoint a (n0 + n*)/2 and the
-/// radius R + a sin(|φ*|/2): the arc's ends are at exactly a sin(|φ*|/2)
-/// from the midpoint and its middle at a (1 − cos(φ*/2)) ≤ a sin(|φ*|/2)
-/// (for |φ*|/2 ≤ π/2), and the distance is largest at the ends. For
-/// |φ*| > π/2 it is the composite sphere: centre c, radius a + R.
+/// For |φ*| ≤ π/2 (cos φ* ≥ 0) the centre is the chord midpoint
+/// a (n0 + n*)/2 and the radius R + a sin(|φ*|/2): the arc's ends are at
+/// exactly a sin(|φ*|/2) from the midpoint and its middle at
+/// a (1 − cos(φ*/2)) ≤ a sin(|φ*|/2) (for |φ*|/2 ≤ π/2), and the distance
+/// is largest at the ends. sin(|φ*|/2) = |sin φ*| / √(2 (1 + cos φ*)),
+/// the half-angle form without cancellation for small φ* (and without
+/// the `atan2` and `sin` of φ* itself). For |φ*| > π/2 it is the
+/// composite sphere: centre c, radius a + R.
 #[inline]
 pub fn member_bound(
     n0: DVec3,
     n_star: DVec3,
-    rotation: f64,
+    release_normal: [f64; 2],
     a: f64,
     radius: f64,
     side: f64,
 ) -> (DVec3, f64) {
-    if rotation.abs() <= std::f64::consts::FRAC_PI_2 {
+    let [cos, sin] = release_normal;
+    if cos >= 0.0 {
         (
             side * a * 0.5 * (n0 + n_star),
-            radius + a * (0.5 * rotation.abs()).sin(),
+            radius + a * (sin.abs() / (2.0 * (1.0 + cos)).sqrt()),
         )
     } else {
         (DVec3::ZERO, a + radius)
@@ -235,6 +253,17 @@ pub const DELAYED_CELL_EDGE: f64 = 2.5;
 /// before testing their particles (boxes hold ~40 cells).
 const BOX_GATHER: usize = 128;
 const _: () = assert!(BOX_GATHER.is_power_of_two());
+
+/// The first `occupied` (≤ [`BOX_GATHER`]) entries of a box scan's gather
+/// array, all written: the gather writes each entry at index `occupied`
+/// before it counts it.
+#[inline(always)]
+fn gathered(firsts: &[MaybeUninit<u32>; BOX_GATHER], occupied: usize) -> &[u32] {
+    assert!(occupied <= BOX_GATHER);
+    // SAFETY: entries 0..occupied are initialised (above), and
+    // MaybeUninit<u32> has the layout of u32.
+    unsafe { std::slice::from_raw_parts(firsts.as_ptr().cast::<u32>(), occupied) }
+}
 
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
 /// down to a multiple of 3 for the contact grid) when there are at least 9,
@@ -268,7 +297,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return DVec3::ZERO;
         }
         let fraction = ((t - c.start) / (c.release - c.start)).clamp(0.0, 1.0);
-        let (sin, cos) = (c.rotation * fraction).sin_cos();
+        let (sin, cos) = (c.rotation() * fraction).sin_cos();
         let n = c.n0 * cos + c.t0 * sin;
         c.sign * 0.5 * self.geometry.diameter * (n - c.n0)
     }
@@ -379,7 +408,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             return f64::INFINITY;
         }
         let duration = contact.release - contact.start;
-        let rate = contact.rotation / duration;
+        let rate = contact.rotation() / duration;
         let arc = MemberArc {
             n0: contact.n0,
             t0: contact.t0,
@@ -618,18 +647,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // box spans ≤ 3.71σ + |V| τ* per axis, so ≤ 5 cells unless the
         // pair drifts by > 0.29σ during τ*) in one batch, without a test
         // per cell.
-        let mut firsts = [NONE; BOX_GATHER];
+        // (not initialised: a 512-byte memset per contact, ~50 Ir)
+        let mut firsts = [MaybeUninit::<u32>::uninit(); BOX_GATHER];
         let mut occupied = 0;
-        let mut visit = |slot: usize, firsts: &mut [u32; BOX_GATHER], occupied: &mut usize| {
-            let cell = flag(flags, slot, until);
-            // (in this order the select is a `maxsd` into its own operand)
-            latest = if latest > cell { latest } else { cell };
-            let first = self.cells.head(slot);
-            // (the caller keeps occupied < BOX_GATHER, a power of two:
-            // the mask only spares a bounds check)
-            firsts[*occupied & (BOX_GATHER - 1)] = first;
-            *occupied += (first != NONE) as usize;
-        };
+        let mut visit =
+            |slot: usize, firsts: &mut [MaybeUninit<u32>; BOX_GATHER], occupied: &mut usize| {
+                let cell = flag(flags, slot, until);
+                // (in this order the select is a `maxsd` into its own operand)
+                latest = if latest > cell { latest } else { cell };
+                let first = self.cells.head(slot);
+                // (the caller keeps occupied < BOX_GATHER, a power of two:
+                // the mask only spares a bounds check)
+                firsts[*occupied & (BOX_GATHER - 1)] = MaybeUninit::new(first);
+                *occupied += (first != NONE) as usize;
+            };
         let b = &contact.scan_box;
         let cells = (0..3)
             .map(|k| (b[k + 3] - b[k] + 1).max(0) as usize)
@@ -643,13 +674,15 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             for_box(n, b, |slot| {
                 visit(slot, &mut firsts, &mut occupied);
                 if occupied == BOX_GATHER {
-                    self.scan_box_lists(i, t, &firsts, hull_reach_sq, best, partner);
+                    let batch = gathered(&firsts, occupied);
+                    self.scan_box_lists(i, t, batch, hull_reach_sq, best, partner);
                     occupied = 0;
                 }
             });
         }
         let flagged = latest > t;
-        self.scan_box_lists(i, t, &firsts[..occupied], hull_reach_sq, best, partner);
+        let rest = gathered(&firsts, occupied);
+        self.scan_box_lists(i, t, rest, hull_reach_sq, best, partner);
         flagged
     }
 
@@ -910,7 +943,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             g_out,
             n0,
             t0,
-            rotation: out.release_normal[1].atan2(out.release_normal[0]),
+            release_normal: out.release_normal,
             ..NO_CONTACT
         };
         // Release positions: c ∓ (σ/2) n(f) (equal masses, see `release`);
@@ -920,7 +953,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let n_star = n0 * cos + t0 * sin;
         let common = Contact { n_star, ..common };
         let half = 0.5 * self.geometry.diameter;
-        let bound = |side: f64| member_bound(n0, n_star, common.rotation, half, half, side);
+        let bound = |side: f64| member_bound(n0, n_star, out.release_normal, half, half, side);
         let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
         let (offset_i, offset_j) = (0.5 * distance * n0, -0.5 * distance * n0);
         let (own_i, own_j) = (offset_i + bound_i, offset_j + bound_j);
@@ -1039,10 +1072,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             (p, i)
         };
         // (the fields needed, not a copy of the whole record)
+        let contact = &self.contacts[first];
+        let rotation = if conflict { contact.rotation() } else { 0.0 };
         let Contact {
             start,
             release,
-            rotation,
             n0,
             t0,
             n_star,
@@ -1260,6 +1294,51 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 .for_occupied_new_layer_at(c, new_slot, axis, sign, |first, shift| {
                     self.scan_list_delayed(i, t, first, shift, best, partner)
                 });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The member's sphere at arc angle θ (member at side · a · n(θ) from
+    /// the centre) lies inside the bounding sphere for every θ between 0
+    /// and φ*, checked on a fine grid of the arc itself (the reference),
+    /// and the bound is tight for |φ*| ≤ π/2: the arc's ends touch it.
+    #[test]
+    fn bounding_sphere_holds_the_arc_and_touches_its_ends() {
+        let (n0, t0) = (DVec3::new(0.6, 0.0, 0.8), DVec3::Y);
+        let (a, radius) = (0.05, 0.1);
+        let phis = [
+            0.0, 1e-12, 1e-8, 1e-3, -0.3, 0.7, 1.2, -1.5, 1.57, 1.58, -2.5, 3.1,
+        ];
+        for &phi in &phis {
+            let (sin, cos) = f64::sin_cos(phi);
+            let n_star = n0 * cos + t0 * sin;
+            for side in [-1.0, 1.0] {
+                let (centre, bound) = member_bound(n0, n_star, [cos, sin], a, radius, side);
+                let mut farthest = 0.0f64;
+                for k in 0..=2000 {
+                    let theta = phi * k as f64 / 2000.0;
+                    let (s, c) = theta.sin_cos();
+                    let member = side * a * (n0 * c + t0 * s);
+                    farthest = farthest.max((member - centre).length() + radius);
+                }
+                assert!(
+                    farthest <= bound * (1.0 + 1e-14),
+                    "φ* = {phi}, side {side}: arc reaches {farthest}, bound {bound}"
+                );
+                if phi.abs() <= std::f64::consts::FRAC_PI_2 {
+                    // the ends are exactly at radius + a sin(|φ*|/2)
+                    let expected = radius + a * (0.5 * phi.abs()).sin();
+                    assert!(
+                        (bound - expected).abs() <= 4.0 * f64::EPSILON * bound,
+                        "φ* = {phi}: bound {bound}, closed form {expected}"
+                    );
+                    assert!(bound - farthest <= 1e-15 * bound, "φ* = {phi}: not tight");
+                }
+            }
         }
     }
 }
