@@ -60,15 +60,12 @@ pub(super) struct Contact {
     g_in: DVec3,
     g_out: DVec3,
     /// collision frame and the release normal (cos φ*, sin φ*) in it, from
-    /// the rule (φ* itself, an `atan2`, only where an arc is followed:
-    /// [`Contact::rotation`]).
+    /// the rule: n* = cos φ* n0 + sin φ* t0 without a `sin_cos`, and φ*
+    /// itself (an `atan2`) only where an arc is followed
+    /// ([`Contact::rotation`]).
     n0: DVec3,
     t0: DVec3,
     release_normal: [f64; 2],
-    /// the release normal n* = n(φ*) (unit), from the rule's release
-    /// normal: a normal release places the members along it without
-    /// turning n0 by φ* again (a `sin_cos` less per contact).
-    n_star: DVec3,
 }
 
 impl Contact {
@@ -98,7 +95,6 @@ pub(super) const NO_CONTACT: Contact = Contact {
     n0: DVec3::ZERO,
     t0: DVec3::ZERO,
     release_normal: [1.0, 0.0],
-    n_star: DVec3::ZERO,
 };
 
 /// Time until centre distance `d` (`d_sq` = d²) with a composite (a pair
@@ -951,7 +947,6 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         // a sin_cos less per contact).
         let [cos, sin] = out.release_normal;
         let n_star = n0 * cos + t0 * sin;
-        let common = Contact { n_star, ..common };
         let half = 0.5 * self.geometry.diameter;
         let bound = |side: f64| member_bound(n0, n_star, out.release_normal, half, half, side);
         let ((bound_i, radius_i), (bound_j, radius_j)) = (bound(-1.0), bound(1.0));
@@ -1072,14 +1067,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             (p, i)
         };
         // (the fields needed, not a copy of the whole record)
-        let contact = &self.contacts[first];
-        let rotation = if conflict { contact.rotation() } else { 0.0 };
         let Contact {
             start,
             release,
             n0,
             t0,
-            n_star,
+            release_normal: [cos, sin],
             g_in,
             g_out,
             ..
@@ -1090,10 +1083,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             } else {
                 1.0
             };
-            let (sin, cos) = (rotation * fraction).sin_cos();
+            let (sin, cos) = (self.contacts[first].rotation() * fraction).sin_cos();
             n0 * cos + t0 * sin
         } else {
-            n_star
+            n0 * cos + t0 * sin
         };
         let mut g = g_out;
         if conflict {
