@@ -19,6 +19,7 @@ pub mod observe;
 pub mod pages;
 pub mod rule;
 pub mod scenario;
+pub mod study;
 pub mod theory;
 
 pub use error::{Error, Result};

@@ -23,8 +23,10 @@ enum Command {
     Table(cli::table::TableArgs),
     /// Run a scenario file: the event-driven engine or DSMC, as its [scene] kind says.
     Run(cli::run::RunArgs),
-    /// Run a scenario once per rule and method of its [compare] section.
-    Compare(cli::compare::CompareArgs),
+    /// Run a study: every grid point, rule, method and replica of its [study]
+    /// section, in parallel, with error bars (`compare` is an alias).
+    #[command(visible_alias = "compare")]
+    Study(cli::study::StudyArgs),
     /// Summarise an MCAP log: topics, schemas, counts, time range, metadata.
     Inspect(cli::inspect::InspectArgs),
 }
@@ -37,7 +39,11 @@ fn main() {
         Command::Table(args) => cli::table::table(args),
         Command::Run(args) => cli::run::run(args),
         Command::Inspect(args) => cli::inspect::inspect(args),
-        Command::Compare(args) => cli::compare::compare(args),
+        Command::Study(args) => cli::study::study(args).map(|code| {
+            if code != 0 {
+                std::process::exit(code);
+            }
+        }),
     };
     if let Err(error) = result {
         eprintln!("edgas: {error}");

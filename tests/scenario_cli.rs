@@ -93,7 +93,7 @@ bad_scenarios!(
     both_run_lengths,
     box_too_small,
     central_rule,
-    compare_section_in_run,
+    study_section_in_run,
     frames_without_mcap,
     geometric_rule,
     material_friction,

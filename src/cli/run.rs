@@ -25,7 +25,7 @@ pub fn exit_interrupted(signal: i32) -> i32 {
 /// SIGINT and SIGTERM raise `stop` (the engine's stop flag) and record the
 /// signal in `which`; a second one while `stop` is raised ends the process
 /// at once with 128 + the signal.
-fn catch_signals(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Result<()> {
+pub fn catch_signals(stop: &Arc<AtomicBool>, which: &Arc<AtomicUsize>) -> Result<()> {
     for signal in [SIGINT, SIGTERM] {
         let fail = |e: std::io::Error| Error::internal(format!("installing a signal handler: {e}"));
         signal_hook::flag::register_conditional_shutdown(

@@ -17,8 +17,8 @@ pub struct Document {
     table: toml::Table,
     spans: HashMap<Vec<String>, Range<usize>>,
     overrides: HashMap<Vec<String>, String>,
-    /// keys placed by the program from elsewhere in the file (a `[compare]`
-    /// variant's `[rule]` comes from `compare.rules[r]`): messages about a
+    /// keys placed by the program from elsewhere in the file (a `[study]`
+    /// configuration's `[rule]` comes from `study.rules[r]`): messages about a
     /// key under `from` name the place and path under `origin`.
     aliases: Vec<Alias>,
 }
@@ -27,7 +27,7 @@ pub struct Document {
 struct Alias {
     from: Vec<String>,
     origin: Vec<String>,
-    /// how `origin` is written in messages, e.g. `compare.rules[0]`.
+    /// how `origin` is written in messages, e.g. `study.rules[0]`.
     shown: String,
 }
 
@@ -75,7 +75,7 @@ fn key_path(key: &str) -> Vec<String> {
 }
 
 /// A dotted key path for messages; array indices as `[i]`
-/// (`compare.rules[0].kind`).
+/// (`study.rules[0].kind`).
 pub fn dotted(path: &[&str]) -> String {
     let mut out = String::new();
     for part in path {
@@ -85,7 +85,12 @@ pub fn dotted(path: &[&str]) -> String {
             if !out.is_empty() {
                 out.push('.');
             }
-            out.push_str(part);
+            if part.contains('.') {
+                // a quoted key, as TOML writes it: grid."initial.temperature"
+                out.push_str(&format!("\"{part}\""));
+            } else {
+                out.push_str(part);
+            }
         }
     }
     out
@@ -117,7 +122,7 @@ impl Document {
         })
     }
 
-    /// Remove a top-level key (e.g. `[compare]` from a variant).
+    /// Remove a top-level key (e.g. `[study]` from a configuration).
     pub fn remove(&mut self, key: &str) -> Option<Value> {
         self.table.remove(key)
     }
@@ -198,8 +203,8 @@ impl Document {
     }
 
     /// Record that the key of a `--set key.path=value` argument was set by
-    /// that argument elsewhere (e.g. `compare.rules`, applied to the
-    /// comparison before its runs' documents are built), so that messages
+    /// that argument elsewhere (e.g. `study.rules`, applied to the
+    /// study before its runs' documents are built), so that messages
     /// about keys placed from it ([`Document::place`]) name the argument
     /// instead of the file. The value is not applied here.
     pub fn note_override(&mut self, argument: &str) {
@@ -239,7 +244,7 @@ impl Document {
     }
 
     /// A key path as messages write it: as given, or under an alias's
-    /// origin (`compare.rules[0].restitution` for `rule.restitution`).
+    /// origin (`study.rules[0].restitution` for `rule.restitution`).
     pub fn shown(&self, path: &[&str]) -> String {
         let owned: Vec<String> = path.iter().map(|s| s.to_string()).collect();
         let overridden = (1..=owned.len()).any(|d| self.overrides.contains_key(&owned[..d]));

@@ -6,14 +6,13 @@
 //! column (or the `--set` argument), the key path and the allowed range.
 //! The README documents every key.
 
-pub mod compare;
-pub mod compare_measure;
 pub mod document;
 pub mod initial;
 pub mod logging;
 pub mod rule_section;
 pub mod simulate;
 pub mod simulate_dsmc;
+pub mod study;
 
 use std::path::{Path, PathBuf};
 
@@ -218,9 +217,9 @@ pub const MAX_PARTICLES: i64 = 100_000_000;
 const TOP_KEYS: &[&str] = &[
     "version", "scene", "material", "species", "initial", "rule", "run", "output",
 ];
-/// Sections that belong to another subcommand: `[compare]` is read by
-/// `edgas compare`, which removes it before each run.
-const COMPARE_ONLY_SECTIONS: &[&str] = &["compare"];
+/// Sections that belong to another subcommand: `[study]` is read by
+/// `edgas study`, which removes it before each run.
+const STUDY_ONLY_SECTIONS: &[&str] = &["study"];
 const SECTION_KEYS: &[(&str, &[&str])] = &[
     (
         "scene",
@@ -265,14 +264,6 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
     Ok(scenario)
 }
 
-/// Where a `[compare]` variant's method comes from.
-pub enum MethodOrigin {
-    /// `compare.methods[index]`.
-    Listed(usize),
-    /// the default list (no `methods` key).
-    Default,
-}
-
 /// How generated initial positions are placed (`[initial] placement`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Placement {
@@ -284,94 +275,18 @@ pub enum Placement {
     /// random sequential addition without overlap: the pair distances of
     /// an (Enskog-)equilibrium gas, so the first collisions are already
     /// |g|-weighted; up to [`initial::RANDOM_PLACEMENT_MAX`]. The default
-    /// of `edgas compare`, whose `cooling_per_collision` is measured over
-    /// the first N/10 collisions.
+    /// of `edgas study`.
     Random,
-}
-
-/// Read a `[compare]` variant of the file `path` (contents `text`):
-/// `[compare]` removed, `[rule]` = `compare.rules[rule_index]` (`rule`),
-/// `scene.kind` = `method`, `output.dir` = `output_dir`, then `overrides`,
-/// validated as a scenario file. Every message names the user's file and
-/// the key's place in it (`compare.rules[0].restitution` at its line), or
-/// the `--set` argument the key came from: `compare_overrides` are the
-/// `--set compare.…` arguments, already applied to `rule` and `method` by
-/// the caller (recorded here for messages only).
-pub fn load_variant(
-    path: &Path,
-    text: &str,
-    (rule_index, rule): (usize, &toml::Value),
-    (method, origin): (&str, MethodOrigin),
-    output_dir: &str,
-    (compare_overrides, overrides): (&[String], &[String]),
-) -> Result<Scenario> {
-    let file = path.display().to_string();
-    let mut doc = Document::parse(&file, text.to_string())?;
-    doc.remove("compare");
-    // keys placed from `[compare]` that a `--set compare.…` argument gave
-    // are attributed to it in messages
-    for argument in compare_overrides {
-        doc.note_override(argument);
-    }
-    let r = rule_index.to_string();
-    doc.place(
-        &["rule"],
-        rule.clone(),
-        &["compare", "rules", &r],
-        &format!("compare.rules[{r}]"),
-    );
-    let (method_at, method_shown) = match origin {
-        MethodOrigin::Listed(i) => (i.to_string(), format!("compare.methods[{i}]")),
-        MethodOrigin::Default => (String::new(), "compare.methods (default)".to_string()),
-    };
-    let method_origin: Vec<&str> = if method_at.is_empty() {
-        vec!["compare"]
-    } else {
-        vec!["compare", "methods", &method_at]
-    };
-    doc.place(
-        &["scene", "kind"],
-        method.into(),
-        &method_origin,
-        &method_shown,
-    );
-    doc.place(
-        &["output", "dir"],
-        output_dir.into(),
-        &["output", "dir"],
-        "output.dir",
-    );
-    // An unbiased start by default: the measured cooling per collision
-    // is that of the first N/10 collisions (see [`Placement::Random`]).
-    let generated = doc.get(&["initial", "state"]).is_none();
-    if generated && doc.get(&["initial", "placement"]).is_none() {
-        doc.place(
-            &["initial", "placement"],
-            "random".into(),
-            &["initial"],
-            "initial.placement (compare's default \"random\")",
-        );
-    }
-    for argument in overrides {
-        doc.apply_override(argument)?;
-    }
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut scenario = validate(&doc, &base)?;
-    scenario.text_as_run = toml::to_string(doc.root())
-        .map_err(|e| Error::internal(format!("{file}: writing the scenario as run: {e}")))?;
-    scenario.text = text.to_string();
-    scenario.overrides = overrides.to_vec();
-    Ok(scenario)
 }
 
 /// Reject unknown keys and sections of another subcommand.
 fn check_keys(doc: &Document) -> Result<()> {
     for (key, value) in doc.root() {
-        if COMPARE_ONLY_SECTIONS.contains(&key.as_str()) {
+        if STUDY_ONLY_SECTIONS.contains(&key.as_str()) {
             return Err(doc.error(
                 &[key],
-                "this section is read by `edgas compare FILE`, not by `edgas run`; \
-                 use `edgas compare`, or remove the section to run the scene once",
+                "this section is read by `edgas study FILE`, not by `edgas run`; \
+                 use `edgas study`, or remove the section to run the scene once",
             ));
         }
         if !TOP_KEYS.contains(&key.as_str()) {
