@@ -100,6 +100,17 @@ pub fn study(args: StudyArgs) -> Result<i32> {
         );
         return Ok(super::run::exit_interrupted(signal));
     }
+    let storms = built
+        .runs
+        .iter()
+        .filter(|r| r.record.summary["stop_reason"] == "event_storm")
+        .count();
+    if storms > 0 {
+        eprintln!(
+            "edgas: {storms} runs stopped at an event storm (inelastic collapse) and were fitted up to it; see study.json runs[].stop_reason, and use the TC model (rule.tc > 0)"
+        );
+        return Ok(super::run::EXIT_EVENT_STORM);
+    }
     if !built.missing.is_empty() {
         return Err(Error::internal(format!(
             "{} runs did not finish",
