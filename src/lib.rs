@@ -17,6 +17,8 @@ pub mod error;
 pub mod material;
 pub mod observe;
 pub mod pages;
+/// SVG figures of the reports (study plots, tick choice), built from plain data.
+pub mod report;
 pub mod rule;
 pub mod scenario;
 pub mod theory;
