@@ -69,8 +69,9 @@ pub enum StudyAxis {
     },
     /// No grid variable (a one-point grid): the series side by side as
     /// categories, one marker with error bar each (the series' first point
-    /// with a finite mean), and each theory line as a short dashed
-    /// horizontal line at every category (at its first finite y).
+    /// with a finite mean), and each theory line's points (k, y) as a
+    /// short dashed horizontal line at category k (the k-th series label)
+    /// and height y.
     Categories,
 }
 
@@ -489,9 +490,15 @@ fn clean_se(se: f64) -> f64 {
     if se.is_finite() { se.abs() } else { 0.0 }
 }
 
-/// The first finite y of a theory line.
-fn first_y(points: &[(f64, f64)]) -> Option<f64> {
-    points.iter().map(|p| p.1).find(|y| y.is_finite())
+/// The points of a theory line on a category axis: (k, y) with k a
+/// category index in [0, categories) and y finite.
+fn category_points(
+    points: &[(f64, f64)],
+    categories: usize,
+) -> impl Iterator<Item = (f64, f64)> + '_ {
+    points.iter().copied().filter(move |&(k, y)| {
+        y.is_finite() && k >= 0.0 && k.fract() == 0.0 && (k as usize) < categories
+    })
 }
 
 /// The x axis of study.svg: the grid values of every series of every
@@ -550,7 +557,7 @@ fn draw_study_panel(
     }
     for (_, pts) in &panel.theory {
         if categories {
-            ys.extend(first_y(pts));
+            ys.extend(category_points(pts, labels.len()).map(|p| p.1));
         } else {
             ys.extend(
                 pts.iter()
@@ -573,16 +580,13 @@ fn draw_study_panel(
         let k = theory_labels.iter().position(|l| l == label).unwrap_or(0);
         let style = THEORY_COLORS[k % THEORY_COLORS.len()].stroke_width(2);
         if categories {
-            if let Some(ty) = first_y(pts) {
-                for i in 0..labels.len() {
-                    let c = i as f64;
-                    chart.draw_series(DashedLineSeries::new(
-                        [(c - 0.38, ty), (c + 0.38, ty)],
-                        7,
-                        4,
-                        style,
-                    ))?;
-                }
+            for (c, ty) in category_points(pts, labels.len()) {
+                chart.draw_series(DashedLineSeries::new(
+                    [(c - 0.38, ty), (c + 0.38, ty)],
+                    7,
+                    4,
+                    style,
+                ))?;
             }
         } else {
             let line: Vec<(f64, f64)> = pts
@@ -1071,7 +1075,11 @@ mod tests {
                     points: vec![point(60.0, m, se)],
                 })
                 .collect(),
-            theory: vec![("Haff, constant ε".to_string(), vec![(60.0, theory)])],
+            // at the two constant-rule categories (0 and 1)
+            theory: vec![(
+                "Haff, constant ε".to_string(),
+                vec![(0.0, theory), (1.0, theory)],
+            )],
         };
         vec![
             panel("cooling rate γ0 (1/s)", gamma, 0.05, 3.13),
