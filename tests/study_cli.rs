@@ -773,6 +773,21 @@ fn the_outputs_have_their_fixed_names() {
     let curves = std::fs::read_to_string(dir.join("curves.csv")).unwrap();
     assert!(curves.starts_with("configuration,rule,method,point,time,"));
     assert_eq!(curves.lines().count(), 1 + 8 * 101);
+    // the plots: against the one numeric grid key, labelled (their ticks
+    // are tested in edgas::report)
+    let svg = std::fs::read_to_string(dir.join("study.svg")).unwrap();
+    for text in [
+        "cooling rate γ0 (1/s)",
+        "cooling per collision ζ0",
+        "initial.temperature: T0 (J)",
+        "geometric · dsmc",
+    ] {
+        assert!(svg.contains(text), "study.svg lacks {text}");
+    }
+    let svg = std::fs::read_to_string(dir.join("curves.svg")).unwrap();
+    for text in ["time t (s)", "T/T0", "T / T(first rule)"] {
+        assert!(svg.contains(text), "curves.svg lacks {text}");
+    }
     // every run's folder holds a scenario `edgas run` accepts alone
     let folder = Path::new(run["folder"].as_str().unwrap());
     let s = scenario::load(&folder.join("scenario.toml"), &[]).unwrap();
