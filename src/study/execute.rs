@@ -45,6 +45,10 @@ pub fn execute_all(
         }
         records.push(done);
     }
+    // Longest first (engine runs before DSMC runs, larger N·C first), so
+    // that no thread is left with one long run at the end; results go back
+    // to their place by index, so the order changes no output.
+    todo.sort_by(|&a, &b| estimated_cost(&specs[b]).total_cmp(&estimated_cost(&specs[a])));
     let already = total - todo.len();
     progress(already, total);
     let finished = std::sync::atomic::AtomicUsize::new(already);
@@ -70,4 +74,20 @@ pub fn execute_all(
         records[k] = record;
     }
     Ok(records)
+}
+
+/// A run's relative cost for ordering: N × C (or N × ν-free time) with a
+/// factor for the method (DSMC collides about 20 times faster than the
+/// engine; BENCHMARKS.md).
+fn estimated_cost(spec: &RunSpec) -> f64 {
+    let s = &spec.scenario;
+    let length = match s.length {
+        crate::scenario::RunLength::CollisionsPerParticle(c) => c,
+        crate::scenario::RunLength::Time(t) => t,
+    };
+    let method = match s.method {
+        crate::scenario::Method::EventDriven => 1.0,
+        crate::scenario::Method::Dsmc => 0.05,
+    };
+    method * s.particles as f64 * length
 }
