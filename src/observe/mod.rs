@@ -19,8 +19,10 @@ mod mcap_worker;
 pub mod moments;
 pub mod summary;
 pub mod timeseries;
+pub mod velocity_sums;
 
 pub use files::{read_state_csv, write_atomically, write_state_csv};
 pub use moments::{Moments, measure};
 pub use summary::Summary;
 pub use timeseries::{Row, TimeSeries};
+pub use velocity_sums::VelocitySums;
