@@ -2,15 +2,40 @@
 
 use glam::DVec3;
 
-/// A read-only view of the synchronised system at one sampling time.
-/// All positions are at `time`; SI units.
+/// A read-only view of the system at one sampling time. All positions are
+/// at `time`; SI units.
+///
+/// A *full* sample carries the particle arrays; a *light* one (a sample
+/// that no observer needs them for, [`Observer::wants_particles`]) has
+/// empty `positions` and `velocities`, NaN `min_separation`, and its
+/// `moments` come from the engine's running velocity sums
+/// ([`crate::observe::VelocitySums`]): it costs O(1), not O(N). The first
+/// and the last sample of a run are always full.
 pub struct Snapshot<'a> {
     /// s since the start of the run.
     pub time: f64,
-    /// m, in the box `[0, L)³` up to rounding.
+    /// whether `positions` and `velocities` hold the N particles' (a full
+    /// sample or a frame) or are empty (a light sample).
+    pub full: bool,
+    /// number of particles N.
+    pub particles: usize,
+    /// m, in the box `[0, L)³` up to rounding (empty at a light sample).
     pub positions: &'a [DVec3],
-    /// m/s.
+    /// m/s (empty at a light sample). At a sample these are the booked
+    /// velocities: a pair in contact under a delayed rule counts with its
+    /// incoming velocities (DESIGN.md §3); a frame shows the velocities
+    /// the particles move with.
     pub velocities: &'a [DVec3],
+    /// moments of the booked velocities at `time` (J, J, 1, 1; see
+    /// [`crate::observe::Moments`]): [`crate::observe::measure`] of
+    /// `velocities` at a full sample, the running sums' at a light sample
+    /// and at a frame.
+    pub moments: crate::observe::Moments,
+    /// the moments of the engine's running velocity sums as they stood at
+    /// this sample, before a full sample rebuilt them from scratch (equal to
+    /// `moments` at a light sample): their difference from `moments` at a
+    /// full sample is the sums' round-off drift.
+    pub running_moments: crate::observe::Moments,
     /// particle mass, kg.
     pub mass: f64,
     /// sphere diameter σ = l, m.
@@ -19,7 +44,8 @@ pub struct Snapshot<'a> {
     pub box_edge: f64,
     /// collisions, events, energy sums so far.
     pub counters: &'a Counters,
-    /// smallest pair distance over σ at this time.
+    /// smallest pair distance over σ at this time (NaN where not taken: at
+    /// a light sample and at a frame).
     pub min_separation: f64,
 }
 
@@ -53,6 +79,14 @@ pub struct Counters {
 pub trait Observer {
     /// Look at the system; an error ends the run.
     fn observe(&mut self, snapshot: &Snapshot) -> crate::Result<()>;
+
+    /// Whether this observer needs the particle arrays (positions,
+    /// velocities) and `min_separation` at every sample. When no
+    /// observer of a run does, its samples between the first and the last
+    /// are light (see [`Snapshot`]). Frames always carry the arrays.
+    fn wants_particles(&self) -> bool {
+        true
+    }
 }
 
 /// One executed pair collision, as a [`CollisionWatcher`] sees it. SI units.

@@ -12,7 +12,6 @@ use std::cell::RefCell;
 use super::mcap_log::{McapLog, RunMetadata};
 use super::mcap_records::{CollisionRecord, StatsRecord};
 use super::mcap_sampling::CollisionSampler;
-use super::moments::measure;
 use crate::Result;
 use crate::engine::{CollisionEvent, CollisionWatcher, Observer, Snapshot};
 
@@ -119,22 +118,26 @@ impl Observer for FrameSink<'_> {
 }
 
 /// Writes a `/stats` record at each observation, with the temperature and
-/// kinetic energy computed as the CSV time series computes them
-/// ([`measure`]).
+/// kinetic energy the CSV time series has (the snapshot's moments: from
+/// scratch at a full sample, from the engine's running sums at a light
+/// one). Needs no particle arrays.
 pub struct StatsSink<'a> {
     run: &'a RunLog,
 }
 
 impl Observer for StatsSink<'_> {
+    fn wants_particles(&self) -> bool {
+        false
+    }
+
     fn observe(&mut self, s: &Snapshot) -> Result<()> {
-        let moments = measure(s.velocities, s.mass);
+        let moments = s.moments;
         let record = StatsRecord {
             time: s.time,
             temperature: moments.temperature,
             kinetic_energy: moments.kinetic_energy,
             collisions: s.counters.collisions,
-            collisions_per_particle: 2.0 * s.counters.collisions as f64
-                / s.velocities.len().max(1) as f64,
+            collisions_per_particle: 2.0 * s.counters.collisions as f64 / s.particles.max(1) as f64,
             tc_collisions: self.run.tc_model.then_some(s.counters.tc_collisions),
             contact_conflicts: self.run.contact_rule.then_some(s.counters.conflicts),
         };

@@ -2,7 +2,7 @@
 
 use crate::engine::{Observer, Snapshot};
 
-use super::moments::{Moments, measure};
+use super::moments::Moments;
 
 /// One statistics sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,18 +21,35 @@ pub struct Row {
     pub momentum_error: f64,
     /// Sonine a2 from ⟨c⁴⟩.
     pub a2: f64,
-    /// smallest pair distance over σ.
+    /// smallest pair distance over σ; NaN where the sample did not take
+    /// it (a light sample, see [`TimeSeries`]). Not in the CSV.
     pub min_separation: f64,
 }
 
-/// Collects a [`Row`] at every sample. Also keeps the collisional virial
-/// and dissipated energy of the last sample, for the summary.
+/// Collects a [`Row`] at every sample, from the snapshot's moments.
+///
+/// [`TimeSeries::default`] wants the particle arrays at every sample
+/// (every sample full: moments from scratch and `min_separation` in every
+/// row, O(N) per sample); [`TimeSeries::light`] does not (samples between
+/// the first and the last are light when no other observer wants the
+/// arrays: O(1), moments from the engine's running sums, `min_separation`
+/// NaN).
 #[derive(Default)]
 pub struct TimeSeries {
     pub rows: Vec<Row>,
+    /// whether the series does without the particle arrays.
+    light: bool,
 }
 
 impl TimeSeries {
+    /// An empty series that needs no particle arrays (see [`TimeSeries`]).
+    pub fn light() -> Self {
+        TimeSeries {
+            rows: Vec::new(),
+            light: true,
+        }
+    }
+
     /// Add a sample from plain numbers (used by any sampler).
     pub fn push(
         &mut self,
@@ -71,14 +88,17 @@ impl TimeSeries {
 
 impl Observer for TimeSeries {
     fn observe(&mut self, s: &Snapshot) -> crate::Result<()> {
-        let moments = measure(s.velocities, s.mass);
         self.push(
             s.time,
-            moments,
+            s.moments,
             s.counters.collisions,
-            s.velocities.len(),
+            s.particles,
             s.min_separation,
         );
         Ok(())
+    }
+
+    fn wants_particles(&self) -> bool {
+        !self.light
     }
 }

@@ -185,7 +185,8 @@ fn run_engine<R: CollisionRule>(
         },
         samples: scenario.samples,
     };
-    let mut series = TimeSeries::default();
+    // light samples: O(1) each between the full first and last
+    let mut series = TimeSeries::light();
     let report = match logging {
         None => engine.run(&plan, &mut [&mut series], stop, progress)?,
         Some(logging) => {
@@ -249,10 +250,12 @@ fn run_engine<R: CollisionRule>(
         kinetic_energy_final: last.kinetic_energy,
         energy_dissipated: counters.energy_dissipated,
         momentum_error: last.momentum_error,
+        // over the samples that took it (the full ones; NaN at light ones)
         min_separation: series
             .rows
             .iter()
             .map(|r| r.min_separation)
+            .filter(|s| !s.is_nan())
             .fold(f64::INFINITY, f64::min),
         pressure: pressure(n, mean_temperature, counters.virial, duration, volume),
         a2: last.a2,

@@ -298,12 +298,12 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         c.sign * 0.5 * self.geometry.diameter * (n - c.n0)
     }
 
-    /// [`Self::min_separation`] for delayed rules (particles synchronised
-    /// at `t`): members of pairs in contact at their places on the release
-    /// arc ([`Self::arc_displacement`], at most σ from their rigid
-    /// positions, so a member's partners within σ are within 3σ of its
-    /// rigid position).
-    pub(super) fn min_separation_delayed(&self, t: f64) -> f64 {
+    /// [`Self::min_separation`] for delayed rules, from `positions` (every
+    /// particle's at one time t, m, members of pairs in contact at their
+    /// places on the release arc, [`Self::arc_displacement`]: at most σ
+    /// from their rigid positions, so a member's partners within σ are
+    /// within 3σ of its rigid position, in the cells around it).
+    pub(super) fn min_separation_delayed(&self, positions: &[DVec3]) -> f64 {
         let items = &self.particles.items;
         let in_contact = |k: usize| self.contact_partner[k] != NONE;
         let sigma = self.geometry.diameter;
@@ -311,32 +311,32 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let whole_box = 2 * radius + 1 > self.cells.per_axis;
         let mut min_sq = f64::INFINITY;
         for (i, p) in items.iter().enumerate() {
+            let here = positions[i];
             if !in_contact(i) {
                 self.cells.for_neighbourhood(p.cell, |slot, shift| {
                     let mut k = self.cells.head(slot);
                     while k != NONE {
-                        let q = &items[k as usize];
                         if (k as usize) > i && !in_contact(k as usize) {
-                            min_sq = min_sq.min((q.position + shift - p.position).length_squared());
+                            min_sq =
+                                min_sq.min((positions[k as usize] + shift - here).length_squared());
                         }
-                        k = q.next;
+                        k = items[k as usize].next;
                     }
                 });
                 continue;
             }
-            let here = p.position + self.arc_displacement(i, t);
             let mut visit = |k: usize, shift: DVec3| {
                 // pairs of two members once (k > i), member–free pairs here
                 if k != i && (k > i || !in_contact(k)) {
-                    let there = items[k].position + self.arc_displacement(k, t) + shift;
+                    let there = positions[k] + shift;
                     min_sq = min_sq.min((there - here).length_squared());
                 }
             };
             if whole_box {
                 let l = self.geometry.box_edge;
-                for (k, q) in items.iter().enumerate() {
+                for (k, &there) in positions.iter().enumerate() {
                     // nearest image
-                    let d = q.position - here;
+                    let d = there - here;
                     visit(k, -(d / l).round() * l);
                 }
             } else {
@@ -1097,13 +1097,20 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         }
         let half = 0.5 * self.geometry.diameter;
         let box_edge = self.geometry.box_edge;
-        for (k, sign) in [(first, -1.0), (second, 1.0)] {
+        // the booked velocities change from the incoming to the outgoing
+        let incoming = [
+            self.contacts[first].incoming,
+            self.contacts[second].incoming,
+        ];
+        let mut outgoing = [DVec3::ZERO; 2];
+        for (side, (k, sign)) in [(first, -1.0), (second, 1.0)].into_iter().enumerate() {
             let offset = self.contacts[k].offset;
             let item = &mut self.particles.items[k];
             item.advance(t);
             let centre_velocity = item.velocity;
             let r = item.position + offset + sign * half * n;
             item.velocity = centre_velocity + sign * 0.5 * g;
+            outgoing[side] = item.velocity;
             let old_cell = item.cell;
             if let Some(grid) = self.contact_grid.as_mut() {
                 // (the box's reach flags lapse by themselves at the planned
@@ -1127,6 +1134,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             self.contact_partner[k] = NONE;
             self.predictions[k].collisions = self.predictions[k].collisions.wrapping_add(1);
         }
+        self.velocity_sums.replace_pair(incoming, outgoing);
         let mass = self.geometry.mass;
         let counters = &mut self.counters;
         counters.energy_dissipated += 0.25 * mass * (g_in.length_squared() - g.length_squared());

@@ -276,13 +276,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let r = items[j].position + shift - items[i].position;
         let distance = r.length();
         let normal = r / distance;
-        let g = items[j].velocity - items[i].velocity;
+        let (vi, vj) = (items[i].velocity, items[j].velocity);
+        let g = vj - vi;
         let normal_speed = -g.dot(normal);
         let (restitution, tc_elastic) = self.rule.restitution(i, j, t, normal_speed);
         // g' = g − (1 + ε)(g·n) n; equal masses share the change equally.
         let dv: DVec3 = normal * (0.5 * (1.0 + restitution) * normal_speed);
-        items[j].velocity += dv;
-        items[i].velocity -= dv;
+        let (vi_out, vj_out) = (vi - dv, vj + dv);
+        items[i].velocity = vi_out;
+        items[j].velocity = vj_out;
+        self.velocity_sums.replace_pair([vi, vj], [vi_out, vj_out]);
         let mass = self.geometry.mass;
         let counters = &mut self.counters;
         counters.collisions += 1;

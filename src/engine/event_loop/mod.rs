@@ -22,6 +22,7 @@ use super::observer::{CollisionWatcher, Counters, Observer, Snapshot};
 use super::queue::Scheduler;
 use super::rule::CollisionRule;
 use super::state::{NONE, Particles};
+use crate::observe::{Moments, VelocitySums, measure};
 use crate::pages::PageVec;
 use delayed::{Contact, NO_CONTACT, delayed_cells_per_axis};
 pub use delayed::{DELAYED_CELL_EDGE, member_bound};
@@ -193,9 +194,19 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// for member spheres (delayed rules with cells of edge < 2.5σ).
     contact_grid: Option<ContactGrid>,
     collision_watcher: Option<Box<dyn CollisionWatcher>>,
-    /// position and velocity arrays of [`Engine::frame`], kept between
-    /// frames (fresh ones cost a page fault per 4 KB every frame).
+    /// position and velocity arrays of [`Engine::frame`] and of full
+    /// samples, kept between them (fresh ones cost a page fault per 4 KB
+    /// every time).
     frame_scratch: (Vec<DVec3>, Vec<DVec3>),
+    /// running sums of the booked velocities (a pair in contact with its
+    /// incoming ones), updated at every collision of free particles and
+    /// every release; rebuilt from scratch at full samples and at the end
+    /// of a run. (Boxed: 144 bytes more in the engine itself cost the
+    /// event loop instructions, BENCHMARKS.md "Running velocity sums".)
+    velocity_sums: Box<VelocitySums>,
+    /// (time s, events) of the state at which `velocity_sums` were last
+    /// rebuilt from scratch.
+    sums_state: (f64, u64),
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
@@ -317,6 +328,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             contact_grid: None,
             collision_watcher: None,
             frame_scratch: (Vec::new(), Vec::new()),
+            velocity_sums: Box::new(VelocitySums::from_velocities(velocities)),
+            sums_state: (0.0, 0),
         };
         if R::DELAYED && engine.cells.width < DELAYED_CELL_EDGE * geometry.diameter {
             if !ContactGrid::fits(per_axis) {
@@ -387,6 +400,60 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.particles.items.iter().map(|p| p.velocity).collect()
     }
 
+    /// The booked velocities, m/s: a member of a pair in contact under a
+    /// delayed rule with its incoming velocity (energy is booked at the
+    /// release, DESIGN.md §3), every other particle with its own. What
+    /// the statistics measure.
+    pub fn booked_velocities(&self) -> Vec<DVec3> {
+        let mut out = Vec::with_capacity(self.particles.len());
+        self.booked_velocities_into(&mut out);
+        out
+    }
+
+    /// [`Engine::booked_velocities`] into `out` (cleared first).
+    fn booked_velocities_into(&self, out: &mut Vec<DVec3>) {
+        out.clear();
+        if R::DELAYED {
+            out.extend(self.particles.items.iter().enumerate().map(|(i, p)| {
+                if self.contact_partner[i] != NONE {
+                    self.contacts[i].incoming
+                } else {
+                    p.velocity
+                }
+            }));
+        } else {
+            out.extend(self.particles.items.iter().map(|p| p.velocity));
+        }
+    }
+
+    /// The moments of the booked velocities from the running sums, O(1)
+    /// (what a light sample reports; J, J, 1, 1).
+    pub fn moments(&self) -> Moments {
+        self.velocity_sums.moments(self.geometry.mass)
+    }
+
+    /// The moments of the booked velocities from scratch,
+    /// [`crate::observe::measure`] of [`Engine::booked_velocities`], O(N)
+    /// (what a full sample reports). Leaves the running sums as they are.
+    pub fn moments_from_scratch(&self) -> Moments {
+        measure(&self.booked_velocities(), self.geometry.mass)
+    }
+
+    /// The running sums of the booked velocities.
+    pub fn velocity_sums(&self) -> &VelocitySums {
+        &self.velocity_sums
+    }
+
+    /// Rebuild the running sums from scratch (O(N); full samples and the
+    /// end of a run do it), discarding their round-off drift.
+    pub fn rebuild_velocity_sums(&mut self) {
+        let mut velocities = std::mem::take(&mut self.frame_scratch.1);
+        self.booked_velocities_into(&mut velocities);
+        *self.velocity_sums = VelocitySums::from_velocities(&velocities);
+        self.sums_state = (self.now, self.counters.events);
+        self.frame_scratch.1 = velocities;
+    }
+
     /// Number of cells per axis of the grid.
     pub fn cells_per_axis(&self) -> usize {
         self.cells.per_axis
@@ -435,9 +502,13 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// equally spaced like the samples (in collisions or in time). At a
     /// frame the `frame_observers` see positions computed at the frame time
     /// without touching the particle state, so frames do not change the run
-    /// (its samples are the same bits as without frames); the snapshot's
-    /// `min_separation` is NaN (not computed). A frame and a sample due at
-    /// the same time see the same positions.
+    /// (its samples' moments are the same bits as without frames); the
+    /// frame snapshot's `min_separation` is NaN (not computed). A frame and
+    /// a sample due at the same time see the same positions. (A light
+    /// sample at a frame's state could take `min_separation` from the
+    /// frame's positions, cheaply next to writing the frame; it does not, so
+    /// that the summary's `min_separation`, over the samples that took it,
+    /// stays the same with and without frames.)
     pub fn run_with_frames(
         &mut self,
         plan: &RunPlan,
@@ -456,7 +527,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if frames > 0 {
             sample_seconds += self.frame(self.now, frame_observers)?;
         }
-        sample_seconds += self.sample(self.now, observers)?;
+        sample_seconds += self.sample(self.now, observers, true)?;
         let mut next_sample = 1usize;
         let mut next_frame = if frames > 0 { 1 } else { 0 };
         let frame_collisions = |k, total| spaced_collisions(start_collisions, total, k, frames);
@@ -474,7 +545,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if polls & 0xFFF == 0 {
                 if stop.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
                     reason = StopReason::Interrupted;
-                    sample_seconds += self.sample(self.now, observers)?;
+                    sample_seconds += self.sample(self.now, observers, true)?;
                     break;
                 }
                 if polls & 0xFFFF == 0 {
@@ -512,7 +583,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                         if t_next < due {
                             break;
                         }
-                        sample_seconds += self.sample(due, observers)?;
+                        let last = next_sample + 1 == samples;
+                        sample_seconds += self.sample(due, observers, last)?;
                         next_sample += 1;
                         if next_sample == samples {
                             break 'events;
@@ -526,7 +598,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                             next_frame += 1;
                         }
                         while next_sample < samples {
-                            sample_seconds += self.sample(self.now, observers)?;
+                            let last = next_sample + 1 == samples;
+                            sample_seconds += self.sample(self.now, observers, last)?;
                             next_sample += 1;
                         }
                         break 'events;
@@ -567,7 +640,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     time: t,
                     collisions_in_window: count,
                 };
-                sample_seconds += self.sample(t, observers)?;
+                sample_seconds += self.sample(t, observers, true)?;
                 break;
             }
             if let StopAt::Collisions(total) = plan.stop {
@@ -580,13 +653,21 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 while next_sample < samples
                     && self.counters.collisions >= sample_collisions(next_sample, total)
                 {
-                    sample_seconds += self.sample(t, observers)?;
+                    let last = next_sample + 1 == samples;
+                    sample_seconds += self.sample(t, observers, last)?;
                     next_sample += 1;
                 }
                 if next_sample == samples {
                     break;
                 }
             }
+        }
+        // The running sums are rebuilt from scratch at the end (done
+        // already when the last sample was full).
+        if self.sums_state != (self.now, self.counters.events) {
+            let start = Instant::now();
+            self.rebuild_velocity_sums();
+            sample_seconds += start.elapsed().as_secs_f64();
         }
         let total_seconds = loop_start.elapsed().as_secs_f64();
         Ok(RunReport {
@@ -598,84 +679,118 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         })
     }
 
-    /// Synchronise every particle at `t`, then hand observers a snapshot
-    /// (nothing to do without observers). Returns the wall-clock seconds it
-    /// took. The snapshot's position and velocity arrays (48 bytes per
-    /// particle) exist only while observers look at them.
-    fn sample(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
+    /// Hand observers a snapshot of the state at `t` (≥ every particle's
+    /// own time; nothing to do without observers), without changing the
+    /// particle state: positions are computed at `t`, so the number of
+    /// samples does not change the run. The sample is full (particle
+    /// arrays, `min_separation`, moments from scratch, the running sums
+    /// rebuilt) when `edge` (the first and the last sample of a run) or
+    /// when an observer wants the particles, else light (O(1): the running
+    /// sums' moments, no arrays; see [`Snapshot`]). Returns the wall-clock
+    /// seconds it took. The arrays (48 bytes per particle) are kept
+    /// between samples and frames.
+    #[inline(never)]
+    fn sample(
+        &mut self,
+        t: f64,
+        observers: &mut [&mut dyn Observer],
+        edge: bool,
+    ) -> crate::Result<f64> {
         let start = Instant::now();
         self.now = t;
         if observers.is_empty() {
             return Ok(start.elapsed().as_secs_f64());
         }
         let n = self.particles.len();
-        let (mut positions, mut velocities) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for p in self.particles.items.iter_mut() {
-            p.advance(t);
-        }
-        for (i, p) in self.particles.items.iter().enumerate() {
-            if R::DELAYED {
-                positions.push(p.position + self.arc_displacement(i, t));
-            } else {
-                positions.push(p.position);
+        let running = self.moments();
+        let full = edge || observers.iter().any(|o| o.wants_particles());
+        if !full {
+            let snapshot = Snapshot {
+                time: t,
+                full: false,
+                particles: n,
+                positions: &[],
+                velocities: &[],
+                moments: running,
+                running_moments: running,
+                mass: self.geometry.mass,
+                diameter: self.geometry.diameter,
+                box_edge: self.geometry.box_edge,
+                counters: &self.counters,
+                min_separation: f64::NAN,
+            };
+            for observer in observers.iter_mut() {
+                observer.observe(&snapshot)?;
             }
-            // Energy is booked at release: a pair in contact counts with its
-            // incoming velocities (DESIGN.md §3).
-            if R::DELAYED && self.contact_partner[i] != NONE {
-                velocities.push(self.contacts[i].incoming);
-            } else {
-                velocities.push(p.velocity);
-            }
+            return Ok(start.elapsed().as_secs_f64());
         }
-        let min_separation = if R::DELAYED {
-            self.min_separation_delayed(t)
-        } else {
-            self.min_separation()
-        };
+        let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
+        self.positions_into(t, &mut positions);
+        self.booked_velocities_into(&mut velocities);
+        let moments = measure(&velocities, self.geometry.mass);
+        *self.velocity_sums = VelocitySums::from_velocities(&velocities);
+        self.sums_state = (t, self.counters.events);
+        let min_separation = self.min_separation_at(&positions);
         let snapshot = Snapshot {
             time: t,
+            full: true,
+            particles: n,
             positions: &positions,
             velocities: &velocities,
+            moments,
+            running_moments: running,
             mass: self.geometry.mass,
             diameter: self.geometry.diameter,
             box_edge: self.geometry.box_edge,
             counters: &self.counters,
             min_separation,
         };
-        for observer in observers.iter_mut() {
-            observer.observe(&snapshot)?;
-        }
+        let observed = observers.iter_mut().try_for_each(|o| o.observe(&snapshot));
+        self.frame_scratch = (positions, velocities);
+        observed?;
         Ok(start.elapsed().as_secs_f64())
     }
 
-    /// Hand frame observers the positions at `t` (≥ every particle's own
-    /// time), computed without changing the particle state. Returns the
-    /// wall-clock seconds it took.
-    fn frame(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
-        let start = Instant::now();
-        if observers.is_empty() {
-            return Ok(start.elapsed().as_secs_f64());
-        }
+    /// Positions at `t` (≥ every particle's own time, m; not wrapped) into
+    /// `out` (cleared first), computed without changing the particle
+    /// state; members of pairs in contact on their release arcs.
+    fn positions_into(&self, t: f64, out: &mut Vec<DVec3>) {
         let items = &self.particles.items;
-        let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
-        positions.clear();
+        out.clear();
         if R::DELAYED {
-            // members of pairs in contact on their release arcs, as sampled
-            positions.extend(
+            out.extend(
                 items
                     .iter()
                     .enumerate()
                     .map(|(i, p)| p.position_at(t) + self.arc_displacement(i, t)),
             );
         } else {
-            positions.extend(items.iter().map(|p| p.position_at(t)));
+            out.extend(items.iter().map(|p| p.position_at(t)));
         }
+    }
+
+    /// Hand frame observers the positions at `t` (≥ every particle's own
+    /// time), computed without changing the particle state. Returns the
+    /// wall-clock seconds it took.
+    #[inline(never)]
+    fn frame(&mut self, t: f64, observers: &mut [&mut dyn Observer]) -> crate::Result<f64> {
+        let start = Instant::now();
+        if observers.is_empty() {
+            return Ok(start.elapsed().as_secs_f64());
+        }
+        let (mut positions, mut velocities) = std::mem::take(&mut self.frame_scratch);
+        self.positions_into(t, &mut positions);
         velocities.clear();
-        velocities.extend(items.iter().map(|p| p.velocity));
+        velocities.extend(self.particles.items.iter().map(|p| p.velocity));
+        let running = self.moments();
         let snapshot = Snapshot {
             time: t,
+            full: true,
+            particles: self.particles.len(),
             positions: &positions,
             velocities: &velocities,
+            moments: running,
+            running_moments: running,
             mass: self.geometry.mass,
             diameter: self.geometry.diameter,
             box_edge: self.geometry.box_edge,
@@ -688,19 +803,33 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         Ok(start.elapsed().as_secs_f64())
     }
 
-    /// Smallest pair distance over σ (particles synchronised), +∞ for N < 2.
-    fn min_separation(&self) -> f64 {
+    /// Smallest pair distance over σ, from `positions` (every particle's
+    /// at one time, [`Engine::positions_into`]); +∞ for N < 2.
+    fn min_separation_at(&self, positions: &[DVec3]) -> f64 {
+        if R::DELAYED {
+            self.min_separation_delayed(positions)
+        } else {
+            self.min_separation(positions)
+        }
+    }
+
+    /// Smallest pair distance over σ (constant and central rules), from
+    /// `positions` (every particle's at one time, m), +∞ for N < 2. The
+    /// cell lists hold each particle in the cell it is in at any time
+    /// before its next event.
+    fn min_separation(&self, positions: &[DVec3]) -> f64 {
         let items = &self.particles.items;
         let mut min_sq = f64::INFINITY;
         for (i, p) in items.iter().enumerate() {
+            let here = positions[i];
             self.cells.for_neighbourhood(p.cell, |slot, shift| {
                 let mut k = self.cells.head(slot);
                 while k != NONE {
-                    let q = &items[k as usize];
                     if (k as usize) > i {
-                        min_sq = min_sq.min((q.position + shift - p.position).length_squared());
+                        min_sq =
+                            min_sq.min((positions[k as usize] + shift - here).length_squared());
                     }
-                    k = q.next;
+                    k = items[k as usize].next;
                 }
             });
         }
