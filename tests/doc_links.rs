@@ -96,8 +96,8 @@ fn every_relative_link_in_the_documents_resolves_to_a_committed_file() {
     let mut checked = 0;
     let mut broken = Vec::new();
     for page in pages(root) {
-        let text = std::fs::read_to_string(&page)
-            .unwrap_or_else(|e| panic!("{}: {e}", page.display()));
+        let text =
+            std::fs::read_to_string(&page).unwrap_or_else(|e| panic!("{}: {e}", page.display()));
         let folder = page.parent().expect("a page has a folder");
         for (line, target) in links(&text) {
             if target.is_empty() || target.starts_with('#') || is_external(&target) {
