@@ -1,6 +1,6 @@
 //! edgas: an event-driven simulator of granular gases.
 //!
-//! The pipeline (see `DESIGN.md` in the shared folder and `README.md`):
+//! The pipeline (see docs/architecture.md and README.md):
 //! a material and force law feed the [`contact`] solver, which computes one
 //! soft-sphere collision exactly (Müller, Krenkel & Pöschel, PRE 85, 041306,
 //! 2012); its outcomes are tabulated into a collision-rule table; the

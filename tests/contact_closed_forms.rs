@@ -1,4 +1,4 @@
-//! Central collisions against closed forms (DESIGN.md §2).
+//! Central collisions against closed forms (docs/collision-solver.md).
 
 use edgas::contact::{NormalLaw, Pair, SolverOptions, hertz_constant, solve};
 use edgas::material::Material;
@@ -66,7 +66,7 @@ fn elastic_dashpot_contact_time_is_eq_22() {
 #[test]
 fn elastic_hertz_contact_time_has_the_gamma_function_constant() {
     // Reference: τ = C (m_eff/ρ_el)^{2/5} v^{−1/5}, C = 2 (5/4)^{2/5} (2/5) √π
-    // Γ(2/5)/Γ(9/10) (Hertz; DESIGN.md §2 quotes C = 3.2180655, checked here to
+    // Γ(2/5)/Γ(9/10) (Hertz; docs/collision-solver.md quotes C = 3.2180655, checked here to
     // its 8 digits, the Γ form to 1e-9).
     assert!((edgas::theory::collision::hertz_time_constant() - 3.2180655).abs() < 1e-7);
     for name in ["iron", "soft-silicon-rubber"] {

@@ -1,4 +1,4 @@
-//! The √ξ trap of the Hertz law (DESIGN.md §2): in time t the solution has
+//! The √ξ trap of the Hertz law (docs/collision-solver.md): in time t the solution has
 //! half-integer powers of t at first contact and Runge–Kutta loses its
 //! order; in the Sundman variables (σ = √ξ, dt/du = σ) the right-hand side
 //! is a polynomial and Dormand–Prince keeps order 5. Shown with fixed steps

@@ -56,7 +56,7 @@ fn resolve(s: &scenario::Scenario) -> ResolvedRule {
 #[test]
 fn elastic_geometric_rule_conserves_energy_over_a_million_collisions() {
     // Reference: an elastic law conserves energy, and the geometric rule
-    // rebuilds ε* ≡ 1 by law (DESIGN.md §4), although ε_n^HS ≠ 1. Rounding
+    // rebuilds ε* ≡ 1 by law (docs/rule-table.md), although ε_n^HS ≠ 1. Rounding
     // over 10⁶ collisions: a random walk of ≈ 1e-16·√10⁶ = 1e-13 ≪ 1e-10.
     for (material, damping) in [(DASHPOT, 0.0), (RUBBER, 0.0)] {
         let s = scene(material, damping, "geometric", 10_000, 200.0);

@@ -115,7 +115,7 @@ fn ring_of_spheres_has_the_exact_mean_free_time() {
 }
 
 /// An overlapping, approaching pair collides at once; an overlapping,
-/// receding pair gets no collision (DESIGN.md §5).
+/// receding pair gets no collision (docs/engine.md).
 #[test]
 fn overlap_tolerance() {
     let mut e = engine(

@@ -184,7 +184,7 @@ dir = "{}"
 #[test]
 fn elastic_geometric_gas_conserves_energy_over_a_million_collisions() {
     // Elastic dashpot: ε_n^HS ≠ 1, yet |g*| = |g| by construction
-    // (DESIGN.md §3), so the kinetic energy is conserved to rounding:
+    // (docs/geometric-rule.md), so the kinetic energy is conserved to rounding:
     // 10⁶ collisions × ~1e-16 per update, summed, stays far below 1e-10.
     let (s, _) = run("elastic", 2000, 0.01, 0.0, 1000.0);
     assert_eq!(s["collisions"], 1_000_000);
@@ -254,7 +254,7 @@ fn contact_grid_executes_the_same_contacts_as_large_cells() {
 /// The first member's box scan walks boxes of more than 128 cells
 /// (`BOX_GATHER`) in batches: a common drift V of the whole gas stretches
 /// every pair's box by |V_k| τ* along each axis k (the members move with
-/// the centre of mass, DESIGN.md §3). A box spans at least 2σ along each
+/// the centre of mass, docs/geometric-rule.md). A box spans at least 2σ along each
 /// axis (one member's bounding sphere, radius ≥ σ/2, dilated by σ/2).
 /// Here V = 600 σ/s along each axis, the centre of mass moves at ≥ 590 σ/s
 /// along each (thermal speeds ≈ 1 σ/s) and τ* ≥ the dashpot's contact time
@@ -479,7 +479,7 @@ fn three_bodies(
 fn third_sphere_near_the_pair_but_off_its_release_arcs_is_no_conflict() {
     // C at rest on the normal of the collision plane through the pair's
     // centre c, at 1.45σ: inside the old composite sphere's reach (a free
-    // sphere touches the composite of radius σ at 1.5σ from c, DESIGN.md §3
+    // sphere touches the composite of radius σ at 1.5σ from c, docs/geometric-rule.md's earlier
     // default policy: an immediate conflict), but it can overlap no release
     // position: members are released at c ± (σ/2) n(f) with n(f) in the
     // collision plane, at distance √(1.45² + 0.5²) σ = 1.53σ > σ from C.
@@ -566,8 +566,8 @@ fn third_sphere_hits(law: NormalLaw, cells: Option<usize>) -> (edgas::engine::Ru
 
 #[test]
 fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_elastic() {
-    // Elastic law: |g*| = |g| and the conflict release keeps |g*| (DESIGN.md
-    // §3), so the sampled kinetic energy is exactly conserved (1e-12
+    // Elastic law: |g*| = |g| and the conflict release keeps |g*|
+    // (docs/geometric-rule.md), so the sampled kinetic energy is exactly conserved (1e-12
     // relative: rounding of three velocities) and nothing is dissipated.
     for cells in [None, Some(39)] {
         let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
@@ -733,7 +733,7 @@ impl edgas::engine::Observer for Record {
 
 #[test]
 fn sample_inside_a_contact_shows_the_members_on_their_arcs_with_incoming_energy() {
-    // DESIGN.md §3: energy is booked at the release, so a sample during the
+    // docs/geometric-rule.md: energy is booked at the release, so a sample during the
     // contact sees the members' incoming velocities (kinetic energy = the
     // initial m v²/2), and positions on their release arcs: member 0 at
     // C(t) − (l/2) n(f φ*), member 1 at C(t) + (l/2) n(f φ*), f the elapsed

@@ -110,7 +110,7 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_geometric_rule() {
     // against DSMC at φ = 0.001 below). Noise: K = N C/2 =
     // 10⁵ collisions per run, loss CV ≤ 1.3 (1 for the constant rule,
     // exact) → σ ≤ 0.41% per run, ≤ 0.58% for the ratio; 3% is ≥ 5σ.
-    // Conflicts: probability ≈ 2 ν τ* per contact (DESIGN.md §3); the soft
+    // Conflicts: probability ≈ 2 ν τ* per contact (docs/geometric-rule.md); the soft
     // Fig. 4 dashpot (τ* ≈ 0.02 s) gave 2.7% at φ = 0.001 under the composite
     // policy, 1.25% under the member spheres and 0.58% under the exact
     // test (measured), so the

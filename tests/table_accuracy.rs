@@ -131,7 +131,7 @@ fn viscoelastic_low_speed_limit_is_the_elastic_specular_rule() {
     let (pair, _, table) = rubber();
     let (vmin, _) = table.speed_range();
     // Reference: elastic Hertz contact time τ = 3.2180655 (m_eff/ρ_el)^{2/5} w^{−1/5}
-    // (DESIGN.md §2) at the normal speed w = v c; specular g* = (c, e).
+    // (docs/collision-solver.md) at the normal speed w = v c; specular g* = (c, e).
     let rho = 2.0 * 1e7 * pair.r_eff.sqrt() / (3.0 * (1.0 - 0.25));
     for &e in &[0.0, 0.6] {
         let c = (1.0f64 - e * e).sqrt();

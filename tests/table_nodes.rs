@@ -133,7 +133,7 @@ fn check_conservation(table: &RuleTable, elastic: bool, seed: u64) {
         };
         let [nx, ny] = col.release_normal;
         let [gn, gt] = col.velocity;
-        // Reference: conservation laws (DESIGN.md §3): incoming n0 × g/v = e,
+        // Reference: conservation laws (docs/geometric-rule.md): incoming n0 × g/v = e,
         // |n*| = 1.
         assert!(
             (nx * nx + ny * ny - 1.0).abs() < 1e-14,

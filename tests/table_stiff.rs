@@ -38,7 +38,7 @@ fn stiff_elastic_dashpot_at_low_speeds_builds_and_meets_its_error() {
                 + (col.velocity[1] - out.out_tangential).powi(2))
             .sqrt();
             assert!(err <= stored, "e={e} v={v}: {err:e} > {stored:e}");
-            // Elastic law: |g*| = v by construction (1e-14, DESIGN.md §3).
+            // Elastic law: |g*| = v by construction (1e-14, docs/geometric-rule.md).
             let norm = col.velocity[0].hypot(col.velocity[1]);
             assert!((norm - 1.0).abs() < 1e-14, "e={e} v={v}: |g*|/v = {norm}");
         }

@@ -75,7 +75,7 @@ pub fn hertz_constant(young: f64, poisson: f64, r_eff: f64) -> f64 {
 #[serde(rename_all = "kebab-case")]
 pub enum FrictionCap {
     /// The usual cap |F_t| ≤ μ F_n; while sliding the spring is truncated to
-    /// ζ = ±μ F_n / k_t (DESIGN.md §2).
+    /// ζ = ±μ F_n / k_t (docs/collision-solver.md).
     Coulomb,
     /// The seed's Eq. 31 as written: |F_t| = min(k_t |ζ|, μ |m_eff r φ̇² + F_n|)
     /// with ζ the untruncated integral of Eq. 32.

@@ -4,7 +4,7 @@ use crate::{Error, Result};
 use std::f64::consts::PI;
 
 /// Two spheres: radii (m) and mass densities (kg/m³), with the derived
-/// quantities of DESIGN.md §2 (masses, m_eff, R_eff, l = R1 + R2, moments of
+/// quantities of docs/architecture.md (masses, m_eff, R_eff, l = R1 + R2, moments of
 /// inertia of solid spheres I_i = 2 m_i R_i²/5, Eq. 28).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pair {

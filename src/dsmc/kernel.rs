@@ -1,6 +1,6 @@
 //! One DSMC collision of two equal smooth spheres, from plain numbers.
 //!
-//! Conventions of DESIGN.md §2–§3: g = v2 − v1, v = |g|, ĝ = g/v. The
+//! Conventions of docs/architecture.md: g = v2 − v1, v = |g|, ĝ = g/v. The
 //! eccentricity e and a unit vector u ⟂ ĝ (the azimuth) fix the contact
 //! normal and tangent in the collision plane:
 //!   n0 = −√(1−e²) ĝ + e u,   t0 = e ĝ + √(1−e²) u,
@@ -60,7 +60,7 @@ pub fn velocity_change_at_impact(
     ]
 }
 
-/// The classic rule's outcome (DESIGN.md §3): g' = g − (1 + ε)(g·n0) n0,
+/// The classic rule's outcome (docs/architecture.md): g' = g − (1 + ε)(g·n0) n0,
 /// i.e. (g'·n0/v, g'·t0/v) = (ε√(1−e²), e).
 #[inline(always)]
 pub fn constant_outgoing(restitution: f64, e: f64) -> [f64; 2] {

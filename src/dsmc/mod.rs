@@ -1,5 +1,5 @@
 //! Direct simulation Monte Carlo of a homogeneous granular gas
-//! (DESIGN.md §1): the Boltzmann–Enskog equation solved by random pair
+//! (docs/dsmc.md): the Boltzmann–Enskog equation solved by random pair
 //! collisions, each with eccentricity drawn from dp/de = 2e and a uniform
 //! azimuth, outgoing relative velocity from any collision rule.
 //!

@@ -1,5 +1,5 @@
 //! The DSMC sampler: N equal smooth spheres, velocities only (one aligned
-//! slot per particle), homogeneous, molecular chaos (DESIGN.md §1).
+//! slot per particle), homogeneous, molecular chaos (docs/dsmc.md).
 //!
 //! Pair selection: candidate pairs are drawn uniformly and accepted with
 //! probability |g|/g_max (Bird's no-time-counter scheme with a strict

@@ -1,5 +1,5 @@
 //! When a free sphere touches a member of a pair in contact (the conflict
-//! policy of DESIGN.md §3, exact form).
+//! policy of docs/geometric-rule.md, exact form).
 //!
 //! During a contact the pair's centre of mass c moves uniformly and each
 //! member's centre, as the engine would release it (`event_loop::release`:
@@ -27,7 +27,7 @@ const TOUCH_TOLERANCE: f64 = 2e-13;
 
 /// The arc one member of a pair in contact moves on, in the frame of the
 /// pair's centre of mass: centre at `side` · `radius` · n(θ + ω τ) at
-/// τ seconds from now, n(θ) = cos θ n0 + sin θ t0 (DESIGN.md §3: the pair's
+/// τ seconds from now, n(θ) = cos θ n0 + sin θ t0 (docs/geometric-rule.md: the pair's
 /// axis turns from n0 towards t0 by φ* during τ*).
 #[derive(Clone, Copy, Debug)]
 pub struct MemberArc {

@@ -1,6 +1,6 @@
 //! The contact grid of a delayed (geometric) rule: a coarse cell grid that
 //! holds only the members of pairs in contact, so that everyone else keeps
-//! the fine cells of edge ≥ σ (DESIGN.md §3, §5).
+//! the fine cells of edge ≥ σ (docs/geometric-rule.md, docs/engine.md).
 //!
 //! Reach: each member of a pair in contact is bounded by its own sphere
 //! (`event_loop::member_bound`: centre ≤ σ/2 from the member, radius ≤ σ

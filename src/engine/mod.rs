@@ -1,5 +1,5 @@
 //! Event-driven engine for equal smooth hard spheres in a periodic cube
-//! (DESIGN.md §5).
+//! (docs/engine.md).
 //!
 //! - [`state`]: one 64-byte record per particle, with lazy positions;
 //! - [`cells`]: the cell grid (edge ≥ σ) with per-cell lists;

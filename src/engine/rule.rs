@@ -6,7 +6,7 @@
 //! [`CollisionRule`] with a different [`CollisionRule::restitution`]; a
 //! *geometric* rule that keeps a pair in contact for τ* will need a second
 //! kind of outcome (a delayed release event), which the event loop will
-//! schedule; it is deliberately not modelled yet (DESIGN.md §3, §5).
+//! schedule; it is deliberately not modelled yet (docs/geometric-rule.md, docs/engine.md).
 
 /// A collision rule for equal smooth spheres, applied at contact.
 pub trait CollisionRule {
@@ -41,7 +41,7 @@ use crate::rule::RuleTable;
 use crate::rule::resolved::{Fallback, RuleOutcome, geometric};
 use std::sync::Arc;
 
-/// The geometric rule (DESIGN.md §3): the table's isolated-collision map,
+/// The geometric rule (docs/geometric-rule.md): the table's isolated-collision map,
 /// the solver outside it (counted).
 pub struct GeometricRule {
     table: Arc<RuleTable>,

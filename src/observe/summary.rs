@@ -54,7 +54,7 @@ pub struct Summary {
     /// the effective collision rule: kind and resolved values (issue 6).
     pub rule: serde_json::Value,
     /// geometric rule only: contacts begun, conflicts with a third particle
-    /// (DESIGN.md §3), their ratio, direct solver calls outside the table.
+    /// (docs/geometric-rule.md), their ratio, direct solver calls outside the table.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contacts: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -1,4 +1,4 @@
-//! The cache of rule tables built for runs (`table = "auto"`, DESIGN.md §4).
+//! The cache of rule tables built for runs (`table = "auto"`, docs/rule-table.md).
 //!
 //! Folder: `$EDGAS_CACHE` if set, else `$XDG_CACHE_HOME/edgas/tables`, else
 //! `$HOME/.cache/edgas/tables`. File name: `rule-<hash>.json`, the FNV-1a

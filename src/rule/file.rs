@@ -1,6 +1,6 @@
 //! The table file: versioned JSON with a readable header (format, version,
 //! provenance, grid, quantities, encoding, checksum) and the bulk numbers in
-//! one compact field (DESIGN.md §9, format version 2):
+//! one compact field (docs/rule-table.md, format version 2):
 //!
 //! - `data`: base64 (RFC 4648, standard alphabet, padded) of the
 //!   little-endian IEEE-754 bytes of every node's five quantities

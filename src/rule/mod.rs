@@ -1,4 +1,4 @@
-//! Collision rules and the collision-rule table (DESIGN.md §3–§4).
+//! Collision rules and the collision-rule table (docs/geometric-rule.md, docs/rule-table.md).
 //!
 //! The table holds, for one pair of smooth spheres under one normal force
 //! law, the contact solver's outcomes on a grid of eccentricity and impact

@@ -1,4 +1,4 @@
-//! The outgoing state of the geometric rule (DESIGN.md §3), rebuilt from the
+//! The outgoing state of the geometric rule (docs/geometric-rule.md), rebuilt from the
 //! tabulated quantities so that the conservation laws hold by construction.
 //!
 //! Frame: n0 (the normal at first contact) and t0 (the unit vector of the

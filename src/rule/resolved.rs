@@ -1,10 +1,10 @@
 //! Run-ready collision rules shared by the event engine and DSMC (issue 6,
-//! item 2; DESIGN.md §3).
+//! item 2; docs/geometric-rule.md).
 //!
 //! [`RuleSpec`] is what a scenario's `[rule]` section says; [`resolve`]
 //! turns it, with the material, into a [`ResolvedRule`] (tables loaded or
 //! built, curves tabulated); [`ResolvedRule::outgoing`] is the pure
-//! per-collision map in the collision frame (n0, t0) of DESIGN.md §3: the
+//! per-collision map in the collision frame (n0, t0) of docs/architecture.md: the
 //! incoming relative velocity is g/v = (−√(1−e²), e).
 
 use std::path::PathBuf;
@@ -39,7 +39,7 @@ pub enum RuleSpec {
     },
     /// ε(v_n) of a central collision at each collision's normal speed.
     Central { tc: f64 },
-    /// The exact isolated-collision map from a table (DESIGN.md §3).
+    /// The exact isolated-collision map from a table (docs/geometric-rule.md).
     Geometric { table: TableSource },
     /// ε_n^HS(e, v) on the normal component only (DSMC only).
     NormalOnly { table: TableSource },

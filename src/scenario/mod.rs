@@ -1,4 +1,4 @@
-//! Scenario files (DESIGN.md §6): schema, validation, building a scene.
+//! Scenario files (docs/scenarios.md): schema, validation, building a scene.
 //!
 //! [`load`] reads a TOML file (`version = 1`), applies `--set` overrides and
 //! checks every key: unknown keys, types, ranges and consistency are all

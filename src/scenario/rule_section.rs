@@ -40,7 +40,7 @@ pub const FRICTION_KEYS: &[&str] = &[
 pub const RULE_KEYS: &[&str] = &["kind", "restitution", "tc", "table", "max_error"];
 /// Rule kinds.
 pub const RULE_KINDS: &str = "\"constant\", \"central\", \"geometric\", \"normal-only\"";
-/// Default target max error of an auto table (DESIGN.md §4).
+/// Default target max error of an auto table (docs/rule-table.md).
 pub const DEFAULT_TABLE_MAX_ERROR: f64 = 1e-8;
 
 /// `[material]` with the species' radius and density, resolved; None
@@ -212,5 +212,5 @@ pub fn rule(doc: &Document, base: &Path, has_material: bool) -> Result<RuleSpec>
     Ok(spec)
 }
 
-/// Why the event engine refuses `normal-only` (DESIGN.md §3).
+/// Why the event engine refuses `normal-only` (docs/geometric-rule.md).
 pub const NORMAL_ONLY_IN_ENGINE: &str = "\"normal-only\" is for DSMC only: applied with the positions unchanged, ε_n^HS(e, v) < 0 leaves the pair approaching so it re-collides at once, and for elastic laws it removes energy the real collision keeps; use \"geometric\" in the event engine";

@@ -5,7 +5,7 @@
 //!   time, and the viscoelastic ε(v) series (Schwager & Pöschel, PRE 78,
 //!   051304 (2008)).
 //! - The seed paper's small-deformation estimates of φ′ (Eq. 23, Eq. 27 with
-//!   the bracket read as [√2 π ρ (1−ν²)], DESIGN.md §2) and its sign-change
+//!   the bracket read as [√2 π ρ (1−ν²)], docs/collision-solver.md) and its sign-change
 //!   criterion (Eq. 20).
 //! - An independent quadrature of the elastic orbit (τ and φ′ as integrals
 //!   over r between the turning point and l), the reference for the solver.
@@ -41,7 +41,7 @@ pub fn ln_gamma(x: f64) -> f64 {
 
 /// The Hertz contact-time constant C in τ = C (m_eff/ρ_el)^{2/5} v^{−1/5}
 /// (elastic central impact): C = 2 (5/4)^{2/5} (2/5) √π Γ(2/5)/Γ(9/10)
-/// = 3.2180655… (DESIGN.md §2; the seed's Eq. 26 rounds it to 3.218).
+/// = 3.2180655… (docs/collision-solver.md; the seed's Eq. 26 rounds it to 3.218).
 pub fn hertz_time_constant() -> f64 {
     2.0 * 1.25_f64.powf(0.4) * 0.4 * PI.sqrt() * (ln_gamma(0.4) - ln_gamma(0.9)).exp()
 }

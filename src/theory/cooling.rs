@@ -9,7 +9,7 @@
 //! dp/de = 2e. In s = m v²/(4T) the speed weight is s e^{−s} ds and
 //! ⟨ΔE⟩ = T ⟨s L⟩, so
 //!   −d ln T / dC = (1/3) ∫₀^∞ s² e^{−s} ds ∫₀^{π/2} sin 2θ L(sin θ, v(s)) dθ,
-//! with θ = asin e (the grazing-resolving variable of DESIGN.md §4; 2e de =
+//! with θ = asin e (a grazing-resolving variable, cf. docs/rule-table.md; 2e de =
 //! sin 2θ dθ). The rule depends smoothly on v ∝ √s, not on s, so
 //! Gauss–Laguerre in s converges only algebraically (measured: 5·10⁻⁷
 //! between 32 and 64 nodes for a rule analytic in v). The speed variable is

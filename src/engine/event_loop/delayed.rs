@@ -1,4 +1,4 @@
-//! Pairs in contact under a delayed (geometric) rule (DESIGN.md §3): the
+//! Pairs in contact under a delayed (geometric) rule (docs/geometric-rule.md): the
 //! contact record, member bounding spheres, predictions against members,
 //! conflicts, contact start and release.
 
@@ -19,7 +19,7 @@ use crate::engine::rule::CollisionRule;
 use crate::engine::state::NONE;
 
 /// A pair in contact under a delayed (geometric) rule, as seen by one
-/// member (DESIGN.md §3). Both members keep a copy; `sign` is −1 for the
+/// member (docs/geometric-rule.md). Both members keep a copy; `sign` is −1 for the
 /// first (i) and +1 for the second (j), with n0 from i to j. The other
 /// member is `Engine::contact_partner` (NONE when not in contact); the
 /// record is only meaningful while that is set.
@@ -192,7 +192,7 @@ fn for_box_rows<const WRAP_X: bool>(
     }
 }
 
-/// The bounding sphere of one member of a pair in contact (DESIGN.md §3,
+/// The bounding sphere of one member of a pair in contact (docs/geometric-rule.md,
 /// conflict policy): every position the member can be released at, on the
 /// arc of radius `a` (the member's distance from the centre of mass, m)
 /// around the centre from n0 to n* (`release_normal` = (cos φ*, sin φ*),
@@ -285,7 +285,7 @@ pub(super) fn delayed_cells_per_axis(geometry: &SystemGeometry, n: usize) -> Res
 
 impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// Where member `i` of a pair in contact stands at `t` (its state at
-    /// `t`) on its release arc (DESIGN.md §3; where a conflict at `t` would
+    /// `t`) on its release arc (docs/geometric-rule.md; where a conflict at `t` would
     /// release it), minus its rigidly moved position, m; zero when free.
     pub(super) fn arc_displacement(&self, i: usize, t: f64) -> DVec3 {
         let c = &self.contacts[i];
@@ -354,7 +354,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// The sphere that stands for particle `i` in delayed-rule predictions:
     /// its own when free, its member bounding sphere ([`member_bound`],
-    /// DESIGN.md §3) when in contact. (Offset of the centre from the
+    /// docs/geometric-rule.md) when in contact. (Offset of the centre from the
     /// particle's position, m; radius, m.)
     #[inline(always)]
     fn prediction_sphere(&self, i: usize) -> (DVec3, f64) {
@@ -368,7 +368,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Earliest conflict (s from `t`) of a free sphere with the member on
     /// `side` of the pair in contact whose record (either member's) is
-    /// `contact` (DESIGN.md §3, conflict policy): vectors from the free
+    /// `contact` (docs/geometric-rule.md, conflict policy): vectors from the free
     /// sphere's centre at `t` to the member's bounding-sphere centre
     /// (`ball`, m; radius from `contact` by side) and to the pair's centre
     /// of mass (`centre`, m); `g` = pair velocity − free velocity, m/s. The
@@ -418,7 +418,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// [`Self::scan_list`] for delayed rules, of the cell list that starts
     /// at particle `first` (not [`NONE`]): a member of a pair in contact is
-    /// its bounding sphere ([`member_bound`], DESIGN.md §3).
+    /// its bounding sphere ([`member_bound`], docs/geometric-rule.md).
     #[inline(always)]
     fn scan_list_delayed(
         &self,
@@ -702,7 +702,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// Earliest conflict of first member `i` of a pair in contact, or of
     /// its partner, with the free particles of the fine cell list that
-    /// starts at particle `first` (nearest image; DESIGN.md §3, conflict
+    /// starts at particle `first` (nearest image; docs/geometric-rule.md, conflict
     /// policy); `hull_reach_sq` (m²) is the
     /// squared touch distance of a free sphere with the sphere about the
     /// centre of mass that holds both members' bounding spheres.

@@ -6,7 +6,7 @@
 //! - `flight.rs`: predictions, cell crossings and collisions of free
 //!   particles (every rule; all there is under the constant rule);
 //! - `delayed.rs`: pairs in contact under a delayed (geometric) rule —
-//!   contact start, conflicts, release (DESIGN.md §3).
+//!   contact start, conflicts, release (docs/geometric-rule.md).
 
 pub(crate) mod delayed;
 mod flight;
@@ -620,7 +620,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 positions.push(p.position);
             }
             // Energy is booked at release: a pair in contact counts with its
-            // incoming velocities (DESIGN.md §3).
+            // incoming velocities (docs/geometric-rule.md).
             if R::DELAYED && self.contact_partner[i] != NONE {
                 velocities.push(self.contacts[i].incoming);
             } else {
