@@ -23,7 +23,7 @@ pub struct Snapshot<'a> {
     pub positions: &'a [DVec3],
     /// m/s (empty at a light sample). At a sample these are the booked
     /// velocities: a pair in contact under a delayed rule counts with its
-    /// incoming velocities (DESIGN.md §3); a frame shows the velocities
+    /// incoming velocities (docs/geometric-rule.md); a frame shows the velocities
     /// the particles move with.
     pub velocities: &'a [DVec3],
     /// moments of the booked velocities at `time` (J, J, 1, 1; see

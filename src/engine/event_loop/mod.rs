@@ -6,7 +6,7 @@
 //! - `flight.rs`: predictions, cell crossings and collisions of free
 //!   particles (every rule; all there is under the constant rule);
 //! - `delayed.rs`: pairs in contact under a delayed (geometric) rule —
-//!   contact start, conflicts, release (DESIGN.md §3).
+//!   contact start, conflicts, release (docs/geometric-rule.md).
 
 pub(crate) mod delayed;
 mod flight;
@@ -402,7 +402,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
 
     /// The booked velocities, m/s: a member of a pair in contact under a
     /// delayed rule with its incoming velocity (energy is booked at the
-    /// release, DESIGN.md §3), every other particle with its own. What
+    /// release, docs/geometric-rule.md), every other particle with its own. What
     /// the statistics measure.
     pub fn booked_velocities(&self) -> Vec<DVec3> {
         let mut out = Vec::with_capacity(self.particles.len());
