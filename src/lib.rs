@@ -11,6 +11,7 @@
 //! only code that mutates particle state; the binary holds no physics.
 
 pub mod contact;
+pub mod dem;
 pub mod dsmc;
 pub mod engine;
 pub mod error;

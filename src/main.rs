@@ -27,6 +27,8 @@ enum Command {
     /// section, in parallel, with error bars (`compare` is an alias).
     #[command(visible_alias = "compare")]
     Study(cli::study::StudyArgs),
+    /// Export a scenario's gas to another code: `export lammps FILE DIR`.
+    Export(cli::export::ExportArgs),
     /// Summarise an MCAP log: topics, schemas, counts, time range, metadata.
     Inspect(cli::inspect::InspectArgs),
 }
@@ -39,6 +41,7 @@ fn main() {
         Command::Table(args) => cli::table::table(args),
         Command::Run(args) => cli::run::run(args),
         Command::Inspect(args) => cli::inspect::inspect(args),
+        Command::Export(args) => cli::export::export(args),
         Command::Study(args) => cli::study::study(args).map(|code| {
             if code != 0 {
                 std::process::exit(code);

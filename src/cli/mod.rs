@@ -2,6 +2,7 @@
 
 pub mod contact;
 pub mod contact_plot;
+pub mod export;
 pub mod inspect;
 pub mod model_args;
 pub mod run;

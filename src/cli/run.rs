@@ -59,6 +59,11 @@ pub struct RunArgs {
 
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
+    if scenario.method == scenario::Method::Dem {
+        return Err(Error::input(
+            "scene.kind = \"dem\" is not wired into `edgas run` yet; use `edgas export lammps`",
+        ));
+    }
     // Tables and curves before the output folder: a table that does not
     // match is bad input, reported before anything is written.
     let rule = scenario::resolve_rule(&scenario, !args.quiet)?;

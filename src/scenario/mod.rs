@@ -57,6 +57,8 @@ pub enum Method {
     EventDriven,
     /// homogeneous Monte Carlo (velocities only, molecular chaos).
     Dsmc,
+    /// soft-sphere DEM of the same gas through LAMMPS (src/dem/).
+    Dem,
 }
 
 impl Method {
@@ -65,6 +67,7 @@ impl Method {
         match self {
             Method::EventDriven => "event-driven",
             Method::Dsmc => "dsmc",
+            Method::Dem => "dem",
         }
     }
 }
@@ -105,6 +108,9 @@ pub struct Scenario {
     /// the scenario as run: the file's text, or (after `--set`) the TOML of
     /// the file with every override applied.
     pub text_as_run: String,
+    /// `[dem]`: how LAMMPS runs a DEM scene (read, and ignored, by the
+    /// other methods, so that a study file can carry it).
+    pub dem: crate::dem::DemSettings,
 }
 
 /// The `[output]` keys of the MCAP log (README, "MCAP trajectory logs").
@@ -215,7 +221,7 @@ fn prefix_input(error: Error, prefix: &str) -> Error {
 pub const MAX_PARTICLES: i64 = 100_000_000;
 
 const TOP_KEYS: &[&str] = &[
-    "version", "scene", "material", "species", "initial", "rule", "run", "output",
+    "version", "scene", "material", "species", "initial", "rule", "run", "output", "dem",
 ];
 /// Sections that belong to another subcommand: `[study]` is read by
 /// `edgas study`, which removes it before each run.
@@ -229,6 +235,7 @@ const SECTION_KEYS: &[(&str, &[&str])] = &[
     ("initial", &["temperature", "state", "placement"]),
     ("rule", rule_section::RULE_KEYS),
     ("run", &["collisions_per_particle", "time", "samples"]),
+    ("dem", crate::dem::DEM_KEYS),
     (
         "output",
         &[
@@ -347,10 +354,13 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
     let method = match kind.as_str() {
         "event-driven" => Method::EventDriven,
         "dsmc" => Method::Dsmc,
+        "dem" => Method::Dem,
         _ => {
             return Err(doc.error(
                 &["scene", "kind"],
-                format!("unknown scene kind \"{kind}\"; allowed: \"event-driven\", \"dsmc\""),
+                format!(
+                    "unknown scene kind \"{kind}\"; allowed: \"event-driven\", \"dsmc\", \"dem\""
+                ),
             ));
         }
     };
@@ -495,7 +505,9 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
             "places generated positions; a state file has its own: leave it out",
         ));
     }
-    if method == Method::EventDriven
+    // DEM starts from the engine's positions: the same placement checks.
+    let positions_used = matches!(method, Method::EventDriven | Method::Dem);
+    if positions_used
         && placement == Placement::Random
         && packing_fraction > initial::RANDOM_PLACEMENT_MAX
     {
@@ -507,7 +519,7 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
             ),
         ));
     }
-    if method == Method::EventDriven {
+    if positions_used {
         let geometry = (particles, diameter, box_edge, packing_fraction);
         check_event_driven_geometry(&initial, placement, geometry).map_err(|(key, why)| {
             doc.error(
@@ -607,7 +619,22 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         ));
     }
 
-    Ok(Scenario {
+    let dem = dem_settings(doc)?;
+    if method == Method::Dem {
+        for (key, given) in [
+            ("final_state", final_state.is_some()),
+            ("mcap", mcap.is_some()),
+        ] {
+            if given {
+                return Err(doc.error(
+                    &["output", key],
+                    "a DEM scene writes timeseries.csv and summary.json only (its LAMMPS input is kept in the output folder); leave it out, or use `edgas export lammps` and LAMMPS's own dumps",
+                ));
+            }
+        }
+    }
+
+    let scenario = Scenario {
         method,
         file: doc.file.clone(),
         text: String::new(),
@@ -628,7 +655,41 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         final_state,
         mcap,
         text_as_run: String::new(),
-    })
+        dem,
+    };
+    if method == Method::Dem
+        && let Some((path, why)) = crate::dem::unsupported(&scenario)
+    {
+        let place = if path == ["material"] && doc.get(&["material"]).is_none() {
+            &["scene", "kind"][..]
+        } else {
+            path
+        };
+        return Err(doc.error(place, format!("scene.kind = \"dem\": {why}")));
+    }
+    Ok(scenario)
+}
+
+/// `[dem]`: `command` (a non-empty string, split on whitespace; default
+/// `lmp`) and `steps_per_contact` (an integer in
+/// [`crate::dem::STEPS_PER_CONTACT_RANGE`], default 200).
+fn dem_settings(doc: &Document) -> Result<crate::dem::DemSettings> {
+    let mut settings = crate::dem::DemSettings::default();
+    if let Some(command) = doc.string(&["dem", "command"])? {
+        let words: Vec<String> = command.split_whitespace().map(str::to_string).collect();
+        if words.is_empty() {
+            return Err(doc.error(
+                &["dem", "command"],
+                "must not be empty (the command that runs LAMMPS, e.g. \"lmp\" or \"mpirun -np 2 --allow-run-as-root lmp\")",
+            ));
+        }
+        settings.command = words;
+    }
+    let (lo, hi) = crate::dem::STEPS_PER_CONTACT_RANGE;
+    if let Some(n) = doc.integer(&["dem", "steps_per_contact"], lo, hi)? {
+        settings.steps_per_contact = n as u32;
+    }
+    Ok(settings)
 }
 
 /// The MCAP log keys of `[output]`; `frames`, `topics` and

@@ -156,6 +156,9 @@ pub fn execute(
                 .map_err(|e| Error::internal(format!("summary: {e}")))?;
             (out.series.rows, summary)
         }
+        Method::Dem => {
+            return Err(Error::input("method \"dem\" is not wired into studies yet"));
+        }
         Method::Dsmc => {
             let out = simulate_dsmc::simulate_dsmc_with_rule(scenario, &prepared.rule, &mut |_| {})
                 .map_err(context)?;

@@ -1,0 +1,139 @@
+//! Soft-sphere DEM through LAMMPS (issue 20): the referee of the
+//! hard-sphere methods (DESIGN.md §9).
+//!
+//! - [`export`]: the LAMMPS input script and data file of a scenario's gas
+//!   (`edgas export lammps`): same N, box, radius, density, initial state,
+//!   the scenario's `[material]` as `pair_style granular` (seed Eq. 21 as
+//!   `hooke`, Eq. 24–25 as `hertz/material` with `damping viscoelastic`),
+//!   smooth spheres, `limit_damping` (the contact ends at F_n = 0, Eq. 8).
+//! - [`collision`]: one binary collision through LAMMPS, to check the
+//!   export on one pair against the contact solver.
+//! - [`run`]: `method = "dem"`: run LAMMPS, count contact onsets, and make
+//!   the same time series and summary as the other methods.
+
+pub mod export;
+
+use crate::rule::resolved::RuleSpec;
+use crate::scenario::Scenario;
+use crate::{Error, Result};
+
+/// Default `[dem] steps_per_contact`: the timestep is the central contact
+/// time at the thermal normal speed over this.
+pub const DEFAULT_STEPS_PER_CONTACT: i64 = 200;
+/// Allowed `[dem] steps_per_contact`.
+pub const STEPS_PER_CONTACT_RANGE: (i64, i64) = (10, 1_000_000);
+/// Keys of `[dem]`.
+pub const DEM_KEYS: &[&str] = &["command", "steps_per_contact"];
+
+/// The `[dem]` section: how LAMMPS is run and with what timestep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemSettings {
+    /// the command that runs LAMMPS, split on whitespace (`[dem] command`,
+    /// default `lmp`), e.g. `mpirun -np 2 --allow-run-as-root lmp`; edgas
+    /// appends `-in in.lammps ...`.
+    pub command: Vec<String>,
+    /// timestep = τ_c / steps_per_contact.
+    pub steps_per_contact: u32,
+}
+
+impl Default for DemSettings {
+    fn default() -> Self {
+        DemSettings {
+            command: vec!["lmp".into()],
+            steps_per_contact: DEFAULT_STEPS_PER_CONTACT as u32,
+        }
+    }
+}
+
+/// How to install LAMMPS, for messages.
+pub const INSTALL_HINT: &str = "install LAMMPS (Debian/Ubuntu: `apt-get install lammps`, which provides `lmp` with the GRANULAR package), or give its command in [dem] command (e.g. \"mpirun -np 2 --allow-run-as-root lmp\")";
+
+/// What DEM cannot do the same way as the scenario asks: the key path and
+/// why. None if LAMMPS can run the scenario's gas.
+///
+/// - no `[material]`: DEM integrates a force law, and a constant ε has no
+///   force law (a dashpot with a constant ε has contact times, overlaps
+///   and an ε(e) of its own: give the material instead);
+/// - the TC model (`rule.tc > 0`): a hard-sphere device against inelastic
+///   collapse; soft spheres do not collapse, and DEM has no equivalent;
+/// - friction is refused by the scenario reader already (smooth spheres).
+pub fn unsupported(scenario: &Scenario) -> Option<(&'static [&'static str], String)> {
+    if scenario.material.is_none() {
+        let why = match scenario.rule {
+            RuleSpec::Constant {
+                from_central: false,
+                ..
+            } => {
+                "DEM needs a force law, and a constant-ε rule given as a number has none (any dashpot that gives this ε at e = 0 has its own ε(e), contact time and overlaps); add a [material] section (model = \"linear-dashpot\" or \"viscoelastic\")"
+            }
+            _ => {
+                "DEM needs a force law: add a [material] section (model = \"linear-dashpot\" or \"viscoelastic\")"
+            }
+        };
+        return Some((&["material"], why.to_string()));
+    }
+    if scenario.tc() > 0.0 {
+        return Some((
+            &["rule", "tc"],
+            "the TC model is a hard-sphere device against inelastic collapse; soft spheres in DEM do not collapse and have no equivalent: allowed 0 here".to_string(),
+        ));
+    }
+    None
+}
+
+/// [`unsupported`] as an input error naming the file and key.
+pub fn check_supported(scenario: &Scenario) -> Result<()> {
+    match unsupported(scenario) {
+        None => Ok(()),
+        Some((path, why)) => Err(Error::input(format!(
+            "{}: {}: {why}",
+            scenario.file,
+            path.join(".")
+        ))),
+    }
+}
+
+/// Whether the first word of `command` is an executable file: the name
+/// itself if it has a `/`, else found on PATH.
+pub fn find_executable(name: &str) -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    let executable = |p: &std::path::Path| {
+        p.metadata()
+            .map(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+            .unwrap_or(false)
+    };
+    if name.contains('/') {
+        let p = std::path::PathBuf::from(name);
+        return executable(&p).then_some(p);
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(name))
+        .find(|p| executable(p))
+}
+
+/// Bad input (exit 2) unless the LAMMPS command of `settings` can be run:
+/// its first word is an executable (on PATH or as a path) and, when that
+/// is `mpirun`, `mpiexec` or `srun`, so is its last word (LAMMPS itself).
+pub fn check_command(settings: &DemSettings) -> Result<()> {
+    let Some(first) = settings.command.first() else {
+        return Err(Error::input("[dem] command is empty"));
+    };
+    let mut words = vec![first];
+    let launcher = std::path::Path::new(first)
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| matches!(n, "mpirun" | "mpiexec" | "srun"));
+    if launcher && let Some(last) = settings.command.last() {
+        words.push(last);
+    }
+    for word in words {
+        if find_executable(word).is_none() {
+            return Err(Error::input(format!(
+                "LAMMPS not found: `{word}` (from [dem] command = \"{}\") is not an executable on PATH; {INSTALL_HINT}",
+                settings.command.join(" ")
+            )));
+        }
+    }
+    Ok(())
+}
