@@ -11,7 +11,9 @@
 //! - [`run`]: `method = "dem"`: run LAMMPS, count contact onsets, and make
 //!   the same time series and summary as the other methods.
 
+pub mod collision;
 pub mod export;
+pub mod lammps;
 
 use crate::rule::resolved::RuleSpec;
 use crate::scenario::Scenario;
