@@ -139,3 +139,86 @@ fn halving_the_timestep_halves_the_error() {
         );
     }
 }
+
+/// Mean and standard error of `xs`.
+fn mean_se(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// Issue 20, item 4: a small gas study of the seed's dashpot at φ = 0.01
+/// (N = 4000, 24 replicas, to C = 1.1; about a minute on 2 cores). DEM's
+/// γ0 = −d ln T/dt at t = 0 agrees with the engine's geometric rule
+/// within 3 combined s.e., and the classic (constant central ε) rule lies
+/// more than 5 s.e. away. Replica r of every configuration starts from the
+/// same state, so the comparison is made on the paired differences
+/// d_r = γ_DEM,r − γ_rule,r, whose s.e. keeps the correlation.
+#[test]
+fn dem_gas_cools_like_the_geometric_rule_and_not_the_classic_one() {
+    if !lammps() {
+        return;
+    }
+    let dir = scratch("gas-study");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args([
+            "study",
+            "tests/dem/gas-study.toml",
+            "--quiet",
+            "--jobs",
+            "2",
+            "--set",
+        ])
+        .arg(format!("output.dir=\"{}\"", dir.display()))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap();
+    let rates = |rule: &str, method: &str| -> Vec<f64> {
+        let mut runs: Vec<(u64, f64)> = study["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["rule"] == rule && r["method"] == method)
+            .map(|r| {
+                (
+                    r["replica"].as_u64().unwrap(),
+                    r["cooling_rate"].as_f64().unwrap(),
+                )
+            })
+            .collect();
+        runs.sort_by_key(|r| r.0);
+        runs.into_iter().map(|r| r.1).collect()
+    };
+    let dem = rates("material", "dem");
+    let geometric = rates("geometric", "event-driven");
+    let classic = rates("constant", "event-driven");
+    assert_eq!((dem.len(), geometric.len(), classic.len()), (24, 24, 24));
+    let (mean, se) = mean_se(&dem);
+    eprintln!(
+        "DEM γ0 = {mean:.4} ± {se:.4} 1/s ({:.2}%)",
+        100.0 * se / mean
+    );
+    assert!(se / mean <= 0.015, "s.e. {se} of {mean}");
+    let paired = |other: &[f64]| {
+        let d: Vec<f64> = dem.iter().zip(other).map(|(a, b)| a - b).collect();
+        mean_se(&d)
+    };
+    let (d_geo, se_geo) = paired(&geometric);
+    let (d_classic, se_classic) = paired(&classic);
+    eprintln!(
+        "DEM − geometric = {d_geo:.4} ± {se_geo:.4}; DEM − classic = {d_classic:.4} ± {se_classic:.4}"
+    );
+    assert!(d_geo.abs() < 3.0 * se_geo, "geometric: {d_geo} ± {se_geo}");
+    assert!(
+        d_classic.abs() > 5.0 * se_classic,
+        "classic: {d_classic} ± {se_classic}"
+    );
+}

@@ -60,9 +60,7 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> Result<()> {
     let scenario = scenario::load(&args.file, &args.set)?;
     if scenario.method == scenario::Method::Dem {
-        return Err(Error::input(
-            "scene.kind = \"dem\" is not wired into `edgas run` yet; use `edgas export lammps`",
-        ));
+        return run_dem(&scenario, &args);
     }
     // Tables and curves before the output folder: a table that does not
     // match is bad input, reported before anything is written.
@@ -191,6 +189,60 @@ fn run_dsmc(
             "T: {:.6e} J -> {:.6e} J; energy dissipated {:.6e} J; a2 = {:.4}",
             s.temperature_initial, s.temperature_final, s.energy_dissipated, s.a2
         );
+        println!("outputs in {}", scenario.output_dir.display());
+    }
+    Ok(())
+}
+
+/// `edgas run` of a DEM scene: LAMMPS runs the gas (its input and log in
+/// `<output.dir>/lammps/`); the same outputs as the other methods.
+fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<()> {
+    // Bad input (no LAMMPS) before anything is written.
+    edgas::dem::check_command(&scenario.dem)?;
+    scenario::check_output(scenario)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let which = Arc::new(AtomicUsize::new(0));
+    catch_signals(&stop, &which)?;
+    if !args.quiet && !args.json {
+        eprintln!(
+            "edgas: running LAMMPS (`{}`) in {}",
+            scenario.dem.command.join(" "),
+            scenario.output_dir.join("lammps").display()
+        );
+    }
+    let outcome = edgas::dem::run::simulate_dem(scenario, Some(&stop))?;
+    if outcome.interrupted {
+        let signal = which.load(Ordering::Relaxed) as i32;
+        eprintln!("edgas: interrupted by signal {signal}; LAMMPS stopped, no outputs written");
+        std::process::exit(exit_interrupted(signal));
+    }
+    edgas::dem::run::write_dem_outputs(scenario, &outcome)?;
+    let s = &outcome.summary;
+    if args.json {
+        print!("{}", outcome.summary_json(scenario));
+    } else if !args.quiet {
+        println!(
+            "DEM: {} contact onsets (C = {:.3}) in {:.4} s simulated ({} steps of {:.3e} s), {:.3} CPU s, {:.3e} collisions per CPU s",
+            s.collisions,
+            s.collisions_per_particle,
+            s.simulated_time,
+            outcome.plan.steps,
+            outcome.plan.timestep,
+            outcome.cpu_seconds,
+            s.collisions_per_second
+        );
+        println!(
+            "T_mech: {:.6e} J -> {:.6e} J",
+            s.temperature_initial, s.temperature_final
+        );
+        if let Some(target) = outcome.plan.target_collisions_per_particle
+            && s.collisions_per_particle < target
+        {
+            eprintln!(
+                "edgas: warning: LAMMPS reached C = {:.3} of the requested {target} in its planned run; use run.time for a longer run",
+                s.collisions_per_particle
+            );
+        }
         println!("outputs in {}", scenario.output_dir.display());
     }
     Ok(())

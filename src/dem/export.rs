@@ -292,7 +292,7 @@ pub fn input_script(scenario: &Scenario, plan: &DemPlan) -> Result<String> {
         "every step: contact onsets are counted (a pair in contact at step n and not at n - 1)",
     );
     line(
-        "dump_modify contacts format line \"%d %d %.17g\"",
+        "dump_modify contacts format line \"%.0f %.0f %.17g\"",
         "all digits of the distance",
     );
     line(&format!("thermo {}", plan.sample_every), "progress");

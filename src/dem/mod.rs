@@ -14,6 +14,7 @@
 pub mod collision;
 pub mod export;
 pub mod lammps;
+pub mod run;
 
 use crate::rule::resolved::RuleSpec;
 use crate::scenario::Scenario;

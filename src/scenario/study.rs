@@ -37,6 +37,10 @@ pub const MAX_REPLICAS: i64 = 100_000;
 pub const DEFAULT_SKIP_CONTACT_TIMES: f64 = 2.0;
 /// The methods a study runs when `methods` is not given, in this order.
 const METHODS: &[&str] = &["event-driven", "dsmc"];
+/// Every method a study may list: the defaults and `"dem"` (LAMMPS; run
+/// once per grid point, under the first rule's entry, since the material
+/// and not the rule is its collision).
+const ALLOWED_METHODS: &[&str] = &["event-driven", "dsmc", "dem"];
 /// Sections a grid key may name or lie in (`scene.kind`, `scene.seed`,
 /// `rule.*` and `output.*` are set by the study itself).
 const GRID_SECTIONS: &[&str] = &["scene", "species", "material", "initial", "run"];
@@ -210,6 +214,10 @@ pub fn plan(path: &Path, overrides: &[String]) -> Result<StudyPlan> {
     for (p, point) in points.iter().enumerate() {
         for (r, (kind, rule)) in rules.iter().enumerate() {
             for (m, method) in methods.iter().enumerate() {
+                // DEM ignores the rule: one DEM configuration per point.
+                if method == "dem" && r > 0 {
+                    continue;
+                }
                 let listed = study.contains_key("methods").then_some(m);
                 let placed = Placed {
                     rule: (r, rule),
@@ -231,7 +239,12 @@ pub fn plan(path: &Path, overrides: &[String]) -> Result<StudyPlan> {
                     index: configurations.len(),
                     point: p,
                     rule_index: r,
-                    rule_kind: kind.clone(),
+                    // DEM's collision is the material's force law.
+                    rule_kind: if method == Method::Dem {
+                        "material".to_string()
+                    } else {
+                        kind.clone()
+                    },
                     method,
                     scenario,
                     samples_given,
@@ -354,7 +367,7 @@ fn methods(doc: &Document, study: &toml::Table) -> Result<Vec<String>> {
             let mut out: Vec<String> = Vec::new();
             for (i, m) in a.iter().enumerate() {
                 match m.as_str() {
-                    Some(name) if METHODS.contains(&name) => {
+                    Some(name) if ALLOWED_METHODS.contains(&name) => {
                         if out.iter().any(|o| o == name) {
                             return Err(doc.error(
                                 &["study", "methods", &i.to_string()],
@@ -366,7 +379,9 @@ fn methods(doc: &Document, study: &toml::Table) -> Result<Vec<String>> {
                     _ => {
                         return Err(doc.error(
                             &["study", "methods", &i.to_string()],
-                            format!("{m} is not a method; allowed \"event-driven\", \"dsmc\""),
+                            format!(
+                                "{m} is not a method; allowed \"event-driven\", \"dsmc\", \"dem\""
+                            ),
                         ));
                     }
                 }

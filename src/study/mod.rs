@@ -101,7 +101,13 @@ pub fn prepare(path: &std::path::Path, overrides: &[String], progress: bool) -> 
                 rule
             }
         };
-        let theory_zeta = theory::cooling_per_collision(&rule, window.temperature, s.mass());
+        // DEM has no hard-sphere rule, so no theory of one.
+        let theory_zeta = if s.method == scenario::Method::Dem {
+            crate::dem::check_command(&s.dem)?;
+            None
+        } else {
+            theory::cooling_per_collision(&rule, window.temperature, s.mass())
+        };
         prepared.push(Prepared {
             configuration: configuration.clone(),
             rule,

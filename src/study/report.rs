@@ -490,6 +490,9 @@ impl StudyReport {
 /// is a constant rule (`constant (ε = 0.1705)`).
 pub fn rule_label(study: &Study, c: usize) -> String {
     let p = &study.prepared[c];
+    if p.configuration.method == crate::scenario::Method::Dem {
+        return "material (DEM)".to_string();
+    }
     match &p.rule {
         crate::rule::resolved::ResolvedRule::Constant { restitution, .. } => {
             format!("constant (ε = {})", sig(*restitution, 4))

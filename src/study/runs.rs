@@ -143,6 +143,8 @@ pub fn execute(
     }
     std::fs::create_dir_all(&spec.folder)
         .map_err(|e| Error::internal(format!("creating {}: {e}", spec.folder.display())))?;
+    // LAMMPS's CPU time (a child process), added to this thread's.
+    let mut dem_cpu = 0.0;
     let (rows, summary) = match scenario.method {
         Method::EventDriven => {
             let out =
@@ -157,7 +159,15 @@ pub fn execute(
             (out.series.rows, summary)
         }
         Method::Dem => {
-            return Err(Error::input("method \"dem\" is not wired into studies yet"));
+            let out = crate::dem::run::simulate_dem(scenario, Some(stop)).map_err(context)?;
+            if out.interrupted {
+                return Ok(None);
+            }
+            crate::dem::run::write_dem_outputs(scenario, &out).map_err(context)?;
+            let summary: Value = serde_json::from_str(&out.summary_json(scenario))
+                .map_err(|e| Error::internal(format!("summary: {e}")))?;
+            dem_cpu = out.cpu_seconds;
+            (out.series.rows, summary)
         }
         Method::Dsmc => {
             let out = simulate_dsmc::simulate_dsmc_with_rule(scenario, &prepared.rule, &mut |_| {})
@@ -173,7 +183,7 @@ pub fn execute(
     };
     observe::write_atomically(&spec.folder.join("scenario.toml"), spec.text.as_bytes())?;
     let wall_seconds = wall.elapsed().as_secs_f64();
-    let cpu_seconds = thread_cpu_seconds() - cpu;
+    let cpu_seconds = thread_cpu_seconds() - cpu + dem_cpu;
     let record = json!({
         "hash": spec.hash,
         "edgas_version": env!("CARGO_PKG_VERSION"),
