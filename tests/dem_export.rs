@@ -276,3 +276,24 @@ fn dem_section_keys_are_checked() {
     let script = std::fs::read_to_string(out.join("in.lammps")).unwrap();
     assert!(script.contains("tau_c/400"));
 }
+
+#[test]
+fn without_lammps_a_dem_run_exits_2_with_how_to_install_it_and_writes_nothing() {
+    let dir = scratch("no_lammps");
+    let out = dir.join("out");
+    let o = edgas(&[
+        "run",
+        "scenarios/dem-dashpot.toml",
+        "--set",
+        &format!("output.dir=\"{}\"", out.display()),
+        "--set",
+        "dem.command=\"no-such-lmp\"",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("LAMMPS not found") && err.contains("apt-get install lammps"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
