@@ -143,6 +143,8 @@ pub fn execute(
     }
     std::fs::create_dir_all(&spec.folder)
         .map_err(|e| Error::internal(format!("creating {}: {e}", spec.folder.display())))?;
+    // LAMMPS's CPU time (a child process), added to this thread's.
+    let mut dem_cpu = 0.0;
     let (rows, summary) = match scenario.method {
         Method::EventDriven => {
             let out =
@@ -154,6 +156,17 @@ pub fn execute(
             simulate::write_outputs(scenario, &out).map_err(context)?;
             let summary = serde_json::to_value(&out.summary)
                 .map_err(|e| Error::internal(format!("summary: {e}")))?;
+            (out.series.rows, summary)
+        }
+        Method::Dem => {
+            let out = crate::dem::run::simulate_dem(scenario, Some(stop)).map_err(context)?;
+            if out.interrupted {
+                return Ok(None);
+            }
+            crate::dem::run::write_dem_outputs(scenario, &out).map_err(context)?;
+            let summary: Value = serde_json::from_str(&out.summary_json(scenario))
+                .map_err(|e| Error::internal(format!("summary: {e}")))?;
+            dem_cpu = out.cpu_seconds;
             (out.series.rows, summary)
         }
         Method::Dsmc => {
@@ -170,7 +183,7 @@ pub fn execute(
     };
     observe::write_atomically(&spec.folder.join("scenario.toml"), spec.text.as_bytes())?;
     let wall_seconds = wall.elapsed().as_secs_f64();
-    let cpu_seconds = thread_cpu_seconds() - cpu;
+    let cpu_seconds = thread_cpu_seconds() - cpu + dem_cpu;
     let record = json!({
         "hash": spec.hash,
         "edgas_version": env!("CARGO_PKG_VERSION"),
