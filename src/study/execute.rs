@@ -78,7 +78,7 @@ pub fn execute_all(
 
 /// A run's relative cost for ordering: N × C (or N × ν-free time) with a
 /// factor for the method (DSMC collides about 20 times faster than the
-/// engine; BENCHMARKS.md).
+/// engine, DEM about 500 times slower; BENCHMARKS.md).
 fn estimated_cost(spec: &RunSpec) -> f64 {
     let s = &spec.scenario;
     let length = match s.length {
@@ -88,6 +88,7 @@ fn estimated_cost(spec: &RunSpec) -> f64 {
     let method = match s.method {
         crate::scenario::Method::EventDriven => 1.0,
         crate::scenario::Method::Dsmc => 0.05,
+        crate::scenario::Method::Dem => 500.0,
     };
     method * s.particles as f64 * length
 }
