@@ -237,9 +237,9 @@ fn run<R: CollisionRule>(
 /// all: (1) full samples at every one of 400 (an observer wants the
 /// particles): the running moments before each sample's rebuild equal the
 /// moments from scratch to round-off; (2) light samples (a light
-/// `TimeSeries`: no rebuild between the first and the last): every row
-/// equals the full run's at the same time and collision count to
-/// round-off, the first and the last exactly (full samples from scratch);
+/// `TimeSeries`: no rebuild before the last): every row equals the full
+/// run's at the same time and collision count to round-off, the last
+/// exactly (a full sample from scratch);
 /// (3) the same run with 2 samples: final positions, velocities, counters
 /// and time bit-identical in all three (samples do not touch the particle
 /// state). After each run the engine's running moments equal its moments
@@ -308,7 +308,8 @@ fn cooling_gas<R: CollisionRule>(
         last.temperature
     );
 
-    // (2) light samples between the first and the last
+    // (2) light samples before the last (the first too: the initial state
+    // was checked when it was made, and the sums were just built from it)
     let mut engine = make();
     let mut light = Watch::new(false);
     let mut series_light = TimeSeries::light();
@@ -319,9 +320,9 @@ fn cooling_gas<R: CollisionRule>(
         &mut [&mut light, &mut series_light],
     );
     assert_eq!(light.seen.len(), full.seen.len());
-    assert!(light.seen[0].full && light.seen.last().unwrap().full);
+    assert!(light.seen.last().unwrap().full);
     assert!(
-        light.seen[1..light.seen.len() - 1]
+        light.seen[..light.seen.len() - 1]
             .iter()
             .all(|s| !s.full && s.min_separation.is_nan())
     );

@@ -82,8 +82,8 @@ pub trait Observer {
 
     /// Whether this observer needs the particle arrays (positions,
     /// velocities) and `min_separation` at every sample. When no
-    /// observer of a run does, its samples between the first and the last
-    /// are light (see [`Snapshot`]). Frames always carry the arrays.
+    /// observer of a run does, its samples before the last are light (see
+    /// [`Snapshot`]). Frames always carry the arrays.
     fn wants_particles(&self) -> bool {
         true
     }

@@ -40,8 +40,8 @@ pub struct Summary {
     /// |Σ m v| / (N m v_rms) at the end.
     pub momentum_error: f64,
     /// smallest pair distance over σ seen at the samples that took it (the
-    /// full ones: the first and the last, and every sample some observer
-    /// wanted the particles at; event engine only).
+    /// full ones: the last, and every sample some observer wanted the
+    /// particles at; event engine only).
     pub min_separation: f64,
     /// Pa: kinetic (mean over samples) plus collisional virial, over the run.
     pub pressure: f64,

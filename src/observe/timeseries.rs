@@ -30,9 +30,8 @@ pub struct Row {
 ///
 /// [`TimeSeries::default`] wants the particle arrays at every sample
 /// (every sample full: moments from scratch and `min_separation` in every
-/// row, O(N) per sample); [`TimeSeries::light`] does not (samples between
-/// the first and the last are light when no other observer wants the
-/// arrays: O(1), moments from the engine's running sums, `min_separation`
+/// row, O(N) per sample); [`TimeSeries::light`] does not (samples before
+/// the last are light when no other observer wants the arrays: O(1), moments from the engine's running sums, `min_separation`
 /// NaN).
 #[derive(Default)]
 pub struct TimeSeries {

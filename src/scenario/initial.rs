@@ -75,12 +75,32 @@ pub fn random_positions<G: Rng>(
     let mut next: Vec<u32> = Vec::with_capacity(particles);
     let mut kept: Vec<DVec3> = Vec::with_capacity(particles);
     let min_sq = (sigma * (1.0 + 1e-9)).powi(2);
-    let wrap = |d: f64| d - box_edge * (d / box_edge).round();
-    let reach: Vec<usize> = if per_axis < 3 {
-        (0..per_axis).collect()
-    } else {
-        vec![per_axis - 1, 0, 1]
+    // Differences of two coordinates in [0, L) to the nearest image: one
+    // compare each way (no division; the candidates are a few cells apart
+    // or across the boundary).
+    let half = 0.5 * box_edge;
+    let wrap = |d: f64| {
+        if d > half {
+            d - box_edge
+        } else if d < -half {
+            d + box_edge
+        } else {
+            d
+        }
     };
+    // The cells around cell c along an axis, wrapped (no modulo per
+    // candidate: the neighbours of every cell index are tabled).
+    let around: Vec<[usize; 3]> = (0..per_axis)
+        .map(|c| {
+            if per_axis < 3 {
+                [0, 1.min(per_axis - 1), 2.min(per_axis - 1)]
+            } else {
+                [(c + per_axis - 1) % per_axis, c, (c + 1) % per_axis]
+            }
+        })
+        .collect();
+    // With fewer than 3 cells per axis, each cell once.
+    let span = per_axis.min(3);
     let limit = 10_000u64 * particles as u64 + 1_000;
     let mut attempts = 0u64;
     while kept.len() < particles {
@@ -99,20 +119,26 @@ pub fn random_positions<G: Rng>(
             continue;
         }
         let c = [cell_of(r.x), cell_of(r.y), cell_of(r.z)];
+        // Only the neighbour cells a sphere within σ can lie in: the lower
+        // one along an axis when r is within σ of the cell's lower face,
+        // the upper one when within σ of its upper face (cells ≥ σ).
+        let reach = |x: f64, c: usize| -> std::ops::Range<usize> {
+            if span < 3 {
+                return 0..span;
+            }
+            let local = x - c as f64 * cell;
+            let lo = if local < sigma { 0 } else { 1 };
+            let hi = if local > cell - sigma { 3 } else { 2 };
+            lo..hi
+        };
+        let (rx, ry, rz) = (reach(r.x, c[0]), reach(r.y, c[1]), reach(r.z, c[2]));
+        let (ax, ay, az) = (around[c[0]], around[c[1]], around[c[2]]);
         let mut free = true;
-        'cells: for &dz in &reach {
-            for &dy in &reach {
-                for &dx in &reach {
-                    let (x, y, z) = if per_axis < 3 {
-                        (dx, dy, dz)
-                    } else {
-                        (
-                            (c[0] + dx) % per_axis,
-                            (c[1] + dy) % per_axis,
-                            (c[2] + dz) % per_axis,
-                        )
-                    };
-                    let mut k = head[(z * per_axis + y) * per_axis + x];
+        'cells: for &z in &az[rz] {
+            for &y in &ay[ry.clone()] {
+                let row = (z * per_axis + y) * per_axis;
+                for &x in &ax[rx.clone()] {
+                    let mut k = head[row + x];
                     while k != u32::MAX {
                         let d = kept[k as usize] - r;
                         let d = DVec3::new(wrap(d.x), wrap(d.y), wrap(d.z));
@@ -133,10 +159,35 @@ pub fn random_positions<G: Rng>(
         }
     }
     if let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, particles) {
-        let grid = CellGrid::new(box_edge, per_axis);
-        kept.sort_by_cached_key(|r| grid.slot(grid.cell_of(*r)));
+        kept = in_cell_order(&kept, &CellGrid::new(box_edge, per_axis));
     }
     Ok(kept)
+}
+
+/// `positions` in the order of their cells' slots in `grid`, those of one
+/// cell in their given order (a counting sort: O(N + cells), the same order
+/// as a stable sort by slot), so that the engine's particle records of
+/// neighbouring cells lie close in memory.
+fn in_cell_order(positions: &[DVec3], grid: &CellGrid) -> Vec<DVec3> {
+    let slots: Vec<u32> = positions
+        .iter()
+        .map(|r| grid.slot(grid.cell_of(*r)) as u32)
+        .collect();
+    let cells = grid.per_axis.pow(3);
+    let mut start = vec![0u32; cells + 1];
+    for &s in &slots {
+        start[s as usize + 1] += 1;
+    }
+    for k in 0..cells {
+        start[k + 1] += start[k];
+    }
+    let mut out = vec![DVec3::ZERO; positions.len()];
+    for (r, &s) in positions.iter().zip(&slots) {
+        let at = &mut start[s as usize];
+        out[*at as usize] = *r;
+        *at += 1;
+    }
+    out
 }
 
 /// A gas of `particles` unit spheres (σ = 1 m, m = 1 kg) at packing

@@ -527,7 +527,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if frames > 0 {
             sample_seconds += self.frame(self.now, frame_observers)?;
         }
-        sample_seconds += self.sample(self.now, observers, true)?;
+        // The first sample is light unless an observer wants the particles:
+        // the initial state was checked for overlaps when it was made or
+        // read, and the sums were just built from it.
+        sample_seconds += self.sample(self.now, observers, false)?;
         let mut next_sample = 1usize;
         let mut next_frame = if frames > 0 { 1 } else { 0 };
         let frame_collisions = |k, total| spaced_collisions(start_collisions, total, k, frames);
@@ -684,7 +687,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// particle state: positions are computed at `t`, so the number of
     /// samples does not change the run. The sample is full (particle
     /// arrays, `min_separation`, moments from scratch, the running sums
-    /// rebuilt) when `edge` (the first and the last sample of a run) or
+    /// rebuilt) when `edge` (the last sample of a run, or one where it
+    /// stops early) or
     /// when an observer wants the particles, else light (O(1): the running
     /// sums' moments, no arrays; see [`Snapshot`]). Returns the wall-clock
     /// seconds it took. The arrays (48 bytes per particle) are kept
