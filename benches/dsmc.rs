@@ -1,4 +1,4 @@
-//! DSMC collisions per second on one core (issue 6 benchmark): N = 10⁵
+//! DSMC collisions per second on one core (BENCHMARKS.md, "DSMC"): N = 10⁵
 //! Maxwellian particles, constant ε = 0.9; one iteration = 10⁵ collisions.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

@@ -1,6 +1,6 @@
 //! Cost of the MCAP trajectory log: one `/spheres` frame of 10^4 particles,
 //! built and encoded in memory, and written to a zstd-compressed log file.
-//! Figures in BENCHMARKS.md ("MCAP trajectory logs").
+//! Figures in BENCHMARKS.md ("MCAP logs").
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};

@@ -85,7 +85,7 @@ fn elastic_hertz_contact_time_has_the_gamma_function_constant() {
             assert!((out.eps_n - 1.0).abs() < 1e-9);
         }
     }
-    // Iron at R = 0.1 m, 10 m/s: the issue quotes τ ~ 4e-4 s.
+    // Iron at R = 0.1 m, 10 m/s: Hertz's estimate gives τ ~ 4e-4 s.
     let iron = Material::preset("iron").unwrap();
     let pair = Pair::equal(0.1, iron.density).unwrap();
     let law = NormalLaw::viscoelastic(iron.young, iron.poisson, 0.0).unwrap();
@@ -96,7 +96,7 @@ fn elastic_hertz_contact_time_has_the_gamma_function_constant() {
 #[test]
 fn viscoelastic_restitution_follows_the_series_through_vstar4() {
     // Reference: Schwager & Pöschel, PRE 78, 051304 (2008):
-    // ε = 1 − C1 v*² + C2 v*⁴ + O(v*⁵); the issue asks |ε − series| ≤ 2 v*⁵
+    // ε = 1 − C1 v*² + C2 v*⁴ + O(v*⁵); required: |ε − series| ≤ 2 v*⁵
     // for v* ≤ 0.1. A is chosen to give the listed v*.
     let mat = Material::preset("soft-silicon-rubber").unwrap();
     let pair = Pair::equal(0.1, mat.density).unwrap();

@@ -70,11 +70,11 @@ fn slope(points: &[(f64, f64)]) -> f64 {
 // energy losses, each ∝ v²(1 − e²) with a coefficient of variation below
 // 1.3 (v² collision-weighted has CV √(⟨s³⟩/⟨s⟩²… ) = √(24/9−1)/…; with the
 // e factor the CV is ≈ 1.2), so the fitted decrement carries a relative
-// error ≈ 1.3/√K ≈ 1.7·10⁻³: the 1% tolerance of issue 6 is ≈ 6σ.
+// error ≈ 1.3/√K ≈ 1.7·10⁻³: the 1% tolerance is ≈ 6σ.
 // a2: the single-sample standard error of the Sonine estimator at a
 // Maxwellian is 0.6 √(1.48/N) ≈ 2.3·10⁻³ for N = 10⁵ (delta method with
 // ⟨c⁴⟩, ⟨c⁶⟩, ⟨c⁸⟩ = 15, 105, 945 in units ⟨c²⟩ = 3); the 20% tolerance
-// of issue 6 (≈ 0.0105 at ε = 0.5) is > 4σ even without averaging.
+// (≈ 0.0105 at ε = 0.5) is > 4σ even without averaging.
 fn check_haff(restitution: f64, seed: u64) -> Vec<(f64, f64, f64)> {
     let curve = cooling_curve(100_000, restitution, 20.0, seed);
     let fit: Vec<(f64, f64)> = curve
@@ -136,7 +136,7 @@ fn initial_cooling_per_collision_matches_the_quadrature_for_a_speed_dependent_ru
     // A rule with ε depending on v and e (normal-only-like): ε_n =
     // exp(−v/v0)·(1 − e²/2), tangential unchanged. Reference: the
     // quadrature of theory::cooling at the initial Maxwellian.
-    // Measured as issue 6 defines it: energy dissipated by the first N/10
+    // The measured loss: energy dissipated by the first N/10
     // collisions over (their number × 3 T0). Noise: the loss per collision
     // has a CV ≈ 1.3, K = 10⁴ collisions → 1.3% relative σ; during these
     // collisions T falls by ≈ 0.1·0.3·… ≤ 2%, which shifts the measured

@@ -76,7 +76,7 @@ fn elastic_geometric_rule_conserves_energy_over_a_million_collisions() {
 /// v²(1−e²) over collisions is exactly 1 (s ~ Γ(2): ⟨s²⟩/⟨s⟩² = 3/2;
 /// u = e² uniform: ⟨(1−u)²⟩/⟨1−u⟩² = 4/3; product 2 → CV 1); the rules
 /// here stay below CV ≈ 1.3, so with K = 2·10⁵ collisions the relative σ
-/// is ≤ 1.3/√K = 0.29%, and the 1% tolerance of issue 6 is ≥ 3.4σ. Using
+/// is ≤ 1.3/√K = 0.29%, and the 1% tolerance is ≥ 3.4σ. Using
 /// ln E removes the first-order drift of T over the window (a loss ∝ T
 /// gives ln T linear in C); the remaining drift, from v-dependence and the
 /// a2 that builds up within C = 0.1, is below 0.1%.

@@ -1,4 +1,4 @@
-//! The geometric rule in the event engine (issue 6, item 3): an isolated
+//! The geometric rule in the event engine (docs/geometric-rule.md): an isolated
 //! pair against the contact solver, energy conservation for elastic laws,
 //! conflicts with third particles.
 
@@ -478,9 +478,10 @@ fn three_bodies(
 #[test]
 fn third_sphere_near_the_pair_but_off_its_release_arcs_is_no_conflict() {
     // C at rest on the normal of the collision plane through the pair's
-    // centre c, at 1.45σ: inside the old composite sphere's reach (a free
-    // sphere touches the composite of radius σ at 1.5σ from c, docs/geometric-rule.md's earlier
-    // default policy: an immediate conflict), but it can overlap no release
+    // centre c, at 1.45σ: inside the composite sphere's reach (a free
+    // sphere touches the composite of radius σ at 1.5σ from c: under the
+    // composite-sphere policy of docs/geometric-rule.md an immediate
+    // conflict; here only the fast filter), but it can overlap no release
     // position: members are released at c ± (σ/2) n(f) with n(f) in the
     // collision plane, at distance √(1.45² + 0.5²) σ = 1.53σ > σ from C.
     // The bounding sphere of a member (chord midpoint of its arc, at

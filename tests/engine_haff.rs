@@ -11,7 +11,7 @@ use edgas::theory::gas;
 /// C = 30 (T/T0 ≈ 0.15), sampling every half collision per particle.
 ///
 /// (1) ln(T/T0) against C: slope −(1−ε²)(1+3a2/16)/(3(1−a2/16)) with the
-/// van Noije–Ernst a2 (issue 3). Tolerance 2% on ln(T/T0) for samples with
+/// van Noije–Ernst a2. Tolerance 2% on ln(T/T0) for samples with
 /// C ≥ 5 down to T/T0 = 0.2. Noise: ln(T/T0) is a sum over C·N/2 collision
 /// losses ∝ v_n², coefficient of variation ≈ 1, so its relative noise is
 /// ≈ 1/√(C N/2) = 0.6% at C = 5 (N = 10⁴) and smaller later; below C ≈ 2 the

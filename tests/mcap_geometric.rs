@@ -1,5 +1,6 @@
-//! `/collisions` and `/stats` of a run under the geometric rule (issue 5,
-//! item 2; issue 6, item 3), and frames that leave such a run unchanged.
+//! `/collisions` and `/stats` of a run under the geometric rule
+//! (docs/mcap.md, docs/geometric-rule.md), and frames that leave such a run
+//! unchanged.
 //!
 //! Reference values come from outside the log: the rule table itself (built
 //! here with the library and loaded by the run from a file), queried with

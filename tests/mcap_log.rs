@@ -388,7 +388,7 @@ fn a_log_written_over_an_earlier_one_replaces_it_and_leaves_nothing_beside_it() 
 
 #[test]
 fn ten_thousand_spheres_times_a_hundred_frames_fit_in_sixty_megabytes() {
-    // Issue 5's cost target: 10^4 spheres × 100 frames ≤ 60 MB with f64
+    // The size target (BENCHMARKS.md, "Targets"): 10^4 spheres × 100 frames ≤ 60 MB with f64
     // positions. Positions uniform in the box carry full 52-bit mantissas,
     // like a real gas, so compression cannot cheat on them.
     let dir = scratch("size");

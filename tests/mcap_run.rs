@@ -1,4 +1,4 @@
-//! MCAP logs written by `edgas run` (issue 5): round trip of topics, counts,
+//! MCAP logs written by `edgas run` (docs/mcap.md): round trip of topics, counts,
 //! schemas, positions and statistics; frames that do not change the run;
 //! SIGTERM in the middle of a run; an unwritable log path.
 //!

@@ -1,4 +1,4 @@
-//! The run-ready rules' per-collision map (issue 6, item 2) against the
+//! The run-ready rules' per-collision map (src/rule/resolved.rs) against the
 //! contact solver and closed forms.
 
 use std::sync::Arc;

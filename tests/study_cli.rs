@@ -74,7 +74,7 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_constant_rule() {
     // φ = 0.001 (g2 = 1.0025, collisions uncorrelated). Noise: K = N C/2 =
     // 2·10⁴ collisions per run, loss CV ≈ 1 (constant rule, exact: see
     // dsmc_geometric.rs) → σ ≈ 0.7% per run, 1.0% for the difference; the
-    // 3% tolerance of issue 6 is 3σ.
+    // 3% tolerance below is 3σ.
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("dilute.toml");
@@ -111,11 +111,10 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_geometric_rule() {
     // 10⁵ collisions per run, loss CV ≤ 1.3 (1 for the constant rule,
     // exact) → σ ≤ 0.41% per run, ≤ 0.58% for the ratio; 3% is ≥ 5σ.
     // Conflicts: probability ≈ 2 ν τ* per contact (docs/geometric-rule.md); the soft
-    // Fig. 4 dashpot (τ* ≈ 0.02 s) gave 2.7% at φ = 0.001 under the composite
-    // policy, 1.25% under the member spheres and 0.58% under the exact
-    // test (measured), so the
-    // test runs at φ = 10⁻⁴ where 2ντ* is ten times smaller, and checks the
-    // issue's premise (below 0.5%).
+    // Fig. 4 dashpot (τ* ≈ 0.02 s) gives 0.58% at φ = 0.001 under the exact
+    // test (docs/geometric-rule.md), so the test runs at φ = 10⁻⁴ where 2ντ*
+    // is ten times smaller, and checks that conflicts stay rare there
+    // (below 0.5%).
     let report = study_dashpot(
         "study_cli_geometric",
         &[

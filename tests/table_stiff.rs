@@ -1,7 +1,7 @@
 //! Stiff laws at low speeds: the grazing scale s(VMIN) = VMIN √(m_eff/k)/l
 //! falls far below what an f64 eccentricity resolves near e = 1, and the
-//! build used to place nodes whose e rounded to 1 ("no collision at e = 1").
-//! Here the build must succeed, every node must be a representable e < 1,
+//! grid must not place nodes whose e rounds to 1 ("no collision at e = 1").
+//! The build must succeed, every node must be a representable e < 1,
 //! and fresh solver runs (grazing ones included) must stay within the
 //! stored error figure.
 
@@ -18,10 +18,10 @@ fn stiff_elastic_dashpot_at_low_speeds_builds_and_meets_its_error() {
     let law = NormalLaw::linear_dashpot(1.5e7, 0.0).unwrap();
     let table = build(&pair, &law, &BuildOptions::new(1e-5, 1e-2), None).unwrap();
     let stored = table.provenance.max_error;
-    // Reference: the default target.
+    // Reference: the default target (docs/rule-table.md).
     assert!(stored <= 1e-8, "stored max error {stored:e}");
-    // Every node next to grazing is an f64 e < 1 (the node the old build
-    // failed on); reference: the node formula t = b/M of the axis.
+    // Every node next to grazing is an f64 e < 1 (the node most at risk of
+    // rounding to 1); reference: the node formula t = b/M of the axis.
     let x = table.grid.eccentricity;
     let first = x.value(1, 0.0) - x.base;
     assert!(eccentricity_of(first) < 1.0, "first node t = {first:e}");

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Interleaved A/B of edgas binaries on the official engine command (issue 3):
+# Interleaved A/B of edgas binaries on the engine command (BENCHMARKS.md):
 #   edgas run scenarios/hcs-elastic.toml --json --quiet --set scene.particles=N \
 #     --set scene.packing_fraction=0.1 --set run.samples=2 --set run.collisions_per_particle=C
 # Runs every binary once per round, in turn, for ROUNDS rounds, and prints one

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Instructions, L1/L3 misses and mispredicted branches per collision of edgas
-# binaries on the official engine command (issue 3), from cachegrind
+# binaries on the engine command (BENCHMARKS.md), from cachegrind
 # (load-independent):
 #   edgas run scenarios/hcs-elastic.toml --json --quiet --set scene.particles=N \
 #     --set scene.packing_fraction=0.1 --set run.samples=2 --set run.collisions_per_particle=C

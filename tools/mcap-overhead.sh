@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cost of the MCAP log in `edgas run` (issue 5, item 6): alternating pairs
+# Cost of the MCAP log in `edgas run` (BENCHMARKS.md, "MCAP logs"): alternating pairs
 # of the shipped hcs-cooling run (32 000 spheres, C = 50) without and with
 # the log at the default 100 frames. Prints per pair: wall, user and sys
 # seconds without | with, and the load average; then the medians.

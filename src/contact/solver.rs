@@ -32,17 +32,15 @@ const HYBRID_SWITCH: f64 = 0.05;
 /// The same switch for DOP853 on the way in (ξ̇ > 0): its higher order
 /// feels the √ξ singularity of the time formulation at larger overlaps. The
 /// change is made at the end of the step that crosses it, so the actual
-/// overlap is usually larger. Over e in [0, 0.999] (BENCHMARKS.md, "Contact
-/// solver") 0.05 and 0.1 took the same work, 0.15, 0.2 and 0.3 more.
+/// overlap is usually larger. Larger switches take more work
+/// (BENCHMARKS.md, "Tried and not kept").
 const HYBRID_SWITCH_DOP853: f64 = 0.1;
 
 /// DOP853 on the way out (ξ̇ < 0): back to the Sundman variables below this
 /// fraction of the overlap scale. Higher than on the way in: near release
-/// the time steps approach the √ξ singularity (each step below 0.2 was
-/// rejected once) and the largest error of the outcomes came from there
-/// (4.8e-11 at tolerance 1e-10 with 0.2, 8.5e-12 with 0.6; of 0.2, 0.4,
-/// 0.5, 0.6, 0.7, 0.8, 0.6 took the fewest evaluations at 3e-10 and 1e-10
-/// among those with the smaller error).
+/// the time steps approach the √ξ singularity, where the largest error of
+/// the outcomes comes from with a lower switch (BENCHMARKS.md, "Tried and
+/// not kept").
 const HYBRID_SWITCH_OUT_DOP853: f64 = 0.6;
 
 /// On the change from the time to the Sundman formulation the step
@@ -66,11 +64,8 @@ const MAX_STEP_FRICTION: f64 = 1.0 / 32.0;
 const FIRST_STEP: f64 = 0.02;
 
 /// The first step as a fraction of the Sundman time scale `u_scale` at the
-/// default tolerance (Hertz law). With 0.02 the first DOP853 step had an
-/// error norm 1e-5 (e = 0, 0.5) to 3e-8 (e = 0.99), i.e. it could have been
-/// 4–9× longer; of 0.02, 0.04, 0.06, 0.08, 0.12 (scaled as tol^{1/8}), 0.08
-/// took the fewest evaluations over e in [0, 0.999] at 1e-9, 3e-10, 1e-10
-/// together (853, 851, 827, 813, 850; BENCHMARKS.md, "Contact solver").
+/// default tolerance (Hertz law; scaled as tol^{1/8}): the fewest
+/// evaluations over e in [0, 0.999] (BENCHMARKS.md, "Tried and not kept").
 const FIRST_STEP_SUNDMAN: f64 = 0.08;
 
 /// Solve one collision of the pair `pair` under the normal law `law` and the

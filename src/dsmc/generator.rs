@@ -10,8 +10,7 @@
 //! Why not rand_pcg's Pcg64Mcg (the same 128-bit MCG, with a 128-bit
 //! multiplier and the XSL-RR output permutation): a draw here is one
 //! 64 × 128-bit multiply (three instructions), against about ten, and the
-//! sampler makes ≈ 11 draws per collision; see BENCHMARKS.md ("DSMC speed
-//! pass, third session"). The state is odd, so the period is 2¹²⁶.
+//! sampler makes ≈ 11 draws per collision (BENCHMARKS.md, "DSMC"). The state is odd, so the period is 2¹²⁶.
 //! Deterministic: the state comes from the seed alone (through Pcg64Mcg).
 
 use rand::{Rng, SeedableRng};

@@ -13,9 +13,9 @@
 //! Speed: a particle is one 32-byte slot (one cache line, not three), and
 //! candidate pairs are drawn LOOKAHEAD candidates ahead with their slots
 //! prefetched, which hides the random access into N × 32 bytes. (An exact
-//! speed-class majorant with acceptance ≈ 0.62 instead of 0.21 was tried,
-//! commit 49899b1, and was slower: keeping the classes and their prefix
-//! sums costs more than the rejected candidates; see BENCHMARKS.md.)
+//! speed-class majorant with acceptance ≈ 0.62 instead of 0.21 is slower:
+//! keeping the classes and their prefix sums costs more than the rejected
+//! candidates; BENCHMARKS.md, "Tried and not kept".)
 //! Per candidate: one 64-bit draw gives both partners (two 32-bit halves,
 //! exact Lemire reduction) and a second the acceptance uniform, compared
 //! as (U g_max)² with g² (no square root). Per collision: one impact

@@ -14,7 +14,7 @@
 //! list). So a day that holds many equal times (from a lattice start ~30%
 //! of the first events are at exactly t = 0, sites on cell faces) is sorted
 //! once and costs O(1) per event taken, not O(m) (a binary heap for today
-//! was measured first: 859 against 774 instructions per collision). A
+//! costs more in sifts: BENCHMARKS.md, "Tried and not kept"). A
 //! taken day of at most 32 entries (`SHORT_SORT`; the usual ~8) is sorted by
 //! insertion, a longer one by the general sort.
 //!
@@ -34,8 +34,7 @@
 //! it. A whole year of empty days (a first width set by rounding-level
 //! times after a lattice start, ~10⁻¹⁷ s) widens it at once. Keys at +∞
 //! (no partner, parked) sit in no list and cost nothing. Measured against
-//! the heap and the block queue: BENCHMARKS.md ("Event queue, fourth
-//! session" and "fifth session").
+//! the block queue: BENCHMARKS.md ("Event engine", "Measured choices").
 
 use super::queue::Scheduler;
 use crate::pages::PageVec;
@@ -50,11 +49,9 @@ const PARKED: u32 = u32::MAX - 2;
 /// Events per day the width aims at (entries taken per day walked; fewer
 /// means more days walked, more means longer sorts of a taken day). With
 /// [`BUCKETS_PER_PARTICLE`] it sets the year (buckets × width ≈ 2 N event
-/// spacings). Measured at N = 32 000 (BENCHMARKS.md, "Event queue, fifth
-/// session"): 4 a day in N buckets take the fewest instructions but
-/// mispredict 6% more branches and run slower; 8 in N / 4 buckets take
-/// 115 fewer instructions per collision than 12 did, with as many
-/// mispredictions.
+/// spacings). 8 a day in N / 4 buckets ran fastest at N = 32 000; 4 a day
+/// take fewer instructions but mispredict more and run slower
+/// (BENCHMARKS.md, "Measured choices" and "Tried and not kept").
 pub const EVENTS_PER_DAY: f64 = 8.0;
 
 /// After a year of empty days the width is reset so that a year spans this

@@ -436,7 +436,7 @@ impl CellGrid {
 }
 
 /// Default cap on cells per particle (see [`CellGrid::cells_per_axis`]);
-/// chosen by measurement, BENCHMARKS.md ("cell size").
+/// chosen by measurement, BENCHMARKS.md ("Event engine", "Measured choices").
 pub const DEFAULT_CELLS_PER_PARTICLE: f64 = 8.0;
 
 /// Pack cell coordinates (each < 1024) into one u32.

@@ -1,8 +1,7 @@
 //! The event queue: one entry per particle (its next event), keyed by
 //! absolute event time. [`EventQueue`] is an indexed 4-ary min-heap (the
 //! four children of a node fill one aligned 64-byte cache line);
-//! [`BlockQueue`] (the engine's default until the fourth session, now the
-//! fall-back) keeps the particles' times in blocks of 16 and an
+//! [`BlockQueue`] (the fall-back) keeps the particles' times in blocks of 16 and an
 //! [`EventQueue`] over the blocks' minima. The default is the calendar
 //! queue ([`super::calendar`]).
 //!
@@ -12,7 +11,7 @@
 //! update is one sift, O(log N). The calendar queue ([`super::calendar`]),
 //! O(1) amortised, needed a robust day width and a sorted current day to
 //! survive a lattice start; with them it takes about half the block
-//! queue's instructions (BENCHMARKS.md, "Event queue, fourth session").
+//! queue's instructions (BENCHMARKS.md, "Event engine", "Measured choices").
 
 use crate::pages::PageVec;
 
@@ -287,8 +286,8 @@ pub const BLOCK: usize = 16;
 /// times (two cache lines) unless the block's minimum changes — a partner
 /// re-predicted later than its block's minimum costs no heap operation at
 /// all — and the heap over the blocks is 16 times smaller (1.3 MB at
-/// N = 10⁶). Ties inside a block go to the lowest id. Measured:
-/// BENCHMARKS.md ("Engine pass, third session").
+/// N = 10⁶). Ties inside a block go to the lowest id. Measured against the
+/// heap and other block sizes: BENCHMARKS.md ("Tried and not kept").
 pub struct BlockQueue {
     /// event time of each particle (s), padded with +∞ to whole blocks.
     times: PageVec<f64>,

@@ -138,7 +138,8 @@ impl CollisionRule for ConstantRestitution {
 }
 
 /// The central rule: ε(v_n) of a central collision at each collision's own
-/// normal impact speed (issue 6, item 2), with the optional TC model.
+/// normal impact speed (`restitution = "central"`), with the optional TC
+/// model.
 pub struct CentralRule {
     curve: std::sync::Arc<crate::rule::central::CentralRestitution>,
     clock: ConstantRestitution,

@@ -6,7 +6,7 @@
 //! Why records and not separate position/velocity/time arrays: a scan over
 //! a neighbour touches position, time and velocity of each candidate, and
 //! the next link; as separate arrays that is four cache lines per
-//! candidate, as a record one. Measured: see BENCHMARKS.md ("layout").
+//! candidate, as a record one. Measured: BENCHMARKS.md ("Event engine", "Measured choices").
 
 use glam::DVec3;
 
@@ -68,9 +68,8 @@ impl Particles {
     /// [`Particles::new`] without back links: removing a particle from its
     /// cell list then walks the list from the head. With cells of edge σ a
     /// cell holds < 1 particle on average (0.19 at φ = 0.1), so the walk is
-    /// short, and the back link read by every removal was a cache miss of
-    /// its own at large N (≈ 3 of ~67 L3 misses per collision at N = 10⁶:
-    /// BENCHMARKS.md, fourth session).
+    /// short, and the back link read by every removal is a cache miss of
+    /// its own at large N (BENCHMARKS.md, "Measured choices": no back links).
     pub fn without_back_links(positions: &[DVec3], velocities: &[DVec3]) -> Self {
         Self::with_links(positions, velocities, false)
     }

@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 /// Everything `summary.json` reports. Field names are part of the
-/// interface (issue 3); SI units.
+/// interface (docs/scenarios.md); SI units.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
     /// program version.
@@ -53,7 +53,7 @@ pub struct Summary {
     pub eccentricity_histogram: Vec<u64>,
     /// engine memory per particle, bytes.
     pub bytes_per_particle: f64,
-    /// the effective collision rule: kind and resolved values (issue 6).
+    /// the effective collision rule: kind and resolved values.
     pub rule: serde_json::Value,
     /// geometric rule only: contacts begun, conflicts with a third particle
     /// (docs/geometric-rule.md), their ratio, direct solver calls outside the table.

@@ -147,7 +147,7 @@ impl VelocitySums {
     /// first and added once (one rounding of the sum per pair event, not
     /// four). Out of line: inlined into the engine's event loop it made
     /// the loop's other code dearer, and so did a batch of pending events
-    /// (BENCHMARKS.md, "Running velocity sums").
+    /// (BENCHMARKS.md, "Tried and not kept").
     #[inline(never)]
     pub fn replace_pair(&mut self, old: [DVec3; 2], new: [DVec3; 2]) {
         let r = self.reference;

@@ -226,7 +226,7 @@ impl Errors {
         self.max_time = self.max_time.max(o.max_time);
         self.count += o.count;
     }
-    /// The refinement criterion: the error of g*/v (the max_error).
+    /// The refinement criterion: the error of g*/v (the stored `max_error`).
     /// The τ* error is measured and recorded but does not drive refinement.
     fn worst(&self) -> f64 {
         self.max

@@ -1,6 +1,6 @@
 //! ε(v_n): the coefficient of restitution of a *central* collision as a
 //! function of the normal impact speed, for the `central` rule and for
-//! `restitution = "central"` (issue 6, item 2).
+//! `restitution = "central"`.
 //!
 //! - Linear dashpot (Eq. 21): speed-independent, the closed form of Schwager
 //!   & Pöschel, Granular Matter 9, 465 (2007), with the F_n = 0 end

@@ -1,5 +1,5 @@
-//! Run-ready collision rules shared by the event engine and DSMC (issue 6,
-//! item 2; docs/geometric-rule.md).
+//! Run-ready collision rules shared by the event engine and DSMC
+//! (docs/geometric-rule.md).
 //!
 //! [`RuleSpec`] is what a scenario's `[rule]` section says; [`resolve`]
 //! turns it, with the material, into a [`ResolvedRule`] (tables loaded or
@@ -302,7 +302,7 @@ pub fn resolve(spec: &RuleSpec, ctx: &RuleContext) -> Result<ResolvedRule> {
 }
 
 /// ε of a central collision at normal speed 2√(T0/m), the rms of g·n over
-/// Maxwellian collisions (issue 6, item 2: `restitution = "central"`).
+/// Maxwellian collisions (`restitution = "central"`).
 pub fn central_restitution_at_rms(
     pair: &Pair,
     law: &NormalLaw,

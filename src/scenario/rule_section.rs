@@ -1,4 +1,4 @@
-//! The `[material]` and `[rule]` sections of a scenario (issue 6, items 1–2).
+//! The `[material]` and `[rule]` sections of a scenario (docs/scenarios.md).
 //!
 //! `[material]` embeds [`MaterialSpec`] (same keys as `edgas table build`);
 //! friction is refused until the engine tracks spins. `[rule]`:

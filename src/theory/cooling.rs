@@ -1,5 +1,5 @@
 //! Cooling per collision of a granular gas at a Maxwellian, for any
-//! collision rule (issue 6 item 5).
+//! collision rule.
 //!
 //! With C = 2 × collisions / N and E = (3/2) N T, each collision removes
 //! ΔE = (m/4) v² L(e, v), L = 1 − |g'|²/v², so

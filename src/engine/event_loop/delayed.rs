@@ -610,8 +610,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// (`i` a first member, state at `t`): flags the box (`flags`) and
     /// improves (`best`, `partner`); returns whether a cell of the box was
     /// flagged (by another pair, with a release after `t`) before. Kept out
-    /// of line: inlined into `predict` it cost every prediction's registers
-    /// (−500 Ir per collision at φ = 0.1, tools/bench-geometric-ir.sh).
+    /// of line: inlined into `predict` it costs every prediction registers
+    /// (BENCHMARKS.md, "Tried and not kept").
     #[inline(never)]
     fn scan_box_first_member(
         &self,
@@ -1258,9 +1258,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else if self.contact_partner[i] == NONE {
             // A free particle: the scan inlined, in a loop of its own over
             // the interior's gathered heads (through the closure of
-            // `for_occupied_new_layer_at` it was not inlined: 72 873
-            // against 68 554 Ir per collision at φ = 0.001, BENCHMARKS
-            // "Lead, seventh session"); members, rare, out of line.
+            // `for_occupied_new_layer_at` it is not inlined: BENCHMARKS.md,
+            // "Tried and not kept"); members, rare, out of line.
             let (mut met, before) = (false, (*best, *partner));
             if let Some((firsts, occupied)) =
                 self.cells.interior_new_layer_heads(c, new_slot, axis, sign)

@@ -74,8 +74,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// [`MEMBERS_NONE`] (the constant rule has none), [`MEMBERS_SKIPPED`]
     /// (found through the contact grid, [`Self::scan_cell_free`]) or
     /// [`MEMBERS_REPORTED`] (no contact grid: `i` free, members passed over
-    /// and `members_met` set; no call in the loop, which made it reload the
-    /// engine's fields at every cell, BENCHMARKS.md "Lead, eighth session").
+    /// and `members_met` set; no call in the loop, which would make it
+    /// reload the engine's fields at every cell: BENCHMARKS.md, "Tried and
+    /// not kept").
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn scan_list<const MEMBERS: u8>(

@@ -202,7 +202,7 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// incoming ones), updated at every collision of free particles and
     /// every release; rebuilt from scratch at full samples and at the end
     /// of a run. (Boxed: 144 bytes more in the engine itself cost the
-    /// event loop instructions, BENCHMARKS.md "Running velocity sums".)
+    /// event loop instructions, BENCHMARKS.md "Tried and not kept".)
     velocity_sums: Box<VelocitySums>,
     /// (time s, events) of the state at which `velocity_sums` were last
     /// rebuilt from scratch.
@@ -221,8 +221,8 @@ pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usi
 }
 
 /// The queue the engine uses unless told otherwise (chosen by measurement:
-/// BENCHMARKS.md "queue", "Engine pass, third session" and "Event queue,
-/// fourth session"; [`super::queue::BlockQueue`] is the fall-back).
+/// BENCHMARKS.md, "Event engine", "Measured choices";
+/// [`super::queue::BlockQueue`] is the fall-back).
 pub type DefaultQueue = super::calendar::CalendarQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
