@@ -2,11 +2,13 @@
 //!
 //! The engine is generic over [`CollisionRule`] and monomorphised for each
 //! rule, so the constant-ε gas pays no dynamic dispatch and no contact
-//! bookkeeping. Later rules plug in here: a *central* rule ε(v_n) is another
-//! [`CollisionRule`] with a different [`CollisionRule::restitution`]; a
-//! *geometric* rule that keeps a pair in contact for τ* will need a second
-//! kind of outcome (a delayed release event), which the event loop will
-//! schedule; it is deliberately not modelled yet (docs/geometric-rule.md, docs/engine.md).
+//! bookkeeping. [`ConstantRestitution`] is the classic constant ε (with the
+//! TC model); [`CentralRule`] is ε(v_n) of a central collision, another
+//! [`CollisionRule::restitution`]; [`GeometricRule`] keeps a pair in contact
+//! for τ* ([`CollisionRule::DELAYED`]) and gives a second kind of outcome,
+//! [`CollisionRule::contact`], whose delayed release the event loop
+//! schedules (src/engine/event_loop/delayed.rs; docs/geometric-rule.md,
+//! docs/engine.md).
 
 /// A collision rule for equal smooth spheres, applied at contact.
 pub trait CollisionRule {

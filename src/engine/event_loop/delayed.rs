@@ -68,6 +68,11 @@ pub(super) struct Contact {
     release_normal: [f64; 2],
 }
 
+/// Size of a [`Contact`] record (bytes): several cache lines, which is why
+/// the free particles' member tests read `Engine::contact_partner` instead.
+pub(super) const CONTACT_BYTES: usize = 280;
+const _: () = assert!(std::mem::size_of::<Contact>() == CONTACT_BYTES);
+
 impl Contact {
     /// φ* (rad, positive towards t0): the arc's angle, for conflicts and
     /// positions during the contact (not per contact: an `atan2` is ~90
@@ -432,7 +437,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let mut k = first;
         let items = &self.particles.items;
         let me = &items[i];
-        // (a contact record is ~330 bytes: its fields are read for members only)
+        // (a contact record is CONTACT_BYTES long: its fields are read for
+        // members only)
         let mine = &self.contacts[i];
         let me_in = self.contact_partner[i] != NONE;
         let (offset, my_radius) = self.prediction_sphere(i);
@@ -1152,7 +1158,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        // (a contact record is ~330 bytes: read only for members)
+        // (a contact record is CONTACT_BYTES long: read only for members)
         let member = self.contact_partner[i] != NONE;
         if let Some(grid) = self.contact_grid.as_mut() {
             let first = member && self.contacts[i].sign < 0.0;

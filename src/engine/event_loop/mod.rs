@@ -185,10 +185,10 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// the other member of each particle's pair in contact, NONE when free
     /// (delayed rules only; set by `start_contact`, cleared by `release`;
     /// `contacts[k]` means something only while it is set). Kept apart
-    /// from the ~330-byte contact records: the free particles' scans and
-    /// crossings test it once per candidate and per crossing, and in a
-    /// record that test costs a cache line (BENCHMARKS.md, "Lead, sixth
-    /// session").
+    /// from the contact records (`delayed::CONTACT_BYTES` each): the free
+    /// particles' scans and crossings test it once per candidate and per
+    /// crossing, and in a record that test costs a cache line
+    /// (BENCHMARKS.md, "Geometric rule", measured choices).
     contact_partner: Vec<u32>,
     /// the coarse grid of pairs in contact, when the cells are too small
     /// for member spheres (delayed rules with cells of edge < 2.5σ).
