@@ -14,6 +14,7 @@ pub mod contact;
 pub mod dsmc;
 pub mod engine;
 pub mod error;
+pub mod format;
 pub mod material;
 pub mod observe;
 pub mod pages;

@@ -53,7 +53,8 @@ pub fn required_speeds(temperature: f64, mass: f64) -> Result<(f64, f64)> {
     let s = (2.0 * temperature / mass).sqrt();
     if !(s.is_finite() && s > 0.0) {
         return Err(Error::input(format!(
-            "the speed range of the rule needs a positive initial temperature (T0 = {temperature} J)"
+            "the speed range of the rule needs a positive initial temperature (T0 = {} J)",
+            crate::format::round3(temperature)
         )));
     }
     let top = tail_speed(TAIL_FRACTION) * s;

@@ -64,7 +64,8 @@ impl CentralRestitution {
             NormalLaw::Viscoelastic { .. } => {
                 if !(speed_max.is_finite() && speed_max > CENTRAL_SPEED_MIN) {
                     return Err(Error::input(format!(
-                        "central restitution: top speed {speed_max} m/s out of range (allowed: > {CENTRAL_SPEED_MIN} m/s)"
+                        "central restitution: top speed {} m/s out of range (allowed: > {CENTRAL_SPEED_MIN} m/s)",
+                        crate::format::distinct(speed_max, CENTRAL_SPEED_MIN).0
                     )));
                 }
                 let step = std::f64::consts::LN_10 / NODES_PER_DECADE as f64;

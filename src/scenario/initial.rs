@@ -246,20 +246,19 @@ pub fn check_state(positions: &[DVec3], sigma: f64, box_edge: f64) -> Result<(),
     for (i, r) in positions.iter().enumerate() {
         for k in 0..3 {
             if !(r[k] >= 0.0 && r[k] < box_edge) {
+                let (value, edge) = crate::format::distinct(r[k], box_edge);
                 return Err(format!(
-                    "particle {} (row {}) is outside the box: {} = {} (allowed [0, {box_edge}))",
+                    "particle {} (row {}) is outside the box: {} = {value} (allowed [0, {edge}))",
                     i,
                     i + 2,
                     ["x", "y", "z"][k],
-                    r[k]
                 ));
             }
         }
     }
     let Some(per_axis) = CellGrid::cells_per_axis(box_edge, sigma, positions.len()) else {
-        return Err(format!(
-            "the box edge {box_edge} m is less than 3 diameters"
-        ));
+        let (edge, _) = crate::format::distinct(box_edge, 3.0 * sigma);
+        return Err(format!("the box edge {edge} m is less than 3 diameters"));
     };
     let mut grid = CellGrid::new(box_edge, per_axis);
     let cells: Vec<u32> = positions.iter().map(|r| grid.cell_of(*r)).collect();
@@ -286,6 +285,7 @@ pub fn check_state(positions: &[DVec3], sigma: f64, box_edge: f64) -> Result<(),
             }
         });
         if let Some((m, d)) = overlap {
+            let (d, sigma) = crate::format::distinct(d, sigma);
             return Err(format!(
                 "particles {i} and {m} (rows {} and {}) overlap: distance {d} m < diameter {sigma} m",
                 i + 2,

@@ -21,6 +21,7 @@ pub mod theory;
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+pub use crate::format::round3;
 use crate::rule::resolved::ResolvedRule;
 use crate::scenario::study::{Configuration, PLACE_LENGTH, PLACE_SAMPLES, StudyPlan};
 use crate::scenario::{self, RunLength, Scenario};
@@ -200,20 +201,6 @@ fn window(plan: &StudyPlan, configuration: &Configuration) -> Result<Window> {
         t_skip,
         samples,
     })
-}
-
-/// A number rounded to 3 significant digits, for messages.
-pub fn round3(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
-    let s = format!("{x:.digits$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
 }
 
 /// One run of a study: a configuration's scenario with the replica's seed,

@@ -212,10 +212,9 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
 /// Why an engine cannot be built for a state (bad input, exit status 2).
 pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usize, String> {
     CellGrid::cells_per_axis(geometry.box_edge, geometry.diameter, particles).ok_or_else(|| {
+        let (edge, three) = crate::format::distinct(geometry.box_edge, 3.0 * geometry.diameter);
         format!(
-            "the box edge {} m is less than 3 particle diameters ({} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis",
-            geometry.box_edge,
-            3.0 * geometry.diameter
+            "the box edge {edge} m is less than 3 particle diameters ({three} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis"
         )
     })
 }
@@ -615,7 +614,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if events_without_collision > quiet_limit && matches!(plan.stop, StopAt::Collisions(_))
             {
                 return Err(crate::Error::internal(format!(
-                    "no collision in {events_without_collision} events at t = {t} s: the collision target cannot be reached (are all particles moving together?)"
+                    "no collision in {events_without_collision} events at t = {} s: the collision target cannot be reached (are all particles moving together?)",
+                    crate::format::significant(t, 6)
                 )));
             }
             self.prefetch_upcoming();
