@@ -11,14 +11,12 @@
 //! an all-equal one by 5 % of its value) and a description. Non-finite
 //! entries are skipped, and on a log axis so are non-positive ones.
 
-use std::ops::Range;
-
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use super::ticked::Ticked;
 use super::ticks::{linear_ticks, log_tick_label, log_ticks, tick_label, tick_step};
 use crate::{Error, Result};
 
@@ -399,37 +397,6 @@ impl Axis {
             .min_by(|a, b| (a.0 - c).abs().total_cmp(&(b.0 - c).abs()))
             .map(|t| t.1.clone())
             .unwrap_or_default()
-    }
-}
-
-/// A linear plotters coordinate over `lo..hi` (plot coordinates) whose key
-/// points (grid lines and labelled ticks) are exactly `ticks`.
-struct Ticked {
-    lo: f64,
-    hi: f64,
-    ticks: Vec<f64>,
-}
-
-impl Ranged for Ticked {
-    type FormatOption = DefaultFormatting;
-    type ValueType = f64;
-
-    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
-        let f = (value - self.lo) / (self.hi - self.lo);
-        let px = limit.0 as f64 + f * (limit.1 - limit.0) as f64;
-        px.round().clamp(-1e6, 1e6) as i32
-    }
-
-    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
-        if hint.weight().allow_light_points() {
-            Vec::new()
-        } else {
-            self.ticks.clone()
-        }
-    }
-
-    fn range(&self) -> Range<f64> {
-        self.lo..self.hi
     }
 }
 
@@ -931,6 +898,8 @@ fn draw_legend(side: &Area<'_>, entries: &[LegendEntry], notes: &[String]) -> Dr
 
 #[cfg(test)]
 mod tests {
+    use std::ops::Range;
+
     use super::*;
 
     /// A `<text>` element of the SVG: position, anchor, rotation and text.
