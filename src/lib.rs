@@ -1,11 +1,45 @@
-//! edgas: an event-driven simulator of granular gases.
+//! edgas: an event-driven simulator of granular gases whose collision rule
+//! can be the classic constant coefficient of restitution or the exact map
+//! of an isolated soft-sphere collision.
 //!
-//! The pipeline (see docs/architecture.md and README.md):
-//! a material and force law feed the [`contact`] solver, which computes one
-//! soft-sphere collision exactly (Müller, Krenkel & Pöschel, PRE 85, 041306,
-//! 2012); its outcomes are tabulated into a collision-rule table; the
-//! [`engine`] runs hard spheres in a periodic box with a pluggable collision
-//! rule; observers write statistics, CSV and plots.
+//! The physics is that of the seed paper, P. Müller, D. Krenkel and
+//! T. Pöschel, "Negative coefficient of normal restitution", Phys. Rev. E
+//! 85, 041306 (2012); its equation numbers are used throughout. Units are
+//! SI everywhere (m, kg, s, m/s, N/m, kg/s, Pa; temperature T = m⟨v²⟩/3 in
+//! J). The conventions, the module layers and the geometric rule's contract
+//! are in docs/architecture.md.
+//!
+//! # The pipeline
+//!
+//! ```text
+//! contact ──► rule ──► engine (event-driven) ─┐
+//!                  └─► dsmc (homogeneous) ────┴─► observe ──► study
+//! ```
+//!
+//! 1. [`contact`]: one binary collision of two soft spheres (linear dashpot
+//!    or viscoelastic Hertz, optionally with friction) integrated to
+//!    about 1e-10 ([`contact::solve`], Eqs. 6 and 28 of the seed paper).
+//! 2. [`rule`]: the solver's outcomes tabulated on an (e, v) grid
+//!    ([`rule::build()`], [`rule::RuleTable`]) and the run-ready rules
+//!    (constant ε, central ε(v_n), geometric, normal-only) of
+//!    [`rule::resolved`].
+//! 3. [`engine`]: equal smooth hard spheres in a periodic cube, events in a
+//!    calendar queue, the geometric rule's delayed releases and conflicts
+//!    ([`engine::Engine`], [`engine::CollisionRule`]).
+//! 4. [`dsmc`]: the same scene as a homogeneous gas of velocities only
+//!    ([`dsmc::Dsmc`]), the fast way to the kinetic-theory answer.
+//! 5. [`observe`]: velocity moments, the time series, the run summary,
+//!    state files and MCAP trajectory logs ([`observe::mcap_read::read_log`]).
+//! 6. [`study`]: many independent runs of a study file, a cooling fit per
+//!    run and means with standard errors per configuration
+//!    ([`study::prepare`]).
+//!
+//! Around them: [`scenario`] reads a scenario file and runs it
+//! ([`scenario::load`], [`scenario::simulate()`]); [`theory`] holds the closed
+//! forms (the seed paper's Eqs. 16–27, Haff's law, Enskog's collision
+//! frequency); [`material`] the seed's Table I presets; [`report`] the SVG
+//! figures; [`format`](mod@format) numbers for messages; [`pages`] arrays on huge
+//! pages; [`error`] the one error type, [`Error`].
 //!
 //! Kernels ([`contact`], [`theory`]) take plain numbers; the engine is the
 //! only code that mutates particle state; the binary holds no physics.
