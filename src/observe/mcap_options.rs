@@ -109,7 +109,7 @@ pub struct LogOptions {
     /// one chunk of its own.
     pub chunk_size: u64,
     /// zstd level (1 … 22). Default 1: on gas frames level 3 gives the same
-    /// size (27.7 bytes per sphere-frame) at 1.3 times the cost (BENCHMARKS.md).
+    /// size at 1.4–1.7 times the cost (BENCHMARKS.md, "Tried and not kept").
     pub zstd_level: u32,
 }
 

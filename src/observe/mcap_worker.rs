@@ -1,7 +1,7 @@
 //! The thread that encodes, compresses and writes an MCAP log, so that the
 //! run's thread only copies the positions and velocities into arrays this
-//! thread hands back (about 0.03 ms per frame of 10^4 particles instead of
-//! about 3 ms; BENCHMARKS.md). This thread computes the colour levels.
+//! thread hands back (about 0.1 ms per frame of 10^4 particles instead of
+//! about 3 ms; BENCHMARKS.md, "MCAP logs"). This thread computes the colour levels.
 //!
 //! It takes commands in order from one channel, so the file's bytes do not
 //! depend on timing. It stops at the first error and returns it; the handle
