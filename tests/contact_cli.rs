@@ -2,16 +2,13 @@
 //! status 2, one line naming the flag, no output file), bounded work, JSON
 //! keys, and the zero crossing reported by `sweep` against the quadrature.
 
+mod support;
+
 use edgas::theory::collision::{ElasticLaw, elastic_orbit};
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(args)
-        .output()
-        .expect("run edgas")
-}
+use support::edgas;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("edgas-contact-cli-{}-{name}", std::process::id()));

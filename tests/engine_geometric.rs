@@ -2,6 +2,8 @@
 //! pair against the contact solver, energy conservation for elastic laws,
 //! conflicts with third particles.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
@@ -120,12 +122,7 @@ fn isolated_pair_follows_the_solver_dissipative_laws() {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("engine_geometric")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::scratch("engine_geometric", name)
 }
 
 /// Run `edgas run --json` on a dashpot scenario with the geometric rule.

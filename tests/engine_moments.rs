@@ -5,9 +5,11 @@
 //! ones; and runs whose trajectory does not depend on their number of
 //! samples.
 
+mod support;
+
 use std::sync::Arc;
 
-use edgas::contact::{NormalLaw, Pair, SolverOptions};
+use edgas::contact::{Pair, SolverOptions};
 use edgas::engine::{
     CollisionRule, ConstantRestitution, Engine, GeometricRule, Observer, RunPlan, Snapshot, StopAt,
     StormCriterion, SystemGeometry,
@@ -47,8 +49,7 @@ const STORM: StormCriterion = StormCriterion {
 /// γ = 1000 kg/s): a coarse table (6 × 6 nodes per binade, 0.01–100 m/s)
 /// and the solver as fallback. Its accuracy does not matter here.
 fn dashpot_rule() -> GeometricRule {
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let (pair, law) = support::fig4_dashpot();
     let mut options = BuildOptions::new(0.01, 100.0);
     options.resolution = Some((6, 6));
     let table = Arc::new(build(&pair, &law, &options, None).unwrap());

@@ -7,6 +7,8 @@
 //! [`RuleTable::diagnostics`] at each record's (e, v); the run's summary and
 //! CSV; a run of the same scenario without a log.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -15,21 +17,13 @@ use edgas::observe::mcap_read::read_log;
 use edgas::rule::{BuildOptions, RuleTable, build};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("mcap_geometric")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::scratch("mcap_geometric", name)
 }
 
 /// The seed's dissipative linear dashpot (Fig. 4: k = 1.5e5 N/m,
 /// γ = 1000 kg/s) for spheres of R = 0.1 m, ρ = 1140 kg/m³.
 fn material() -> (Pair, NormalLaw) {
-    (
-        Pair::equal(0.1, 1140.0).unwrap(),
-        NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
-    )
+    support::fig4_dashpot()
 }
 
 /// A coarse table (fixed 6 × 6 nodes per binade) over 0.01–100 m/s: at

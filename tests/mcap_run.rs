@@ -7,28 +7,20 @@
 //! the engine state), a run of the same scenario without a log, the frame
 //! schedule's definition (k/(F−1) of the run) and closed forms.
 
+mod support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use edgas::observe::mcap_inspect::LogSummary;
 use edgas::observe::mcap_read::read_log;
 use edgas::observe::read_state_csv;
 
-fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use support::edgas;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("mcap_run")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::scratch("mcap_run", name)
 }
 
 /// A scenario of `particles` spheres (R = 0.1 m, ρ = 1140 kg/m³, φ = 0.1,

@@ -1,15 +1,12 @@
 //! `edgas table` through the binary: refusals (exit 2), JSON keys,
 //! scenario sections with preset override, determinism.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod support;
 
-fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use std::path::PathBuf;
+use std::process::Output;
+
+use support::edgas;
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("edgas-table-cli-{}", std::process::id()));
