@@ -1,6 +1,6 @@
 //! ε(v_n): the coefficient of restitution of a *central* collision as a
 //! function of the normal impact speed, for the `central` rule and for
-//! `restitution = "central"` (issue 6, item 2).
+//! `restitution = "central"`.
 //!
 //! - Linear dashpot (Eq. 21): speed-independent, the closed form of Schwager
 //!   & Pöschel, Granular Matter 9, 465 (2007), with the F_n = 0 end
@@ -64,7 +64,8 @@ impl CentralRestitution {
             NormalLaw::Viscoelastic { .. } => {
                 if !(speed_max.is_finite() && speed_max > CENTRAL_SPEED_MIN) {
                     return Err(Error::input(format!(
-                        "central restitution: top speed {speed_max} m/s out of range (allowed: > {CENTRAL_SPEED_MIN} m/s)"
+                        "central restitution: top speed {} m/s out of range (allowed: > {CENTRAL_SPEED_MIN} m/s)",
+                        crate::format::distinct(speed_max, CENTRAL_SPEED_MIN).0
                     )));
                 }
                 let step = std::f64::consts::LN_10 / NODES_PER_DECADE as f64;

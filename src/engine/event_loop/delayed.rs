@@ -68,6 +68,11 @@ pub(super) struct Contact {
     release_normal: [f64; 2],
 }
 
+/// Size of a [`Contact`] record (bytes): several cache lines, which is why
+/// the free particles' member tests read `Engine::contact_partner` instead.
+pub(super) const CONTACT_BYTES: usize = 280;
+const _: () = assert!(std::mem::size_of::<Contact>() == CONTACT_BYTES);
+
 impl Contact {
     /// φ* (rad, positive towards t0): the arc's angle, for conflicts and
     /// positions during the contact (not per contact: an `atan2` is ~90
@@ -432,7 +437,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         let mut k = first;
         let items = &self.particles.items;
         let me = &items[i];
-        // (a contact record is ~330 bytes: its fields are read for members only)
+        // (a contact record is CONTACT_BYTES long: its fields are read for
+        // members only)
         let mine = &self.contacts[i];
         let me_in = self.contact_partner[i] != NONE;
         let (offset, my_radius) = self.prediction_sphere(i);
@@ -610,8 +616,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// (`i` a first member, state at `t`): flags the box (`flags`) and
     /// improves (`best`, `partner`); returns whether a cell of the box was
     /// flagged (by another pair, with a release after `t`) before. Kept out
-    /// of line: inlined into `predict` it cost every prediction's registers
-    /// (−500 Ir per collision at φ = 0.1, tools/bench-geometric-ir.sh).
+    /// of line: inlined into `predict` it costs every prediction registers
+    /// (BENCHMARKS.md, "Tried and not kept").
     #[inline(never)]
     fn scan_box_first_member(
         &self,
@@ -1152,7 +1158,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         best: &mut f64,
         partner: &mut u32,
     ) {
-        // (a contact record is ~330 bytes: read only for members)
+        // (a contact record is CONTACT_BYTES long: read only for members)
         let member = self.contact_partner[i] != NONE;
         if let Some(grid) = self.contact_grid.as_mut() {
             let first = member && self.contacts[i].sign < 0.0;
@@ -1258,9 +1264,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         } else if self.contact_partner[i] == NONE {
             // A free particle: the scan inlined, in a loop of its own over
             // the interior's gathered heads (through the closure of
-            // `for_occupied_new_layer_at` it was not inlined: 72 873
-            // against 68 554 Ir per collision at φ = 0.001, BENCHMARKS
-            // "Lead, seventh session"); members, rare, out of line.
+            // `for_occupied_new_layer_at` it is not inlined: BENCHMARKS.md,
+            // "Tried and not kept"); members, rare, out of line.
             let (mut met, before) = (false, (*best, *partner));
             if let Some((firsts, occupied)) =
                 self.cells.interior_new_layer_heads(c, new_slot, axis, sign)

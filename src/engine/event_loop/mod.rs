@@ -185,10 +185,10 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// the other member of each particle's pair in contact, NONE when free
     /// (delayed rules only; set by `start_contact`, cleared by `release`;
     /// `contacts[k]` means something only while it is set). Kept apart
-    /// from the ~330-byte contact records: the free particles' scans and
-    /// crossings test it once per candidate and per crossing, and in a
-    /// record that test costs a cache line (BENCHMARKS.md, "Lead, sixth
-    /// session").
+    /// from the contact records (`delayed::CONTACT_BYTES` each): the free
+    /// particles' scans and crossings test it once per candidate and per
+    /// crossing, and in a record that test costs a cache line
+    /// (BENCHMARKS.md, "Geometric rule", measured choices).
     contact_partner: Vec<u32>,
     /// the coarse grid of pairs in contact, when the cells are too small
     /// for member spheres (delayed rules with cells of edge < 2.5σ).
@@ -202,7 +202,7 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
     /// incoming ones), updated at every collision of free particles and
     /// every release; rebuilt from scratch at full samples and at the end
     /// of a run. (Boxed: 144 bytes more in the engine itself cost the
-    /// event loop instructions, BENCHMARKS.md "Running velocity sums".)
+    /// event loop instructions, BENCHMARKS.md "Tried and not kept".)
     velocity_sums: Box<VelocitySums>,
     /// (time s, events) of the state at which `velocity_sums` were last
     /// rebuilt from scratch.
@@ -212,17 +212,16 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
 /// Why an engine cannot be built for a state (bad input, exit status 2).
 pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usize, String> {
     CellGrid::cells_per_axis(geometry.box_edge, geometry.diameter, particles).ok_or_else(|| {
+        let (edge, three) = crate::format::distinct(geometry.box_edge, 3.0 * geometry.diameter);
         format!(
-            "the box edge {} m is less than 3 particle diameters ({} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis",
-            geometry.box_edge,
-            3.0 * geometry.diameter
+            "the box edge {edge} m is less than 3 particle diameters ({three} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis"
         )
     })
 }
 
 /// The queue the engine uses unless told otherwise (chosen by measurement:
-/// BENCHMARKS.md "queue", "Engine pass, third session" and "Event queue,
-/// fourth session"; [`super::queue::BlockQueue`] is the fall-back).
+/// BENCHMARKS.md, "Event engine", "Measured choices";
+/// [`super::queue::BlockQueue`] is the fall-back).
 pub type DefaultQueue = super::calendar::CalendarQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
@@ -618,7 +617,8 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             if events_without_collision > quiet_limit && matches!(plan.stop, StopAt::Collisions(_))
             {
                 return Err(crate::Error::internal(format!(
-                    "no collision in {events_without_collision} events at t = {t} s: the collision target cannot be reached (are all particles moving together?)"
+                    "no collision in {events_without_collision} events at t = {} s: the collision target cannot be reached (are all particles moving together?)",
+                    crate::format::significant(t, 6)
                 )));
             }
             self.prefetch_upcoming();
