@@ -31,8 +31,17 @@ pub fn measure(velocities: &[DVec3], mass: f64) -> Moments {
         c2 += c;
         c4 += c * c;
     }
+    from_sums(n, mass, sum, sum_sq, [c2, c4])
+}
+
+/// The moments of N (`n`) velocities of particles of `mass` (kg) from
+/// their sums: Σ v (m/s), Σ |v|² (m²/s²) and, of the peculiar velocities
+/// c = v − Σv/N, [Σ |c|², Σ |c|⁴] (m²/s², m⁴/s⁴). Shared by [`measure`]
+/// and the engine's running sums (`VelocitySums`), so both report the
+/// same formulas.
+pub(crate) fn from_sums(n: f64, mass: f64, sum: DVec3, sum_sq: f64, [c2, c4]: [f64; 2]) -> Moments {
     let (c2, c4) = (c2 / n, c4 / n);
-    let v_rms = (sum_sq / n).sqrt();
+    let v_rms = (sum_sq / n).max(0.0).sqrt();
     Moments {
         temperature: mass * c2 / 3.0,
         kinetic_energy: 0.5 * mass * sum_sq,

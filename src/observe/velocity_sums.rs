@@ -182,22 +182,7 @@ impl VelocitySums {
         let r = self.reference;
         let sum_v = s1 + n * r;
         let sum_sq = s2 + 2.0 * r.dot(s1) + n * r.length_squared();
-        let (c2, c4) = (c2 / n, c4 / n);
-        let v_rms = (sum_sq / n).max(0.0).sqrt();
-        Moments {
-            temperature: mass * c2 / 3.0,
-            kinetic_energy: 0.5 * mass * sum_sq,
-            momentum_error: if v_rms > 0.0 {
-                sum_v.length() / (n * v_rms)
-            } else {
-                0.0
-            },
-            a2: if c2 > 0.0 {
-                0.6 * c4 / (c2 * c2) - 1.0
-            } else {
-                0.0
-            },
-        }
+        super::moments::from_sums(n, mass, sum_v, sum_sq, [c2, c4])
     }
 }
 
