@@ -58,6 +58,14 @@ bad_studies!(
     unknown_fit_key,
     too_few_collisions_after_skip,
     too_few_samples_in_window,
+    slurm_unknown_key,
+    slurm_bad_time,
+    slurm_bad_memory,
+    slurm_zero_runs_per_task,
+    slurm_zero_max_parallel,
+    slurm_bad_partition,
+    slurm_extra_not_strings,
+    slurm_not_a_table,
 );
 
 /// −ln(E_end/E_0)/C over a run: the cooling per collision without the

@@ -8,4 +8,5 @@ pub mod model_args;
 pub mod run;
 pub mod study;
 pub mod study_plot;
+pub mod study_slurm;
 pub mod table;

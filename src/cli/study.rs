@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use edgas::observe;
-use edgas::study::{self, execute, report};
+use edgas::study::{self, execute, report, slurm};
 use edgas::{Error, Result};
 
 #[derive(clap::Args)]
@@ -32,6 +32,25 @@ pub struct StudyArgs {
     /// Redo every run, finished ones included.
     #[arg(long)]
     pub force: bool,
+    /// Run only the runs of array task K (docs/slurm.md) and write only
+    /// their folders: no report.
+    #[arg(long, value_name = "K", conflicts_with_all = ["merge", "slurm", "slurm_status"])]
+    pub only: Option<usize>,
+    /// Run nothing: write the report from the run folders. Missing or
+    /// failed runs are listed by task index (exit status 1), and the
+    /// report is still written, marked partial (`complete: false`).
+    #[arg(long, conflicts_with_all = ["slurm", "slurm_status", "force"])]
+    pub merge: bool,
+    /// Write <output.dir>/slurm/ (frozen study, manifest.json, array.sbatch,
+    /// merge.sbatch) and submit the tasks of unfinished runs with sbatch.
+    #[arg(long, conflicts_with = "slurm_status")]
+    pub slurm: bool,
+    /// With --slurm: write the files, submit nothing.
+    #[arg(long, requires = "slurm")]
+    pub dry_run: bool,
+    /// Done, running and failed runs from the run folders and Slurm.
+    #[arg(long)]
+    pub slurm_status: bool,
 }
 
 pub fn study(args: StudyArgs) -> Result<i32> {
@@ -44,7 +63,29 @@ pub fn study(args: StudyArgs) -> Result<i32> {
     };
     let chatty = !args.quiet && !args.json;
     let study = study::prepare(&args.file, &args.set, chatty)?;
-    let specs = study.runs()?;
+    let mut specs = study.runs()?;
+    if args.slurm {
+        return super::study_slurm::submit(&args, &study, &specs);
+    }
+    if args.slurm_status {
+        return super::study_slurm::status(&args, &study, &specs);
+    }
+    if args.merge {
+        return super::study_slurm::merge(&args, &study, &specs);
+    }
+    if let Some(k) = args.only {
+        let tasks = slurm::tasks(&study, &specs);
+        let Some(mine) = tasks.get(k) else {
+            return Err(Error::input(format!(
+                "--only {k}: {} has {} array tasks (0 … {}) of {} runs per task",
+                args.file.display(),
+                tasks.len(),
+                tasks.len().saturating_sub(1),
+                study.plan.slurm.runs_per_task
+            )));
+        };
+        specs = mine.iter().map(|&i| specs[i].clone()).collect();
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let which = Arc::new(AtomicUsize::new(0));
     super::run::catch_signals(&stop, &which)?;
@@ -72,14 +113,30 @@ pub fn study(args: StudyArgs) -> Result<i32> {
         bar.finish_and_clear();
     }
     let reused = records.iter().flatten().filter(|r| r.reused).count();
+    if let Some(k) = args.only {
+        let missing = records.iter().filter(|r| r.is_none()).count();
+        if !args.quiet {
+            println!(
+                "task {k}: {} of {} runs finished ({reused} reused from earlier)",
+                specs.len() - missing,
+                specs.len()
+            );
+        }
+        if stop.load(Ordering::Relaxed) {
+            return Ok(super::run::exit_interrupted(
+                which.load(Ordering::Relaxed) as i32
+            ));
+        }
+        if missing > 0 {
+            return Err(Error::internal(format!(
+                "task {k}: {missing} runs did not finish"
+            )));
+        }
+        return Ok(0);
+    }
     let built = report::build(&study, &specs, records);
-    let json = built.to_json(&study);
-    let text = serde_json::to_string_pretty(&json).expect("JSON") + "\n";
+    let text = write_report(&study, &built)?;
     let dir = &study.plan.dir;
-    observe::write_atomically(&dir.join("study.json"), text.as_bytes())?;
-    observe::write_atomically(&dir.join("study.csv"), built.runs_csv(&study).as_bytes())?;
-    observe::write_atomically(&dir.join("curves.csv"), built.curves_csv(&study).as_bytes())?;
-    super::study_plot::write_plots(&study, &built, dir)?;
     if args.json {
         print!("{text}");
     } else if !args.quiet {
@@ -118,4 +175,16 @@ pub fn study(args: StudyArgs) -> Result<i32> {
         )));
     }
     Ok(0)
+}
+
+/// Write study.json, study.csv, curves.csv and the plots; study.json's text.
+pub fn write_report(study: &study::Study, built: &report::StudyReport) -> Result<String> {
+    let json = built.to_json(study);
+    let text = serde_json::to_string_pretty(&json).expect("JSON") + "\n";
+    let dir = &study.plan.dir;
+    observe::write_atomically(&dir.join("study.json"), text.as_bytes())?;
+    observe::write_atomically(&dir.join("study.csv"), built.runs_csv(study).as_bytes())?;
+    observe::write_atomically(&dir.join("curves.csv"), built.curves_csv(study).as_bytes())?;
+    super::study_plot::write_plots(study, built, dir)?;
+    Ok(text)
 }

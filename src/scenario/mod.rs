@@ -12,6 +12,7 @@ pub mod logging;
 pub mod rule_section;
 pub mod simulate;
 pub mod simulate_dsmc;
+pub mod slurm;
 pub mod study;
 
 use std::path::{Path, PathBuf};
@@ -223,9 +224,9 @@ pub const MAX_PARTICLES: i64 = 100_000_000;
 const TOP_KEYS: &[&str] = &[
     "version", "scene", "material", "species", "initial", "rule", "run", "output", "dem",
 ];
-/// Sections that belong to another subcommand: `[study]` is read by
-/// `edgas study`, which removes it before each run.
-const STUDY_ONLY_SECTIONS: &[&str] = &["study"];
+/// Sections that belong to another subcommand: `[study]` and `[slurm]`
+/// are read by `edgas study`, which removes them before each run.
+const STUDY_ONLY_SECTIONS: &[&str] = &["study", "slurm"];
 const SECTION_KEYS: &[(&str, &[&str])] = &[
     (
         "scene",
@@ -290,11 +291,15 @@ pub enum Placement {
 fn check_keys(doc: &Document) -> Result<()> {
     for (key, value) in doc.root() {
         if STUDY_ONLY_SECTIONS.contains(&key.as_str()) {
-            return Err(doc.error(
-                &[key],
+            let message = if key == "slurm" {
+                "this section is read by `edgas study FILE --slurm`, not by `edgas run` \
+                 (one scene is one process: submit it with your own sbatch script); \
+                 remove the section to run the scene once"
+            } else {
                 "this section is read by `edgas study FILE`, not by `edgas run`; \
-                 use `edgas study`, or remove the section to run the scene once",
-            ));
+                 use `edgas study`, or remove the section to run the scene once"
+            };
+            return Err(doc.error(&[key], message));
         }
         if !TOP_KEYS.contains(&key.as_str()) {
             return Err(doc.error(

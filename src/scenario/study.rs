@@ -125,13 +125,23 @@ pub struct StudyPlan {
     /// the study file's text and the `--set` arguments given.
     pub text: String,
     pub overrides: Vec<String>,
+    /// the `[slurm]` section (defaults without one), `--set slurm.*` applied.
+    pub slurm: super::slurm::SlurmSection,
+    /// the study file with every `--set` applied, as TOML (the frozen copy
+    /// `--slurm` writes; read back, it gives the same runs and hashes).
+    pub resolved_text: String,
 }
 
 /// Whether a `--set key.path=value` argument sets a key of `[study]`.
 fn sets_study(argument: &str) -> bool {
+    sets_section(argument, "study")
+}
+
+/// Whether a `--set key.path=value` argument sets a key of `section`.
+fn sets_section(argument: &str, section: &str) -> bool {
     argument
         .split_once('=')
-        .is_some_and(|(key, _)| key.split('.').next().map(str::trim) == Some("study"))
+        .is_some_and(|(key, _)| key.split('.').next().map(str::trim) == Some(section))
 }
 
 /// The dotted key of a `--set` argument, trimmed.
@@ -154,11 +164,22 @@ pub fn plan(path: &Path, overrides: &[String]) -> Result<StudyPlan> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(format!("{file}: cannot read the study file: {e}")))?;
     let mut doc = Document::parse(&file, text.clone())?;
-    let (study_sets, run_sets): (Vec<String>, Vec<String>) =
-        overrides.iter().cloned().partition(|o| sets_study(o));
+    let (study_sets, run_sets): (Vec<String>, Vec<String>) = overrides
+        .iter()
+        .filter(|o| !sets_section(o, "slurm"))
+        .cloned()
+        .partition(|o| sets_study(o));
     for argument in overrides {
         doc.apply_override(argument)?;
     }
+    let slurm = super::slurm::section(&doc)?;
+    let resolved_text = toml::to_string(doc.root())
+        .map_err(|e| Error::internal(format!("{file}: writing the resolved study: {e}")))?;
+    // A frozen copy resolves relative paths from its original's folder.
+    let base = match &slurm.source {
+        Some(source) => source.parent().map(Path::to_path_buf).unwrap_or_default(),
+        None => path.parent().map(Path::to_path_buf).unwrap_or_default(),
+    };
     if doc.get(&["compare"]).is_some() {
         return Err(doc.error(
             &["compare"],
@@ -226,14 +247,13 @@ pub fn plan(path: &Path, overrides: &[String]) -> Result<StudyPlan> {
                     output_dir: &dir.join("runs").display().to_string(),
                 };
                 let (scenario, samples_given, places) =
-                    load_configuration(path, &text, &placed, (&study_sets, &run_sets)).map_err(
-                        |e| {
+                    load_configuration(path, &base, &text, &placed, (&study_sets, &run_sets))
+                        .map_err(|e| {
                             Error::input(format!(
                                 "{}: {e}",
                                 configuration_label(&grid, p, point, r, kind, method)
                             ))
-                        },
-                    )?;
+                        })?;
                 let method = scenario.method;
                 configurations.push(Configuration {
                     index: configurations.len(),
@@ -264,6 +284,8 @@ pub fn plan(path: &Path, overrides: &[String]) -> Result<StudyPlan> {
         seed,
         text,
         overrides: overrides.to_vec(),
+        slurm,
+        resolved_text,
     })
 }
 
@@ -564,6 +586,7 @@ struct Placed<'a> {
 /// the places of the window's keys ([`Configuration::places`]).
 fn load_configuration(
     path: &Path,
+    base: &Path,
     text: &str,
     placed: &Placed<'_>,
     (study_sets, run_sets): (&[String], &[String]),
@@ -571,6 +594,7 @@ fn load_configuration(
     let file = path.display().to_string();
     let mut doc = Document::parse(&file, text.to_string())?;
     doc.remove("study");
+    doc.remove("slurm");
     for argument in study_sets {
         doc.note_override(argument);
     }
@@ -644,8 +668,7 @@ fn load_configuration(
         place(&length),
         place(&["study", "fit", "skip_contact_times"]),
     ];
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut scenario = validate(&doc, &base)?;
+    let mut scenario = validate(&doc, base)?;
     if scenario.final_state.is_some() || scenario.mcap.is_some() {
         let key = if scenario.final_state.is_some() {
             "final_state"

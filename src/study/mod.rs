@@ -16,6 +16,7 @@ pub mod estimator;
 pub mod execute;
 pub mod report;
 pub mod runs;
+pub mod slurm;
 pub mod theory;
 
 use std::collections::HashMap;

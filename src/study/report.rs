@@ -346,7 +346,8 @@ impl StudyReport {
         json!({
             "edgas_version": env!("CARGO_PKG_VERSION"),
             "study": {
-                "file": study.plan.file,
+                // a frozen copy (`--slurm`) reports the file it was made from
+                "file": study.plan.slurm.source.as_ref().map_or(study.plan.file.clone(), |s| s.display().to_string()),
                 "replicas": study.plan.replicas,
                 "seed": study.plan.seed,
                 "fit": {"skip_contact_times": study.plan.skip_contact_times},
