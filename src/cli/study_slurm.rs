@@ -188,7 +188,12 @@ pub fn status(args: &StudyArgs, study: &Study, specs: &[RunSpec]) -> Result<i32>
             None => failed.push(t),
         }
     }
-    let count = |list: &[usize]| list.iter().map(|&t| tasks[t].len()).sum::<usize>();
+    // unfinished runs of the tasks in `list`
+    let count = |list: &[usize]| {
+        list.iter()
+            .map(|&t| tasks[t].iter().filter(|&&k| !done[k]).count())
+            .sum::<usize>()
+    };
     let show = |list: &[usize]| {
         if list.is_empty() {
             String::new()
