@@ -91,14 +91,19 @@ pub struct Band {
     pub se: Vec<f64>,
 }
 
-/// The series colours (as in `edgas compare`).
-const COLORS: [RGBColor; 6] = [
+/// The series colours: ten, so that the eight configurations of a two-point study with two
+/// rules and two methods each get their own.
+const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
+    RGBColor(140, 86, 75),
 ];
 
 /// The colours of theory lines.
