@@ -5,6 +5,8 @@
 //! DSMC, honest standard errors, determinism under --jobs, resume and
 //! interruption.
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -12,6 +14,7 @@ use std::process::Command;
 use edgas::dsmc::kernel::constant_outgoing;
 use edgas::scenario::{self, simulate_dsmc::simulate_dsmc};
 use serde_json::Value;
+use support::without_clock;
 
 fn bad_study(name: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -516,32 +519,6 @@ fn run_files(dir: &Path) -> BTreeMap<String, String> {
         }
     }
     out
-}
-
-/// JSON text with the wall-clock keys (and the output folder, which names
-/// the scratch folder) removed, recursively.
-fn without_clock(text: &str, folder: &Path) -> Value {
-    fn strip(v: &mut Value) {
-        match v {
-            Value::Object(map) => {
-                for key in [
-                    "wall_seconds",
-                    "cpu_seconds",
-                    "collisions_per_second",
-                    "cpu_seconds_per_replica",
-                ] {
-                    map.remove(key);
-                }
-                map.values_mut().for_each(strip);
-            }
-            Value::Array(items) => items.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    let mut v: Value =
-        serde_json::from_str(&text.replace(&folder.display().to_string(), "DIR")).unwrap();
-    strip(&mut v);
-    v
 }
 
 /// The small study of the determinism and resume tests: the dashpot with

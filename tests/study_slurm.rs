@@ -3,11 +3,14 @@
 //! of the same file, whose outputs the merge of the array tasks' run
 //! folders must equal bit for bit apart from wall-clock keys.
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use serde_json::Value;
+use support::without_clock;
 
 /// A scratch folder under the test target dir, emptied.
 fn scratch(name: &str) -> PathBuf {
@@ -58,31 +61,6 @@ fn study(args: &[String], extra: &[&str]) -> Output {
     all.extend(args.iter().map(String::as_str));
     all.extend(extra);
     edgas(&all)
-}
-
-/// JSON text with the wall-clock keys removed and the folder replaced.
-fn without_clock(text: &str, folder: &Path) -> Value {
-    fn strip(v: &mut Value) {
-        match v {
-            Value::Object(map) => {
-                for key in [
-                    "wall_seconds",
-                    "cpu_seconds",
-                    "collisions_per_second",
-                    "cpu_seconds_per_replica",
-                ] {
-                    map.remove(key);
-                }
-                map.values_mut().for_each(strip);
-            }
-            Value::Array(items) => items.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    let mut v: Value =
-        serde_json::from_str(&text.replace(&folder.display().to_string(), "DIR")).unwrap();
-    strip(&mut v);
-    v
 }
 
 /// study.csv with its wall-clock columns removed.

@@ -3,18 +3,10 @@
 //! Both axes carry round, labelled ticks ([`edgas::report::ticked`]).
 
 use edgas::contact::Outcome;
+use edgas::report::study_plot::COLORS;
 use edgas::report::ticked::{Ticked, nearest_label};
 use edgas::{Error, Result};
 use plotters::prelude::*;
-
-const COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-];
 
 /// Render the plot as an SVG string.
 pub fn plot(

@@ -91,9 +91,10 @@ pub struct Band {
     pub se: Vec<f64>,
 }
 
-/// The series colours: ten, so that the eight configurations of a two-point study with two
-/// rules and two methods each get their own.
-const COLORS: [RGBColor; 10] = [
+/// The series colours of every edgas plot: ten, so that the eight
+/// configurations of a two-point study with two rules and two methods each
+/// get their own.
+pub const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),

@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests (`mod support;`): running the
-//! binary, a fresh scratch folder, and the seed paper's Fig. 4 dashpot.
+//! binary, a fresh scratch folder, the seed paper's Fig. 4 dashpot, and a
+//! study report's JSON without its wall-clock keys.
 //! Each test file uses only some of them.
 #![allow(dead_code)]
 
@@ -34,4 +35,32 @@ pub fn fig4_dashpot() -> (Pair, NormalLaw) {
         Pair::equal(0.1, 1140.0).unwrap(),
         NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
     )
+}
+
+/// A study's JSON text (study.json, summary.json, run.json) with the
+/// wall-clock keys removed, recursively, and the output `folder` (which
+/// names the scratch folder) replaced by `DIR`: what two studies of the
+/// same file must agree on bit for bit.
+pub fn without_clock(text: &str, folder: &Path) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(map) => {
+                for key in [
+                    "wall_seconds",
+                    "cpu_seconds",
+                    "collisions_per_second",
+                    "cpu_seconds_per_replica",
+                ] {
+                    map.remove(key);
+                }
+                map.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(items) => items.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v: serde_json::Value =
+        serde_json::from_str(&text.replace(&folder.display().to_string(), "DIR")).unwrap();
+    strip(&mut v);
+    v
 }
