@@ -1,7 +1,10 @@
-//! `edgas study --slurm --dry-run`, `--only K` and `--merge`
-//! (docs/slurm.md), without Slurm: the reference is a local `edgas study`
-//! of the same file, whose outputs the merge of the array tasks' run
-//! folders must equal bit for bit apart from wall-clock keys.
+//! `edgas study --slurm`, `--only K`, `--merge` and `--slurm-status`
+//! (docs/slurm.md). The reference is a local `edgas study` of the same
+//! file, whose outputs the merge of the array tasks' run folders must
+//! equal bit for bit apart from wall-clock keys. The first tests run the
+//! tasks by hand (`--dry-run`, then `--only K`); the last ones submit to a
+//! running Slurm (tools/slurm/up.sh) and are skipped without one, unless
+//! EDGAS_REQUIRE_SLURM=1.
 
 mod support;
 
@@ -281,4 +284,244 @@ fn edgas_run_refuses_a_slurm_section() {
         ),
         "{message}"
     );
+}
+
+// ---- Against a running Slurm (tools/slurm/up.sh; .ci/run starts one) ----
+
+/// Whether a Slurm cluster answers (`sinfo` with the caller's SLURM_CONF).
+/// Without one these tests are skipped, unless EDGAS_REQUIRE_SLURM=1 (set
+/// by .ci/run), under which they fail.
+fn slurm_is_up() -> bool {
+    let up = Command::new("sinfo")
+        .args(["-h", "-o", "%T"])
+        .output()
+        .is_ok_and(|o| o.status.success() && !o.stdout.is_empty());
+    if !up && std::env::var("EDGAS_REQUIRE_SLURM").as_deref() == Ok("1") {
+        panic!(
+            "EDGAS_REQUIRE_SLURM=1 but no Slurm answers `sinfo` (start one with tools/slurm/up.sh and export SLURM_CONF)"
+        );
+    }
+    if !up {
+        eprintln!("skipped: no Slurm cluster answers `sinfo` (tools/slurm/up.sh starts one)");
+    }
+    up
+}
+
+/// The cluster study: the dashpot's two rules × two temperatures × 3
+/// replicas, DSMC, N = 2000 (12 runs, a second each), into `dir`.
+fn cluster_study(dir: &Path, sets: &[&str]) -> Vec<String> {
+    let mut args = vec!["scenarios/study-dashpot.toml".to_string()];
+    for set in [
+        "study.methods=[\"dsmc\"]",
+        "study.replicas=3",
+        "study.grid={\"initial.temperature\" = [60.0, 30.0]}",
+        "scene.particles=2000",
+        &format!("output.dir=\"{}\"", dir.display()),
+    ]
+    .iter()
+    .chain(sets)
+    {
+        args.push("--set".into());
+        args.push(set.to_string());
+    }
+    args
+}
+
+/// `scontrol -o show job ID`: JobState by array task (None: not an array).
+fn states(id: &str) -> BTreeMap<Option<usize>, String> {
+    let out = Command::new("scontrol")
+        .args(["-o", "show", "job", id])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .filter_map(|line| {
+            let field = |key: &str| {
+                line.split_whitespace()
+                    .find_map(|w| w.strip_prefix(key))
+                    .map(str::to_string)
+            };
+            let state = field("JobState=")?;
+            let task = field("ArrayTaskId=").and_then(|t| t.parse().ok());
+            Some((task, state))
+        })
+        .collect()
+}
+
+/// Poll `squeue` until the jobs have left it (at most `seconds`).
+fn wait_for(ids: &[&str], seconds: u64) {
+    let list = ids.join(",");
+    let start = std::time::Instant::now();
+    loop {
+        let out = Command::new("squeue")
+            .args(["-h", "-o", "%i %T", "-j", &list])
+            .output()
+            .unwrap();
+        if out.status.success() && out.stdout.is_empty() {
+            return;
+        }
+        assert!(
+            start.elapsed().as_secs() < seconds,
+            "jobs {list} still queued after {seconds} s: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+}
+
+/// `--slurm --quiet` prints `ARRAY MERGE`.
+fn submit(args: &[String]) -> (String, String) {
+    let out = ok(&study(args, &["--slurm", "--quiet"]));
+    let ids: Vec<&str> = out.split_whitespace().collect();
+    assert_eq!(ids.len(), 2, "{out}");
+    (ids[0].to_string(), ids[1].to_string())
+}
+
+/// Every output of the merged study equals the local one's, wall clock
+/// and folder names apart.
+fn assert_same_report(local: &Path, merged: &Path) {
+    let read = |dir: &Path, name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+    assert_eq!(
+        without_clock(&read(local, "study.json"), local),
+        without_clock(&read(merged, "study.json"), merged)
+    );
+    assert_eq!(
+        csv_without_clock(&read(local, "study.csv")),
+        csv_without_clock(&read(merged, "study.csv"))
+    );
+    for name in ["curves.csv", "study.svg", "curves.svg"] {
+        assert_eq!(read(local, name), read(merged, name), "{name}");
+    }
+}
+
+#[test]
+fn a_study_through_slurm_merges_into_the_local_study() {
+    if !slurm_is_up() {
+        return;
+    }
+    let (local, cluster) = (scratch("cluster-local"), scratch("cluster-array"));
+    ok(&study(&cluster_study(&local, &[]), &["--quiet"]));
+    let args = cluster_study(&cluster, &["slurm.runs_per_task=2"]);
+    let (array, merge) = submit(&args);
+    wait_for(&[&array, &merge], 300);
+    let tasks = states(&array);
+    assert_eq!(tasks.len(), 6, "{tasks:?}"); // 12 runs, 2 per task
+    for (task, state) in &tasks {
+        assert_eq!(state, "COMPLETED", "array task {task:?}");
+    }
+    assert_eq!(
+        states(&merge).get(&None).map(String::as_str),
+        Some("COMPLETED")
+    );
+    assert_same_report(&local, &cluster);
+    let logs = std::fs::read_dir(cluster.join("slurm/logs"))
+        .unwrap()
+        .count();
+    assert_eq!(logs, 7); // six tasks and the merge
+    let status = ok(&study(&args, &["--slurm-status"]));
+    assert!(
+        status.contains("\ndone: 12\nrunning: 0\npending: 0\nfailed: 0\n"),
+        "{status}"
+    );
+    // Nothing left to do: a second --slurm submits nothing.
+    let again = ok(&study(&args, &["--slurm"]));
+    assert!(
+        again.contains("every run is finished: nothing submitted"),
+        "{again}"
+    );
+}
+
+#[test]
+fn a_failed_task_is_reported_and_resubmitted_alone() {
+    if !slurm_is_up() {
+        return;
+    }
+    let (local, cluster) = (scratch("cluster-fail-local"), scratch("cluster-fail"));
+    ok(&study(&cluster_study(&local, &[]), &["--quiet"]));
+    // Task 1 waits for a verdict file (at most 2 min) and fails on "fail".
+    let verdict = cluster.join("verdict");
+    let extra = format!(
+        "slurm.extra=['if [ \"$SLURM_ARRAY_TASK_ID\" = 1 ]; then for i in $(seq 1200); do [ -s {v} ] && break; sleep 0.1; done; [ \"$(cat {v})\" = ok ] || exit 3; fi']",
+        v = verdict.display()
+    );
+    let args = cluster_study(&cluster, &["slurm.runs_per_task=3", &extra]);
+    let (array, merge) = submit(&args);
+    // While task 1 waits, a second --slurm is refused and submits nothing.
+    let start = std::time::Instant::now();
+    while states(&array).get(&Some(1)).map(String::as_str) != Some("RUNNING") {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "task 1 never ran: {:?}",
+            states(&array)
+        );
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    let out = study(&args, &["--slurm"]);
+    assert_eq!(out.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        message.contains(&format!("array job {array} (tasks 1")),
+        "{message}"
+    );
+    assert!(message.contains(&format!("merge job {merge}")), "{message}");
+    let jobs = std::fs::read_to_string(cluster.join("slurm/jobs.json")).unwrap();
+    assert_eq!(
+        serde_json::from_str::<Value>(&jobs)
+            .unwrap()
+            .as_array()
+            .unwrap()
+            .len(),
+        1
+    );
+
+    std::fs::write(&verdict, "fail").unwrap();
+    wait_for(&[&array, &merge], 300);
+    let tasks = states(&array);
+    assert_eq!(tasks.len(), 4, "{tasks:?}"); // 12 runs, 3 per task
+    for (task, state) in &tasks {
+        let want = if *task == Some(1) {
+            "FAILED"
+        } else {
+            "COMPLETED"
+        };
+        assert_eq!(state, want, "array task {task:?}");
+    }
+    // kill_invalid_depend: the merge is cancelled, not left pending.
+    assert_eq!(
+        states(&merge).get(&None).map(String::as_str),
+        Some("CANCELLED")
+    );
+    let log = cluster.join(format!("slurm/logs/task-1-{array}.out"));
+    assert!(log.is_file(), "no log {}", log.display());
+    let status = ok(&study(&args, &["--slurm-status"]));
+    assert!(status.contains("\ndone: 9\n"), "{status}");
+    assert!(
+        status.contains("\nfailed: 3 (tasks 1): logs in "),
+        "{status}"
+    );
+    let frozen = cluster.join("slurm/study.toml").display().to_string();
+    let out = edgas(&["study", &frozen, "--merge", "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        message.contains("3 of 12 runs missing or failed, in array tasks 1:"),
+        "{message}"
+    );
+
+    // Resubmission: task 1 alone, and the merge then equals the local study.
+    std::fs::write(&verdict, "ok").unwrap();
+    let (array2, merge2) = submit(&args);
+    wait_for(&[&array2, &merge2], 300);
+    let tasks = states(&array2);
+    assert_eq!(
+        tasks.keys().collect::<Vec<_>>(),
+        vec![&Some(1)],
+        "{tasks:?}"
+    );
+    assert_eq!(tasks[&Some(1)], "COMPLETED");
+    assert_eq!(
+        states(&merge2).get(&None).map(String::as_str),
+        Some("COMPLETED")
+    );
+    assert_same_report(&local, &cluster);
 }

@@ -80,6 +80,7 @@ pub fn merge(args: &StudyArgs, study: &Study, specs: &[RunSpec]) -> Result<i32> 
 /// `--dry-run`, submit the array (the tasks with unfinished runs only)
 /// and the merge after it.
 pub fn submit(args: &StudyArgs, study: &Study, specs: &[RunSpec]) -> Result<i32> {
+    refuse_while_active(args, study)?;
     let cwd =
         std::env::current_dir().map_err(|e| Error::internal(format!("the current folder: {e}")))?;
     let exe = std::env::current_exe()
@@ -150,6 +151,35 @@ pub fn submit(args: &StudyArgs, study: &Study, specs: &[RunSpec]) -> Result<i32>
         println!("{array} {merge}");
     }
     Ok(0)
+}
+
+/// `--slurm` while an earlier submission still has tasks (or its merge)
+/// pending or running is refused: it would rewrite the frozen study under
+/// them, and a second merge could run before they end.
+fn refuse_while_active(args: &StudyArgs, study: &Study) -> Result<()> {
+    let active = slurm::active_jobs(&study.plan.dir.join("slurm"));
+    if active.is_empty() {
+        return Ok(());
+    }
+    let ids: Vec<&str> = active.iter().map(|j| j.id.as_str()).collect();
+    let what: Vec<String> = active
+        .iter()
+        .map(|j| {
+            if j.merge {
+                format!("merge job {}", j.id)
+            } else {
+                format!("array job {} (tasks {})", j.id, slurm::array_list(&j.tasks))
+            }
+        })
+        .collect();
+    Err(Error::input(format!(
+        "{}: --slurm: an earlier submission is not finished: {} still pending or running; submitting again would rewrite {}/slurm/ under it. Wait for it (`squeue -j {}`) or cancel it (`scancel {}`), then run --slurm again",
+        args.file.display(),
+        what.join(", "),
+        study.plan.dir.display(),
+        ids.join(","),
+        ids.join(" ")
+    )))
 }
 
 /// `--slurm-status`: done, running, pending and failed runs.

@@ -378,3 +378,63 @@ pub fn job_states(id: &str) -> Vec<(Option<usize>, String)> {
     }
     states
 }
+
+/// Whether Slurm is not yet done with a job in this state (`JobState=`
+/// of `scontrol`): it may still start, run or be requeued.
+pub fn is_active(state: &str) -> bool {
+    matches!(
+        state,
+        "PENDING"
+            | "CONFIGURING"
+            | "RUNNING"
+            | "COMPLETING"
+            | "SUSPENDED"
+            | "STOPPED"
+            | "REQUEUED"
+            | "REQUEUE_FED"
+            | "REQUEUE_HOLD"
+            | "RESIZING"
+            | "SIGNALING"
+            | "STAGE_OUT"
+    )
+}
+
+/// A recorded submission Slurm is not done with.
+pub struct ActiveJob {
+    /// The job id.
+    pub id: String,
+    /// The array tasks still active (empty for the merge job).
+    pub tasks: Vec<usize>,
+    /// Whether this is a merge job.
+    pub merge: bool,
+}
+
+/// The jobs of `slurm/jobs.json` that Slurm is not done with. Empty when
+/// Slurm does not answer (then there is nothing it could still run).
+pub fn active_jobs(folder: &Path) -> Vec<ActiveJob> {
+    let mut active = Vec::new();
+    for (array, merge) in recorded_jobs(folder) {
+        let mut tasks: Vec<usize> = job_states(&array)
+            .into_iter()
+            .filter(|(_, s)| is_active(s))
+            .filter_map(|(t, _)| t)
+            .collect();
+        tasks.sort_unstable();
+        tasks.dedup();
+        if !tasks.is_empty() {
+            active.push(ActiveJob {
+                id: array,
+                tasks,
+                merge: false,
+            });
+        }
+        if job_states(&merge).iter().any(|(_, s)| is_active(s)) {
+            active.push(ActiveJob {
+                id: merge,
+                tasks: Vec::new(),
+                merge: true,
+            });
+        }
+    }
+    active
+}
