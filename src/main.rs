@@ -33,23 +33,24 @@ enum Command {
     Inspect(cli::inspect::InspectArgs),
 }
 
-fn main() {
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    // Every command returns its exit status; only here does the process exit.
     let result = match cli.command {
-        Command::Collide(args) => cli::contact::collide(args),
-        Command::Sweep(args) => cli::contact::sweep(args),
-        Command::Table(args) => cli::table::table(args),
+        Command::Collide(args) => cli::contact::collide(args).map(|()| 0),
+        Command::Sweep(args) => cli::contact::sweep(args).map(|()| 0),
+        Command::Table(args) => cli::table::table(args).map(|()| 0),
         Command::Run(args) => cli::run::run(args),
-        Command::Inspect(args) => cli::inspect::inspect(args),
-        Command::Export(args) => cli::export::export(args),
-        Command::Study(args) => cli::study::study(args).map(|code| {
-            if code != 0 {
-                std::process::exit(code);
-            }
-        }),
+        Command::Inspect(args) => cli::inspect::inspect(args).map(|()| 0),
+        Command::Export(args) => cli::export::export(args).map(|()| 0),
+        Command::Study(args) => cli::study::study(args),
     };
-    if let Err(error) = result {
-        eprintln!("edgas: {error}");
-        std::process::exit(error.exit_code());
-    }
+    let code = match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("edgas: {error}");
+            error.exit_code()
+        }
+    };
+    std::process::ExitCode::from(u8::try_from(code).unwrap_or(1))
 }

@@ -2,11 +2,11 @@
 //! and write. No physics here beyond choosing which closed form to compare.
 
 use super::model_args::{Model, ModelArgs, ModelName, SolverArgs};
-use edgas::contact::{Outcome, SolverOptions, hertz_constant, solve};
+use edgas::contact::{Outcome, eps_hs_zero_crossing, hertz_constant, solve};
+use edgas::observe::write_atomically;
 use edgas::theory::collision::{rotation_estimate_dashpot, rotation_estimate_hertz, zero_crossing};
 use edgas::{Error, Result};
 use rayon::prelude::*;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// `edgas collide`: one collision.
@@ -214,22 +214,6 @@ fn check_output_path(flag: &str, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Write `bytes` to `path` atomically (temp file in the same folder, rename).
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
-        .and_then(|_| std::fs::rename(&tmp, path));
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::internal(format!("writing {}: {e}", path.display()))
-    })
-}
-
 /// The zero crossing of ε_n^HS at one speed: bracketed on the grid, refined
 /// by the Illinois method on e with the solver.
 #[derive(serde::Serialize, Clone, Copy)]
@@ -240,57 +224,6 @@ struct Crossing {
     /// The seed's estimate, Eq. 20 with Eq. 23 (dashpot) or Eq. 27 (Hertz,
     /// bracket corrected); exact only for elastic small deformations.
     eq20_estimate: Option<f64>,
-}
-
-fn refine_crossing(
-    model: &Model,
-    options: &SolverOptions,
-    speed: f64,
-    lo: f64,
-    hi: f64,
-) -> Result<f64> {
-    let f = |e: f64| -> Result<f64> {
-        Ok(solve(
-            &model.pair,
-            &model.law,
-            model.friction.as_ref(),
-            speed,
-            e,
-            options,
-        )?
-        .eps_n_hs)
-    };
-    let (mut a, mut fa, mut b, mut fb) = (lo, f(lo)?, hi, f(hi)?);
-    let mut side = 0;
-    for _ in 0..200 {
-        if (b - a).abs() < 1e-14 {
-            break;
-        }
-        let mut c = (a * fb - b * fa) / (fb - fa);
-        if !(c > a && c < b) {
-            c = 0.5 * (a + b);
-        }
-        let fc = f(c)?;
-        if fc == 0.0 {
-            return Ok(c);
-        }
-        if (fc > 0.0) == (fa > 0.0) {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        } else {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    Ok(0.5 * (a + b))
 }
 
 fn eq20_estimate(model: &Model, speed: f64) -> Option<f64> {
@@ -341,12 +274,13 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         let bracket =
             (1..grid.len()).find(|&i| rows[i - 1].eps_n_hs > 0.0 && rows[i].eps_n_hs <= 0.0);
         let eccentricity = match bracket {
-            Some(i) => Some(refine_crossing(
-                &model,
+            Some(i) => Some(eps_hs_zero_crossing(
+                &model.pair,
+                &model.law,
+                model.friction.as_ref(),
                 &options,
                 speed,
-                grid[i - 1],
-                grid[i],
+                (grid[i - 1], grid[i]),
             )?),
             None => None,
         };

@@ -57,7 +57,9 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
-pub fn run(args: RunArgs) -> Result<()> {
+/// Returns the exit status: 0, 3 after an event storm, 128 + signal after
+/// SIGINT or SIGTERM (outputs written up to then in every case).
+pub fn run(args: RunArgs) -> Result<i32> {
     let scenario = scenario::load(&args.file, &args.set)?;
     if scenario.method == scenario::Method::Dem {
         return run_dem(&scenario, &args);
@@ -81,12 +83,12 @@ pub fn run(args: RunArgs) -> Result<()> {
     catch_signals(&stop, &which)?;
 
     // Progress in collisions (or in milliseconds of simulated time).
-    let (total, unit) = match scenario.length {
-        scenario::RunLength::CollisionsPerParticle(c) => (
-            (c * scenario.particles as f64 / 2.0).round() as u64,
-            "collisions",
+    let (total, unit) = match scenario.target_collisions() {
+        Some(total) => (total, "collisions"),
+        None => (
+            (scenario.run_time().unwrap_or(0.0) * 1e3).ceil() as u64,
+            "ms simulated",
         ),
-        scenario::RunLength::Time(t) => ((t * 1e3).ceil() as u64, "ms simulated"),
     };
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(total.max(1));
@@ -142,7 +144,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             "edgas: interrupted by signal {signal} at t = {:e} s; outputs (and the log) written up to then",
             outcome.summary.simulated_time
         );
-        std::process::exit(exit_interrupted(signal));
+        return Ok(exit_interrupted(signal));
     }
     if let StopReason::EventStorm {
         particle,
@@ -154,9 +156,9 @@ pub fn run(args: RunArgs) -> Result<()> {
             "edgas: event storm (inelastic collapse): particle {particle} collided {collisions_in_window} times within one initial mean free time ({:.3e} s) at t = {time:.6e} s; the run stopped there (outputs written). Use the TC model: rule.tc > 0.",
             outcome.mean_free_time
         );
-        std::process::exit(EXIT_EVENT_STORM);
+        return Ok(EXIT_EVENT_STORM);
     }
-    Ok(())
+    Ok(0)
 }
 
 /// `edgas run` of a DSMC scene: same outputs, summary without the keys a
@@ -167,7 +169,7 @@ fn run_dsmc(
     args: &RunArgs,
     progress: &mut dyn FnMut(f64),
     bar: Option<&indicatif::ProgressBar>,
-) -> Result<()> {
+) -> Result<i32> {
     let outcome = scenario::simulate_dsmc::simulate_dsmc_with_rule(scenario, rule, progress)?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
@@ -191,12 +193,12 @@ fn run_dsmc(
         );
         println!("outputs in {}", scenario.output_dir.display());
     }
-    Ok(())
+    Ok(0)
 }
 
 /// `edgas run` of a DEM scene: LAMMPS runs the gas (its input and log in
 /// `<output.dir>/lammps/`); the same outputs as the other methods.
-fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<()> {
+fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<i32> {
     // Bad input (no LAMMPS) before anything is written.
     edgas::dem::check_command(&scenario.dem)?;
     scenario::check_output(scenario)?;
@@ -214,7 +216,7 @@ fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<()> {
     if outcome.interrupted {
         let signal = which.load(Ordering::Relaxed) as i32;
         eprintln!("edgas: interrupted by signal {signal}; LAMMPS stopped, no outputs written");
-        std::process::exit(exit_interrupted(signal));
+        return Ok(exit_interrupted(signal));
     }
     edgas::dem::run::write_dem_outputs(scenario, &outcome)?;
     let s = &outcome.summary;
@@ -245,5 +247,5 @@ fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<()> {
         }
         println!("outputs in {}", scenario.output_dir.display());
     }
-    Ok(())
+    Ok(0)
 }

@@ -13,6 +13,7 @@
 //! - [`dynamics`]: the right-hand side in the two formulations.
 //! - [`solver`]: [`solve`], the driver.
 
+pub mod crossing;
 pub mod dop853;
 pub mod dynamics;
 pub mod events;
@@ -22,6 +23,7 @@ pub mod pair;
 pub mod rk;
 pub mod solver;
 
+pub use crossing::eps_hs_zero_crossing;
 pub use law::{Friction, FrictionCap, NormalLaw, SolverOptions, hertz_constant};
 pub use outcome::Outcome;
 pub use pair::Pair;

@@ -51,6 +51,14 @@ pub enum RunLength {
     Time(f64),
 }
 
+impl RunLength {
+    /// The collisions that give C collisions per particle among N:
+    /// round(C·N/2), each collision counting for both partners.
+    pub fn collisions(c: f64, particles: usize) -> u64 {
+        (c * particles as f64 / 2.0).round() as u64
+    }
+}
+
 /// How a scene is simulated (`scene.kind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -168,6 +176,25 @@ impl Scenario {
                 ..
             } => restitution,
             _ => 1.0,
+        }
+    }
+
+    /// The number of collisions a run of `run.collisions_per_particle = C`
+    /// stops at: round(C·N/2) (C counts both partners). None for a run
+    /// given in time.
+    pub fn target_collisions(&self) -> Option<u64> {
+        match self.length {
+            RunLength::CollisionsPerParticle(c) => Some(RunLength::collisions(c, self.particles)),
+            RunLength::Time(_) => None,
+        }
+    }
+
+    /// The simulated time a run of `run.time` stops at, s; None for a run
+    /// given in collisions.
+    pub fn run_time(&self) -> Option<f64> {
+        match self.length {
+            RunLength::Time(t) => Some(t),
+            RunLength::CollisionsPerParticle(_) => None,
         }
     }
 

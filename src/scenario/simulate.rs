@@ -178,9 +178,7 @@ fn run_engine<R: CollisionRule>(
     drop((positions, velocities)); // the engine holds its own copy
     let plan = RunPlan {
         stop: match scenario.length {
-            RunLength::CollisionsPerParticle(c) => {
-                StopAt::Collisions((c * n as f64 / 2.0).round() as u64)
-            }
+            RunLength::CollisionsPerParticle(c) => StopAt::Collisions(RunLength::collisions(c, n)),
             RunLength::Time(t) => StopAt::Time(t),
         },
         samples: scenario.samples,

@@ -196,7 +196,7 @@ pub fn simulate_dsmc<R: DsmcRule>(
     for k in 1..samples {
         match scenario.length {
             RunLength::CollisionsPerParticle(c) => {
-                let total = (c * n as f64 / 2.0).round() as u64;
+                let total = RunLength::collisions(c, n);
                 let target = (total as u128 * k as u128).div_ceil((samples - 1) as u128) as u64;
                 dsmc.advance(rule, target, f64::INFINITY);
             }
