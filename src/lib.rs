@@ -35,7 +35,7 @@
 //!    ([`study::prepare`]).
 //!
 //! Around them: [`scenario`] reads a scenario file and runs it
-//! ([`scenario::load`], [`scenario::simulate()`]); [`theory`] holds the closed
+//! ([`scenario::load`], [`run::simulate()`]); [`theory`] holds the closed
 //! forms (the seed paper's Eqs. 16–27, Haff's law, Enskog's collision
 //! frequency); [`material`] the seed's Table I presets; [`report`] the SVG
 //! figures; [`format`](mod@format) numbers for messages; [`pages`] arrays on huge
@@ -56,6 +56,7 @@ pub mod pages;
 /// SVG figures of the reports (study plots, tick choice), built from plain data.
 pub mod report;
 pub mod rule;
+pub mod run;
 pub mod scenario;
 pub mod study;
 pub mod theory;

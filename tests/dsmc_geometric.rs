@@ -7,7 +7,8 @@ use std::path::PathBuf;
 
 use edgas::rule::cache::TableCache;
 use edgas::rule::resolved::ResolvedRule;
-use edgas::scenario::{self, simulate_dsmc::simulate_dsmc_with_rule};
+use edgas::run::{self, dsmc::simulate_dsmc_with_rule};
+use edgas::scenario;
 use edgas::theory::cooling::{Resolution, cooling_per_collision};
 
 const DASHPOT: &str = r#"
@@ -50,7 +51,7 @@ fn scene(material: &str, damping: f64, rule: &str, particles: usize, c: f64) -> 
 fn resolve(s: &scenario::Scenario) -> ResolvedRule {
     let cache =
         TableCache::at(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/dsmc-test-tables"));
-    scenario::resolve_rule_with_cache(s, &cache, false).unwrap()
+    run::resolve_rule_with_cache(s, &cache, false).unwrap()
 }
 
 #[test]

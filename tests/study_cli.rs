@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use edgas::dsmc::kernel::constant_outgoing;
-use edgas::scenario::{self, simulate_dsmc::simulate_dsmc};
+use edgas::run::dsmc::simulate_dsmc;
+use edgas::{run, scenario};
 use serde_json::Value;
 use support::without_clock;
 
@@ -98,7 +99,7 @@ fn engine_and_dsmc_cool_alike_at_low_density_under_the_constant_rule() {
     )
     .unwrap();
     let engine = scenario::load(&path, &[]).unwrap();
-    let engine_run = scenario::simulate(&engine, None, &mut |_| {}).unwrap();
+    let engine_run = run::simulate(&engine, None, &mut |_| {}).unwrap();
     let dsmc_scene = scenario::load(&path, &["scene.kind=\"dsmc\"".to_string()]).unwrap();
     let mut rule = |e: f64, _v: f64| constant_outgoing(0.7, e);
     let dsmc_run = simulate_dsmc(&dsmc_scene, &mut rule, &mut |_| None, &mut |_| {}).unwrap();

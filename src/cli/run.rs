@@ -6,7 +6,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use edgas::engine::StopReason;
-use edgas::scenario::{self, logging::RunLogging, simulate::write_outputs};
+use edgas::run::{self, engine::write_outputs, logging::RunLogging};
+use edgas::scenario;
 use edgas::{Error, Result};
 use signal_hook::consts::{SIGINT, SIGTERM};
 
@@ -66,8 +67,8 @@ pub fn run(args: RunArgs) -> Result<i32> {
     }
     // Tables and curves before the output folder: a table that does not
     // match is bad input, reported before anything is written.
-    let rule = scenario::resolve_rule(&scenario, !args.quiet)?;
-    scenario::check_output(&scenario)?;
+    let rule = run::resolve_rule(&scenario, !args.quiet)?;
+    run::check_output(&scenario)?;
     // A rule that reads a table attaches the table's provenance to the log.
     let provenance = match &rule {
         edgas::rule::resolved::ResolvedRule::Geometric { table, .. }
@@ -104,7 +105,7 @@ pub fn run(args: RunArgs) -> Result<i32> {
     if scenario.method == scenario::Method::Dsmc {
         return run_dsmc(&scenario, &rule, &args, &mut progress, bar.as_ref());
     }
-    let (outcome, collisions) = scenario::simulate::simulate_logged(
+    let (outcome, collisions) = run::engine::simulate_logged(
         &scenario,
         &rule,
         logging.as_ref(),
@@ -170,11 +171,11 @@ fn run_dsmc(
     progress: &mut dyn FnMut(f64),
     bar: Option<&indicatif::ProgressBar>,
 ) -> Result<i32> {
-    let outcome = scenario::simulate_dsmc::simulate_dsmc_with_rule(scenario, rule, progress)?;
+    let outcome = run::dsmc::simulate_dsmc_with_rule(scenario, rule, progress)?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    scenario::simulate_dsmc::write_dsmc_outputs(scenario, &outcome)?;
+    run::dsmc::write_dsmc_outputs(scenario, &outcome)?;
     let s = &outcome.summary;
     if args.json {
         print!("{}", outcome.summary_json());
@@ -201,7 +202,7 @@ fn run_dsmc(
 fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<i32> {
     // Bad input (no LAMMPS) before anything is written.
     edgas::dem::check_command(&scenario.dem)?;
-    scenario::check_output(scenario)?;
+    run::check_output(scenario)?;
     let stop = Arc::new(AtomicBool::new(false));
     let which = Arc::new(AtomicUsize::new(0));
     catch_signals(&stop, &which)?;

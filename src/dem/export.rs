@@ -359,7 +359,7 @@ fn wrap(p: DVec3, l: f64) -> DVec3 {
 pub fn write(scenario: &Scenario, dir: &Path) -> Result<DemPlan> {
     let plan = plan(scenario)?;
     let script = input_script(scenario, &plan)?;
-    let (positions, velocities) = crate::scenario::simulate::initial_state(scenario)?;
+    let (positions, velocities) = crate::run::engine::initial_state(scenario)?;
     let data = data_file(scenario, &positions, &velocities);
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::input(format!("{}: cannot create the folder: {e}", dir.display())))?;

@@ -98,7 +98,7 @@ pub fn prepare(path: &std::path::Path, overrides: &[String], progress: bool) -> 
         let rule = match rules.get(&key) {
             Some(rule) => rule.clone(),
             None => {
-                let rule = scenario::resolve_rule(s, progress)?;
+                let rule = crate::run::resolve_rule(s, progress)?;
                 rules.insert(key, rule.clone());
                 rule
             }
@@ -121,7 +121,7 @@ pub fn prepare(path: &std::path::Path, overrides: &[String], progress: bool) -> 
             theory_zeta,
         });
     }
-    scenario::check_output(&plan.configurations[0].scenario)?;
+    crate::run::check_output(&plan.configurations[0].scenario)?;
     Ok(Study { plan, prepared })
 }
 

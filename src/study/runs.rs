@@ -17,8 +17,9 @@ use super::estimator::Sample;
 use super::{Prepared, RunSpec};
 use crate::engine::StopReason;
 use crate::observe::{self, mcap_run::fnv1a_hex};
+use crate::run::{dsmc, engine};
+use crate::scenario::Method;
 use crate::scenario::study::StudyPlan;
-use crate::scenario::{Method, simulate, simulate_dsmc};
 use crate::{Error, Result};
 
 /// What a finished run gives the study.
@@ -147,13 +148,12 @@ pub fn execute(
     let mut dem_cpu = 0.0;
     let (rows, summary) = match scenario.method {
         Method::EventDriven => {
-            let out =
-                simulate::simulate_with_rule(scenario, &prepared.rule, Some(stop), &mut |_| {})
-                    .map_err(context)?;
+            let out = engine::simulate_with_rule(scenario, &prepared.rule, Some(stop), &mut |_| {})
+                .map_err(context)?;
             if out.stop == StopReason::Interrupted {
                 return Ok(None);
             }
-            simulate::write_outputs(scenario, &out).map_err(context)?;
+            engine::write_outputs(scenario, &out).map_err(context)?;
             let summary = serde_json::to_value(&out.summary)
                 .map_err(|e| Error::internal(format!("summary: {e}")))?;
             (out.series.rows, summary)
@@ -170,12 +170,12 @@ pub fn execute(
             (out.series.rows, summary)
         }
         Method::Dsmc => {
-            let out = simulate_dsmc::simulate_dsmc_with_rule(scenario, &prepared.rule, &mut |_| {})
+            let out = dsmc::simulate_dsmc_with_rule(scenario, &prepared.rule, &mut |_| {})
                 .map_err(context)?;
             if stop.load(Ordering::Relaxed) {
                 return Ok(None);
             }
-            simulate_dsmc::write_dsmc_outputs(scenario, &out).map_err(context)?;
+            dsmc::write_dsmc_outputs(scenario, &out).map_err(context)?;
             let summary: Value = serde_json::from_str(&out.summary_json())
                 .map_err(|e| Error::internal(format!("summary: {e}")))?;
             (out.series.rows, summary)

@@ -13,12 +13,12 @@
 //! record; its log times fail only beyond 2^32 s of log time, at least 42
 //! times the estimate (see [`crate::observe::mcap_time`]).
 
-use super::{InitialState, RunLength, Scenario};
 use crate::engine::CollisionWatcher;
 use crate::observe::mcap_log::{LogOptions, McapLog, RunMetadata, Topic};
 use crate::observe::mcap_records::CollisionRecord;
 use crate::observe::mcap_run::{CollisionSampling, RunLog, fnv1a_hex};
 use crate::rule::resolved::RuleSpec;
+use crate::scenario::{InitialState, RunLength, Scenario};
 use crate::theory::gas;
 use crate::{Result, observe};
 

@@ -10,11 +10,11 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 
-use super::{InitialState, RunLength, Scenario};
 use crate::dsmc::kernel::constant_outgoing;
 use crate::dsmc::{Dsmc, DsmcGeometry, DsmcRule};
 use crate::observe::{self, Summary, TimeSeries};
 use crate::rule::resolved::{ResolvedRule, rule_echo};
+use crate::scenario::{InitialState, RunLength, Scenario};
 use crate::theory::gas;
 use crate::{Error, Result};
 

@@ -7,13 +7,13 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-use super::{InitialState, Placement, RunLength, Scenario, initial};
 use crate::engine::{
     CentralRule, CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt,
     StopReason, StormCriterion, SystemGeometry,
 };
 use crate::observe::{self, Summary, TimeSeries, summary::pressure};
 use crate::rule::resolved::{self, ResolvedRule};
+use crate::scenario::{InitialState, Placement, RunLength, Scenario, initial};
 use crate::theory::gas;
 use crate::{Error, Result};
 
@@ -139,7 +139,7 @@ pub fn simulate_logged(
         ResolvedRule::NormalOnly { .. } => Err(Error::input(format!(
             "{}: rule.kind: {}",
             scenario.file,
-            super::rule_section::NORMAL_ONLY_IN_ENGINE
+            crate::scenario::rule_section::NORMAL_ONLY_IN_ENGINE
         ))),
     }
 }
