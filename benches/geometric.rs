@@ -13,8 +13,8 @@ use edgas::contact::{NormalLaw, Pair, SolverOptions};
 use edgas::engine::{
     CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt, StormCriterion,
 };
+use edgas::material::ResolvedModel;
 use edgas::rule::cache::{TableCache, required_speeds};
-use edgas::rule::material_spec::ResolvedModel;
 use edgas::rule::resolved::Fallback;
 
 fn gas<R: CollisionRule>(n: usize, phi: f64, rule: R) -> Engine<R> {
@@ -75,7 +75,7 @@ fn rule_cost(c: &mut Criterion) {
     // (e rounds to 1), so the bench table starts at 1/32 (a fraction ~1e-8
     // of collisions is slower and goes to the solver, counted).
     let speeds = (1.0 / 32.0, required_speeds(1.0, 1.0).unwrap().1);
-    let (table, _) = cache.table_for(&model, speeds, 1e-8, false).unwrap();
+    let (table, _) = cache.table_for(&model, speeds, 1e-8, None).unwrap();
     let fallback = Fallback {
         pair: model.pair,
         law: model.law,

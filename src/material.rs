@@ -4,6 +4,7 @@
 //! Table I (from MatWeb): Young's modulus in Pa, density in kg/m³, Poisson
 //! ratio dimensionless.
 
+use crate::contact::{NormalLaw, Pair};
 use crate::{Error, Result};
 
 /// Elastic characteristics of one material (SI units).
@@ -17,6 +18,17 @@ pub struct Material {
     pub density: f64,
     /// Poisson ratio ν (dimensionless).
     pub poisson: f64,
+}
+
+/// A material model of equal spheres as the solver and the rule table
+/// need it: the pair (R, ρ), the normal force law, and the Table I preset
+/// its values started from, if any.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedModel {
+    pub pair: Pair,
+    pub law: NormalLaw,
+    /// The preset the values started from, if any.
+    pub preset: Option<String>,
 }
 
 /// The seed's Table I, in the order of the paper.

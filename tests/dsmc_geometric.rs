@@ -51,7 +51,7 @@ fn scene(material: &str, damping: f64, rule: &str, particles: usize, c: f64) -> 
 fn resolve(s: &scenario::Scenario) -> ResolvedRule {
     let cache =
         TableCache::at(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/dsmc-test-tables"));
-    run::resolve_rule_with_cache(s, &cache, false).unwrap()
+    run::resolve_rule_with_cache(s, &cache, None).unwrap()
 }
 
 #[test]

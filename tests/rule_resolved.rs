@@ -4,9 +4,9 @@
 use std::sync::Arc;
 
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
+use edgas::material::ResolvedModel;
 use edgas::rule::cache::TableCache;
 use edgas::rule::central::CentralRestitution;
-use edgas::rule::material_spec::ResolvedModel;
 use edgas::rule::resolved::{ResolvedRule, RuleContext, RuleSpec, TableSource, resolve};
 
 fn dashpot() -> ResolvedModel {
@@ -62,7 +62,7 @@ fn geometric_and_normal_only_match_the_solver() {
         temperature: 0.5 * m.pair.mass1,
         mass: m.pair.mass1,
         cache: &cache("rule_resolved_geometric"),
-        progress: false,
+        progress: None,
     };
     let spec = RuleSpec::Geometric {
         table: TableSource::Auto { max_error: 1e-6 },
@@ -133,7 +133,7 @@ fn central_restitution_word_is_epsilon_at_rms_normal_speed() {
         temperature: t0,
         mass,
         cache: &cache("rule_resolved_central"),
-        progress: false,
+        progress: None,
     };
     let spec = RuleSpec::Constant {
         restitution: f64::NAN,
@@ -170,11 +170,59 @@ fn a_stale_cached_table_is_rebuilt_not_misread() {
         "{\n  \"format\": \"edgas-rule-table\",\n  \"version\": 1,\n  \"data\": [\n    [0.0, 0.0, 1.0, 0.0, 1.0]\n  ]\n}\n",
     )
     .unwrap();
-    let (table, at) = cache.table_for(&model, speeds, 1e-6, false).unwrap();
+    let (table, at) = cache.table_for(&model, speeds, 1e-6, None).unwrap();
     assert_eq!(at, path);
     assert_eq!(table.provenance.requested_speeds, [1.0, 2.0]);
     let back = edgas::rule::file::load(&path).unwrap();
     assert_eq!(&back, table.as_ref());
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains(&format!("\"version\": {}", edgas::rule::file::VERSION)));
+}
+
+#[test]
+fn a_table_build_reports_its_progress_from_start_to_finish() {
+    // The callback hears Started (with the speeds and the cache folder),
+    // as many Solved as were Planned (every planned solver run is done
+    // once), and Finished last; a second call finds the table in the
+    // cache and reports nothing.
+    use edgas::rule::build::BuildProgress;
+    use std::sync::Mutex;
+    let model = dashpot();
+    let cache = cache("progress");
+    let events = Mutex::new(Vec::new());
+    let record = |e: BuildProgress| events.lock().unwrap().push(e);
+    cache
+        .table_for(&model, (1.0, 2.0), 1e-6, Some(&record))
+        .unwrap();
+    let events = events.into_inner().unwrap();
+    assert_eq!(
+        events.first(),
+        Some(&BuildProgress::Started {
+            speeds: (1.0, 2.0),
+            cache: cache.dir.clone()
+        })
+    );
+    assert_eq!(events.last(), Some(&BuildProgress::Finished));
+    let planned: u64 = events
+        .iter()
+        .map(|e| {
+            if let BuildProgress::Planned(n) = e {
+                *n
+            } else {
+                0
+            }
+        })
+        .sum();
+    let solved = events
+        .iter()
+        .filter(|e| **e == BuildProgress::Solved)
+        .count() as u64;
+    assert!(planned > 0);
+    assert_eq!(solved, planned);
+    let again = Mutex::new(0);
+    let count = |_: BuildProgress| *again.lock().unwrap() += 1;
+    cache
+        .table_for(&model, (1.0, 2.0), 1e-6, Some(&count))
+        .unwrap();
+    assert_eq!(again.into_inner().unwrap(), 0);
 }

@@ -5,6 +5,7 @@ pub mod contact_plot;
 pub mod export;
 pub mod inspect;
 pub mod model_args;
+pub mod progress;
 pub mod run;
 pub mod study;
 pub mod study_plot;

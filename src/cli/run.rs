@@ -67,7 +67,8 @@ pub fn run(args: RunArgs) -> Result<i32> {
     }
     // Tables and curves before the output folder: a table that does not
     // match is bad input, reported before anything is written.
-    let rule = run::resolve_rule(&scenario, !args.quiet)?;
+    let spinner = super::progress::table_build_spinner(!args.quiet);
+    let rule = run::resolve_rule(&scenario, Some(&spinner))?;
     run::check_output(&scenario)?;
     // A rule that reads a table attaches the table's provenance to the log.
     let provenance = match &rule {

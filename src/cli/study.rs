@@ -62,7 +62,8 @@ pub fn study(args: StudyArgs) -> Result<i32> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let chatty = !args.quiet && !args.json;
-    let study = study::prepare(&args.file, &args.set, chatty)?;
+    let spinner = super::progress::table_build_spinner(chatty);
+    let study = study::prepare(&args.file, &args.set, Some(&spinner))?;
     let mut specs = study.runs()?;
     if args.slurm {
         return super::study_slurm::submit(&args, &study, &specs);

@@ -2,11 +2,10 @@
 //! table on the command line. Parse, call `edgas::rule`, print. No physics.
 
 use super::model_args::{ModelArgs, SolverArgs};
-use edgas::rule::material_spec::from_scenario_file;
 use edgas::rule::{BuildOptions, Diagnostics, check, file};
+use edgas::scenario::material_section::from_scenario_file;
 use edgas::{Error, Result};
 use plotters::prelude::*;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// `edgas table`: build, check and inspect collision-rule tables.
@@ -213,23 +212,11 @@ fn build(args: BuildArgs) -> Result<()> {
         .map_err(|e| Error::input(format!("--{e}")))?;
     check_output(&args.output, "-o")?;
 
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new(0);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{msg} [{bar:40}] {pos}/{len} solver runs ({eta})",
-            )
-            .expect("progress template")
-            .progress_chars("=> "),
-        );
-        bar.set_message("table build");
-        bar
-    });
+    let progress = super::progress::table_build_bar();
     let started = std::time::Instant::now();
-    let table = edgas::rule::build(&pair, &law, &options, bar.as_ref())?;
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
-    }
+    let table = edgas::rule::build(&pair, &law, &options, Some(&progress));
+    progress(edgas::rule::build::BuildProgress::Finished);
+    let table = table?;
     let seconds = started.elapsed().as_secs_f64();
     file::save(&table, &args.output)?;
     let p = &table.provenance;

@@ -233,6 +233,27 @@ impl Errors {
     }
 }
 
+/// What a table build reports as it goes, for a progress display; called
+/// from the solver threads.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BuildProgress {
+    /// [`super::cache::TableCache::table_for`] found no table and starts
+    /// building one for these speeds (m/s), to be saved in this folder.
+    Started {
+        speeds: (f64, f64),
+        cache: std::path::PathBuf,
+    },
+    /// This many more solver runs are planned.
+    Planned(u64),
+    /// One more solver run is done.
+    Solved,
+    /// The table is built.
+    Finished,
+}
+
+/// A progress callback (any thread may call it).
+pub type OnProgress<'a> = &'a (dyn Fn(BuildProgress) + Sync);
+
 struct Builder<'a> {
     model: Model<'a>,
     scales: LawScales,
@@ -240,7 +261,7 @@ struct Builder<'a> {
     y: LogLinearAxis,
     order: usize,
     cache: HashMap<Key, Sample>,
-    progress: Option<&'a indicatif::ProgressBar>,
+    progress: Option<OnProgress<'a>>,
 }
 
 impl Builder<'_> {
@@ -276,15 +297,15 @@ impl Builder<'_> {
                 missing.push((k, self.at(p)));
             }
         }
-        if let Some(bar) = self.progress {
-            bar.inc_length(missing.len() as u64);
+        if let Some(progress) = self.progress {
+            progress(BuildProgress::Planned(missing.len() as u64));
         }
         let results: Vec<Result<Sample>> = missing
             .par_iter()
             .map(|&(_, (t, v))| {
                 let sample = self.model.sample(t, v);
-                if let Some(bar) = self.progress {
-                    bar.inc(1);
+                if let Some(progress) = self.progress {
+                    progress(BuildProgress::Solved);
                 }
                 sample
             })
@@ -456,12 +477,12 @@ fn binades_for(ratio: f64) -> u32 {
 
 /// Build the table of `pair` under `law` (smooth spheres). Deterministic:
 /// the same inputs give the same table bit for bit, whatever the number of
-/// threads. `progress` counts solver runs.
+/// threads. `progress` hears of the solver runs planned and done.
 pub fn build(
     pair: &Pair,
     law: &NormalLaw,
     options: &BuildOptions,
-    progress: Option<&indicatif::ProgressBar>,
+    progress: Option<OnProgress>,
 ) -> Result<RuleTable> {
     options.validate()?;
     law.validate()?;

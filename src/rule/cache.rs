@@ -22,9 +22,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::build::{BuildOptions, build};
-use super::material_spec::ResolvedModel;
+use super::build::{BuildOptions, BuildProgress, OnProgress, build};
 use super::table::RuleTable;
+use crate::material::ResolvedModel;
 use crate::{Error, Result};
 
 /// Fraction of Maxwellian collisions faster than the table's top.
@@ -138,14 +138,15 @@ impl TableCache {
     }
 
     /// The table for `model` over `speeds` at `max_error`: from the cache,
-    /// or built (with a progress bar on a terminal when `progress`) and
-    /// saved. Returns the table and its file.
+    /// or built (told to `progress`, from [`BuildProgress::Started`] to
+    /// [`BuildProgress::Finished`]) and saved. Returns the table and its
+    /// file.
     pub fn table_for(
         &self,
         model: &ResolvedModel,
         speeds: (f64, f64),
         max_error: f64,
-        progress: bool,
+        progress: Option<OnProgress>,
     ) -> Result<(Arc<RuleTable>, PathBuf)> {
         let options = Self::options(model, speeds, max_error);
         options.validate()?;
@@ -157,20 +158,17 @@ impl TableCache {
         {
             return Ok((Arc::new(table), path));
         }
-        let bar = (progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
-            let bar = indicatif::ProgressBar::new_spinner();
-            bar.set_message(format!(
-                "building the rule table for {:.3e}–{:.3e} m/s (cached in {})",
-                speeds.0,
-                speeds.1,
-                self.dir.display()
-            ));
-            bar
-        });
-        let table = build(&model.pair, &model.law, &options, bar.as_ref())?;
-        if let Some(bar) = &bar {
-            bar.finish_and_clear();
+        if let Some(progress) = progress {
+            progress(BuildProgress::Started {
+                speeds,
+                cache: self.dir.clone(),
+            });
         }
+        let table = build(&model.pair, &model.law, &options, progress);
+        if let Some(progress) = progress {
+            progress(BuildProgress::Finished);
+        }
+        let table = table?;
         std::fs::create_dir_all(&self.dir).map_err(|e| {
             Error::input(format!(
                 "table cache {}: cannot be created: {e} (set EDGAS_CACHE to a writable folder)",

@@ -14,7 +14,6 @@
 //! - [`mod@build`]: parallel build with refinement to a target error.
 //! - [`check`]: comparison with fresh solver runs, timings.
 //! - [`mod@file`]: the versioned JSON file.
-//! - [`material_spec`]: the `[material]`/`[species]` sections of scenario files.
 //! - [`central`]: ε(v_n) of a central collision (the `central` rule).
 //! - [`cache`]: tables built for runs, cached by a hash of their inputs.
 //! - [`resolved`]: run-ready rules and the per-collision map shared by the
@@ -27,7 +26,6 @@ pub mod check;
 pub mod file;
 pub mod grid;
 pub mod limit;
-pub mod material_spec;
 pub mod nodes;
 pub mod rebuild;
 pub mod resolved;

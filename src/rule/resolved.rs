@@ -12,9 +12,9 @@ use std::sync::Arc;
 
 use super::cache::{self, TableCache};
 use super::central::CentralRestitution;
-use super::material_spec::ResolvedModel;
 use super::table::{Lookup, RuleTable};
 use crate::contact::{NormalLaw, Pair, SolverOptions, solve};
+use crate::material::ResolvedModel;
 use crate::{Error, Result};
 
 /// Where a table-based rule gets its table.
@@ -213,7 +213,7 @@ pub fn solve_outcome(fallback: &Fallback, e: f64, v: f64) -> Result<RuleOutcome>
 }
 
 /// The plain numbers a rule needs from the scene.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct RuleContext<'a> {
     /// the material, when the scenario has `[material]`.
     pub model: Option<&'a ResolvedModel>,
@@ -221,8 +221,8 @@ pub struct RuleContext<'a> {
     pub temperature: f64,
     pub mass: f64,
     pub cache: &'a TableCache,
-    /// show progress of a table build.
-    pub progress: bool,
+    /// told of a table build's progress.
+    pub progress: Option<super::build::OnProgress<'a>>,
 }
 
 /// Resolve `spec` for a scene. Bad input (no material, a table that does

@@ -83,7 +83,7 @@ pub fn simulate(
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome> {
-    let rule = super::resolve_rule(scenario, false)?;
+    let rule = super::resolve_rule(scenario, None)?;
     simulate_with_rule(scenario, &rule, stop, progress)
 }
 

@@ -10,6 +10,7 @@ pub mod logging;
 
 use std::path::Path;
 
+use crate::rule::build::OnProgress;
 use crate::rule::cache::TableCache;
 use crate::rule::resolved::{self, ResolvedRule, RuleContext, RuleSpec};
 use crate::scenario::{Scenario, prefix_input};
@@ -20,7 +21,7 @@ pub use engine::{RunOutcome, simulate};
 /// Make the scenario's rule run-ready: load or build its table (the cache
 /// of [`TableCache::from_env`]), tabulate ε(v_n). Bad input (a table that
 /// does not match the material) is [`Error::Input`].
-pub fn resolve_rule(scenario: &Scenario, progress: bool) -> Result<ResolvedRule> {
+pub fn resolve_rule(scenario: &Scenario, progress: Option<OnProgress>) -> Result<ResolvedRule> {
     let cache = match scenario.rule {
         RuleSpec::Geometric { .. } | RuleSpec::NormalOnly { .. } => TableCache::from_env()?,
         _ => TableCache::at(Path::new(".")),
@@ -32,7 +33,7 @@ pub fn resolve_rule(scenario: &Scenario, progress: bool) -> Result<ResolvedRule>
 pub fn resolve_rule_with_cache(
     scenario: &Scenario,
     cache: &TableCache,
-    progress: bool,
+    progress: Option<OnProgress>,
 ) -> Result<ResolvedRule> {
     let ctx = RuleContext {
         model: scenario.material.as_ref(),

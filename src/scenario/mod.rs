@@ -10,6 +10,7 @@ pub mod dem_section;
 pub mod document;
 pub mod initial;
 pub mod initial_section;
+pub mod material_section;
 pub mod output_section;
 pub mod rule_section;
 pub mod run_section;
@@ -22,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::rule::material_spec::ResolvedModel;
+use crate::material::ResolvedModel;
 use crate::rule::resolved::RuleSpec;
 use crate::{Error, Result};
 use document::Document;

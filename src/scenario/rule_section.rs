@@ -14,8 +14,9 @@
 use std::path::Path;
 
 use super::document::Document;
+use super::material_section::{MaterialSpec, SpeciesSpec};
 use crate::Result;
-use crate::rule::material_spec::{MaterialSpec, ResolvedModel, SpeciesSpec};
+use crate::material::ResolvedModel;
 use crate::rule::resolved::{RuleSpec, TableSource};
 
 /// Keys of `[material]`.

@@ -75,7 +75,11 @@ pub struct Study {
 /// (bad input if a window has fewer than [`MIN_COLLISIONS_IN_WINDOW`]
 /// collisions per particle or [`MIN_SAMPLES_IN_WINDOW`] samples), and the
 /// output folder. Nothing is run.
-pub fn prepare(path: &std::path::Path, overrides: &[String], progress: bool) -> Result<Study> {
+pub fn prepare(
+    path: &std::path::Path,
+    overrides: &[String],
+    progress: Option<crate::rule::build::OnProgress>,
+) -> Result<Study> {
     let plan = scenario::study::plan(path, overrides)?;
     // Every window first (cheap): bad input is found before any table is built.
     let windows = plan

@@ -1,13 +1,14 @@
 //! The `[material]` and `[species]` sections of a scenario file, resolved to
-//! a [`Pair`] and a [`NormalLaw`]. Self-contained so that the scenario module
-//! can embed these types. Keys (SI units): `model` (`linear-dashpot` |
+//! a [`Pair`] and a [`NormalLaw`] ([`ResolvedModel`], the plain numbers the
+//! rule layer takes). Also read on their own by `edgas table build
+//! --scenario`. Keys (SI units): `model` (`linear-dashpot` |
 //! `viscoelastic`), `stiffness` k (N/m), `damping` γ (kg/s), `young` Y (Pa),
 //! `poisson` ν, `dissipation` A (s), `preset` (a material of the seed's
 //! Table I: gives Y, ν and the density); `[species]`: `radius` (m),
 //! `density` (kg/m³). Explicit keys override the preset's values.
 
 use crate::contact::{NormalLaw, Pair};
-use crate::material::Material;
+use crate::material::{Material, ResolvedModel};
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -40,15 +41,6 @@ pub struct MaterialSpec {
 pub struct SpeciesSpec {
     pub radius: Option<f64>,
     pub density: Option<f64>,
-}
-
-/// The effective model: what the solver and the table need.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ResolvedModel {
-    pub pair: Pair,
-    pub law: NormalLaw,
-    /// The preset the values started from, if any.
-    pub preset: Option<String>,
 }
 
 fn missing(key: &str, range: &str, model: &str) -> Error {
