@@ -53,7 +53,7 @@ pub mod format;
 pub mod material;
 pub mod observe;
 pub mod pages;
-/// SVG figures of the reports (study plots, tick choice), built from plain data.
+/// SVG figures (study plots, restitution curves, tick choice), built from plain data.
 pub mod report;
 pub mod rule;
 pub mod scenario;

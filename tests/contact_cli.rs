@@ -429,7 +429,9 @@ fn sweep_output_is_deterministic_and_written_whole() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+        let svg = std::fs::read_to_string(&svg).unwrap();
+        assert!(svg.starts_with("<svg"));
+        support::assert_round_ticks(&svg, "sweep --plot");
         texts.push(std::fs::read_to_string(&csv).unwrap());
     }
     assert_eq!(texts[0], texts[1]);
@@ -467,8 +469,14 @@ fn paper_figures_script_regenerates_every_figure() {
         "fig3", "fig4a", "fig4b", "fig4c", "fig5a", "fig5b", "fig6a", "fig6b", "fig6c", "fig7",
         "fig8a", "fig8b", "fig8c", "fig9a", "fig9b", "fig9c", "fig10a", "fig10b",
     ] {
-        assert!(dir.join(format!("{fig}.svg")).exists(), "{fig}.svg missing");
+        let svg = std::fs::read_to_string(dir.join(format!("{fig}.svg")))
+            .unwrap_or_else(|e| panic!("{fig}.svg: {e}"));
+        support::assert_round_ticks(&svg, fig);
     }
+    // The axis descriptions give their units.
+    let fig4a = std::fs::read_to_string(dir.join("fig4a.svg")).unwrap();
+    assert!(fig4a.contains("eccentricity e = d/l (dimensionless)"));
+    assert!(fig4a.contains("contact time τ (s)"));
     let table = std::fs::read_to_string(dir.join("zero_crossings.csv")).unwrap();
     // Fig. 4, γ = 0: the same crossing as the sweep test above (quadrature
     // root 0.89780…, see sweep_zero_crossing_equals_the_quadrature_root_for_fig4).

@@ -195,7 +195,13 @@ fn check_and_show_report_their_keys() {
         svg.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.contains("<svg"));
+    // Round labelled ticks on both axes, and the axes' descriptions.
+    support::assert_round_ticks(&svg, "table plot");
+    assert!(svg.contains("eccentricity e = d/l (dimensionless)"));
+    assert!(svg.contains("ε_n^HS (dimensionless)"));
+    assert!(svg.contains(" m/s"), "speeds in the legend with their unit");
 }
 
 #[test]

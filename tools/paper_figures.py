@@ -58,27 +58,96 @@ def sweep(name, params, speeds=(SPEED,), figure="", label="", grid=GRID):
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
-def svg_plot(name, title, xlabel, ylabel, curves, markers=(), ylim=None):
-    """A minimal line plot. curves: [(label, xs, ys, dashed)]; markers: [(x, y, shape)]."""
+def nice_ticks(lo, hi, target=6):
+    """Round tick values inside [lo, hi], about `target` of them: the
+    multiples of a step 1, 2, 2.5 or 5 × 10^k (the rule of the binary's
+    plots, src/report/ticks.rs: the count nearest `target`; on a tie 1, 2
+    or 5 before 2.5, then the larger step; no 2.5 × 10^k where the labels
+    would need four digits)."""
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return []
+    lo, hi = min(lo, hi), max(lo, hi)
+    if hi == lo:
+        return [lo]
+    k = math.floor(math.log10((hi - lo) / (max(target, 2) - 1)))
+    magnitude = max(abs(lo), abs(hi))
+    best = None
+    for e in (k - 1, k, k + 1):
+        for m, exp in ((1, e), (2, e), (25, e - 1), (5, e)):
+            step = float(f"{m}e{exp}")
+            if m == 25 and magnitude >= 40 * step * (1 - 1e-9):
+                continue
+            first = math.ceil(lo / step - 1e-9)
+            last = math.floor(hi / step + 1e-9)
+            count = last - first + 1
+            if not 1 <= count <= 10000:
+                continue
+            key = (abs(count - target), m == 25)
+            if best is None or key <= best[0]:
+                best = (key, m, exp, first, last)
+    if best is None:
+        return [lo, hi]
+    _, m, exp, first, last = best
+    return [float(f"{i * m}e{exp}") + 0.0 for i in range(first, last + 1)]
+
+
+def tick_label(value, step):
+    """The shortest decimal naming `value` to within a millionth of `step`
+    ("0.6", not "0.6000000000000001"); scientific outside 1e-3 .. 1e5."""
+    tol = step * 1e-6
+    if abs(value) <= tol:
+        return "0"
+    scientific = not 1e-3 <= abs(value) <= 1e5
+    for digits in range(17):
+        s = f"{value:.{digits}e}" if scientific else f"{value:.{digits}f}"
+        if abs(float(s) - value) <= tol:
+            break
+    if scientific:
+        mantissa, exponent = s.split("e")
+        s = f"{mantissa}e{int(exponent)}"
+    return s
+
+
+def axis_ticks(lo, hi, target):
+    """[(value, label)] of at least 3 round ticks inside [lo, hi]."""
+    for t in range(target, target + 5):
+        ticks = nice_ticks(lo, hi, t)
+        if len(ticks) >= 3:
+            break
+    step = min((b - a for a, b in zip(ticks, ticks[1:])), default=1.0)
+    return [(v, tick_label(v, step)) for v in ticks]
+
+
+def svg_plot(name, title, xlabel, ylabel, curves, markers=(), ylim=None, xlim=None):
+    """A minimal line plot with round labelled ticks on both axes (x and y
+    labels with their units). curves: [(label, xs, ys, dashed)];
+    markers: [(x, y, shape)]."""
     w, h, left, right, top, bottom = 720, 480, 70, 170, 40, 50
     xs_all = [x for _, xs, _, _ in curves for x in xs]
     ys_all = [y for _, _, ys, _ in curves for y in ys if math.isfinite(y)]
-    x0, x1 = min(xs_all), max(xs_all)
+    x0, x1 = xlim if xlim else (min(xs_all), max(xs_all))
     y0, y1 = ylim if ylim else (min(ys_all), max(ys_all))
     if y1 == y0:
         y1 = y0 + 1
+    if not ylim:  # pad by 5 %, as the ticks then fall inside
+        y0, y1 = y0 - 0.05 * (y1 - y0), y1 + 0.05 * (y1 - y0)
     px = lambda x: left + (x - x0) / (x1 - x0) * (w - left - right)
     py = lambda y: h - bottom - (y - y0) / (y1 - y0) * (h - top - bottom)
     colors = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"]
     s = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
          f'<rect width="{w}" height="{h}" fill="white"/>',
-         f'<text x="{w / 2}" y="20" text-anchor="middle" font-size="14">{title}</text>',
-         f'<rect x="{left}" y="{top}" width="{w - left - right}" height="{h - top - bottom}" fill="none" stroke="black"/>']
-    for i in range(6):
-        xv = x0 + (x1 - x0) * i / 5
-        yv = y0 + (y1 - y0) * i / 5
-        s.append(f'<text x="{px(xv):.1f}" y="{h - bottom + 16}" text-anchor="middle">{xv:.3g}</text>')
-        s.append(f'<text x="{left - 6}" y="{py(yv) + 4:.1f}" text-anchor="end">{yv:.3g}</text>')
+         f'<text x="{w / 2}" y="20" text-anchor="middle" font-size="14">{title}</text>']
+    for v, label in axis_ticks(x0, x1, 6):
+        x = px(v)
+        s.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="{top}" y2="{h - bottom}" stroke="#e6e6e6"/>')
+        s.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="{h - bottom}" y2="{h - bottom + 5}" stroke="black"/>')
+        s.append(f'<text x="{x:.1f}" y="{h - bottom + 18}" text-anchor="middle">{label}</text>')
+    for v, label in axis_ticks(y0, y1, 6):
+        y = py(v)
+        s.append(f'<line x1="{left}" x2="{w - right}" y1="{y:.1f}" y2="{y:.1f}" stroke="#e6e6e6"/>')
+        s.append(f'<line x1="{left - 5}" x2="{left}" y1="{y:.1f}" y2="{y:.1f}" stroke="black"/>')
+        s.append(f'<text x="{left - 8}" y="{y + 4:.1f}" text-anchor="end">{label}</text>')
+    s.append(f'<rect x="{left}" y="{top}" width="{w - left - right}" height="{h - top - bottom}" fill="none" stroke="black"/>')
     if y0 < 0 < y1:
         s.append(f'<line x1="{left}" x2="{w - right}" y1="{py(0):.1f}" y2="{py(0):.1f}" stroke="#999"/>')
     s.append(f'<text x="{(left + w - right) / 2}" y="{h - 12}" text-anchor="middle">{xlabel}</text>')
@@ -101,19 +170,26 @@ def svg_plot(name, title, xlabel, ylabel, curves, markers=(), ylim=None):
         f.write("\n".join(s))
 
 
-def eps_figure(name, title, runs, figure, grid=GRID):
-    """runs: [(label, params, speed)] → ε_n^HS(e) curves with zero crossings (●) and Eq. 20 (×)."""
+E_LABEL = "eccentricity e = d/l (dimensionless)"
+E_LIM = (0.0, 1.0)
+EPS_LABEL = "ε_n^HS (dimensionless)"
+
+
+def eps_figure(name, title, runs, figure, grid=GRID, unit=""):
+    """runs: [(label, params, speed)] → ε_n^HS(e) curves with zero crossings (●) and Eq. 20 (×);
+    the legend gives each label with `unit`."""
     curves, markers = [], []
     for label, params, speed in runs:
         rows = sweep(f"{name}_{label}".replace(" ", "").replace("=", "").replace("/", ""), params, (speed,),
                      figure, label, grid)
-        curves.append((label, [r["eccentricity"] for r in rows], [r["eps_n_hs"] for r in rows], False))
+        legend = f"{label} {unit}" if unit else label
+        curves.append((legend, [r["eccentricity"] for r in rows], [r["eps_n_hs"] for r in rows], False))
         c = crossings[-1]
         if c["zero_crossing"] is not None:
             markers.append((c["zero_crossing"], 0.0, "o"))
         if c["eq20_estimate"] is not None:
             markers.append((c["eq20_estimate"], 0.0, "x"))
-    svg_plot(name, title + " (● zero crossing, × Eq. 20)", "eccentricity e", "ε_n^HS", curves, markers, (-1.05, 1.05))
+    svg_plot(name, title + " (● zero crossing, × Eq. 20)", E_LABEL, EPS_LABEL, curves, markers, (-1.05, 1.05), E_LIM)
 
 
 def with_(base, **kw):
@@ -138,37 +214,38 @@ def main():
             for p, y in zip(phis, ys):
                 wr.writerow([e, p, y])
             curves.append((f"e = {e}", phis, ys, False))
-    svg_plot("fig3", "Fig. 3: elastic spheres, Eq. 16", "rotation φ′ (rad)", "ε_n^HS", curves, (), (-3, 1.05))
+    svg_plot("fig3", "Fig. 3: elastic spheres, Eq. 16", "rotation φ′ (rad)", EPS_LABEL, curves, (), (-3, 1.05))
 
     # Fig. 4: linear dashpot, τ(e), φ′(e), ε_n^HS and ε_n (dissipative and elastic).
     damped = sweep("fig4_damped", DASHPOT, figure="4", label="γ = 1000 kg/s")
     elastic = sweep("fig4_elastic", with_(DASHPOT, damping=0), figure="4", label="γ = 0")
     es = [r["eccentricity"] for r in damped]
-    svg_plot("fig4a", "Fig. 4(a): contact time", "eccentricity e", "τ (s)",
-             [("γ = 1000", es, [r["contact_time"] for r in damped], False),
-              ("γ = 0", es, [r["contact_time"] for r in elastic], False)])
-    svg_plot("fig4b", "Fig. 4(b): rotation of the normal", "eccentricity e", "φ′ (rad)",
-             [("γ = 1000", es, [r["rotation"] for r in damped], False),
-              ("γ = 0", es, [r["rotation"] for r in elastic], False)])
-    svg_plot("fig4c", "Fig. 4(c): ε_n^HS (solid), ε_n (dashed)", "eccentricity e", "coefficient",
-             [("ε_n^HS γ=1000", es, [r["eps_n_hs"] for r in damped], False),
-              ("ε_n γ=1000", es, [r["eps_n"] for r in damped], True),
+    svg_plot("fig4a", "Fig. 4(a): contact time", E_LABEL, "contact time τ (s)",
+             [("γ = 1000 kg/s", es, [r["contact_time"] for r in damped], False),
+              ("γ = 0", es, [r["contact_time"] for r in elastic], False)], xlim=E_LIM)
+    svg_plot("fig4b", "Fig. 4(b): rotation of the normal", E_LABEL, "rotation φ′ (rad)",
+             [("γ = 1000 kg/s", es, [r["rotation"] for r in damped], False),
+              ("γ = 0", es, [r["rotation"] for r in elastic], False)], xlim=E_LIM)
+    svg_plot("fig4c", "Fig. 4(c): ε_n^HS (solid), ε_n (dashed)", E_LABEL, "ε_n^HS, ε_n (dimensionless)",
+             [("ε_n^HS γ=1000 kg/s", es, [r["eps_n_hs"] for r in damped], False),
+              ("ε_n γ=1000 kg/s", es, [r["eps_n"] for r in damped], True),
               ("ε_n^HS γ=0", es, [r["eps_n_hs"] for r in elastic], False),
-              ("ε_n γ=0", es, [r["eps_n"] for r in elastic], True)], (), (-1.05, 1.05))
+              ("ε_n γ=0", es, [r["eps_n"] for r in elastic], True)], (), (-1.05, 1.05), E_LIM)
 
     # Fig. 5: (a) damping γ (kg/s); (b) stiffness k (kN/m), elastic.
     eps_figure("fig5a", "Fig. 5(a): linear dashpot, damping γ",
-               [(f"γ={g}", with_(DASHPOT, damping=g), SPEED) for g in [0, 250, 500, 1000, 2000]], "5a")
+               [(f"γ={g}", with_(DASHPOT, damping=g), SPEED) for g in [0, 250, 500, 1000, 2000]], "5a",
+               unit="kg/s")
     eps_figure("fig5b", "Fig. 5(b): elastic linear dashpot, stiffness k",
                [(f"k={k // 1000}kN/m", with_(DASHPOT, damping=0, stiffness=k), SPEED)
                 for k in [50000, 100000, 150000, 300000, 1000000]], "5b")
     # Fig. 6: (a) speed, (b) radius, (c) density; same parameters as Fig. 4.
     eps_figure("fig6a", "Fig. 6(a): linear dashpot, impact speed",
-               [(f"v={v}", DASHPOT, v) for v in [1, 5, 10, 20, 30]], "6a")
+               [(f"v={v}", DASHPOT, v) for v in [1, 5, 10, 20, 30]], "6a", unit="m/s")
     eps_figure("fig6b", "Fig. 6(b): linear dashpot, radius",
-               [(f"R={r}", with_(DASHPOT, radius=r), SPEED) for r in [0.05, 0.1, 0.2, 0.4]], "6b")
+               [(f"R={r}", with_(DASHPOT, radius=r), SPEED) for r in [0.05, 0.1, 0.2, 0.4]], "6b", unit="m")
     eps_figure("fig6c", "Fig. 6(c): linear dashpot, density",
-               [(f"rho={d}", with_(DASHPOT, density=d), SPEED) for d in [500, 1140, 2000, 5000]], "6c")
+               [(f"rho={d}", with_(DASHPOT, density=d), SPEED) for d in [500, 1140, 2000, 5000]], "6c", unit="kg/m³")
     # Fig. 7: elastic Hertz, the materials of Table I.
     materials = ["iron", "copper", "magnesium", "nylon", "hard-silicon-rubber", "soft-silicon-rubber"]
     eps_figure("fig7", "Fig. 7: elastic Hertz, Table I materials",
@@ -176,18 +253,19 @@ def main():
                grid="0:0.99999:1000")  # metals cross above e = 0.999
     # Fig. 8: soft silicon rubber: (a) speed (elastic), (b) radius, (c) A.
     eps_figure("fig8a", "Fig. 8(a): elastic soft rubber, impact speed",
-               [(f"v={v}", with_(HERTZ, dissipation=0), v) for v in [1, 5, 10, 20]], "8a")
+               [(f"v={v}", with_(HERTZ, dissipation=0), v) for v in [1, 5, 10, 20]], "8a", unit="m/s")
     eps_figure("fig8b", "Fig. 8(b): soft rubber A=1e-4 s, radius",
-               [(f"R={r}", with_(HERTZ, radius=r), SPEED) for r in [0.01, 0.05, 0.1, 0.2]], "8b")
+               [(f"R={r}", with_(HERTZ, radius=r), SPEED) for r in [0.01, 0.05, 0.1, 0.2]], "8b", unit="m")
     eps_figure("fig8c", "Fig. 8(c): soft rubber, dissipative constant A",
-               [(f"A={a}", with_(HERTZ, dissipation=a), SPEED) for a in [0, 1e-4, 5e-4, 1e-3]], "8c")
+               [(f"A={a}", with_(HERTZ, dissipation=a), SPEED) for a in [0, 1e-4, 5e-4, 1e-3]], "8c", unit="s")
     # Fig. 9: elastic soft rubber: (a) Poisson ratio, (b) density, (c) Young's modulus.
     eps_figure("fig9a", "Fig. 9(a): elastic Hertz, Poisson ratio",
                [(f"nu={nu}", with_(HERTZ, dissipation=0, poisson=nu), SPEED) for nu in [-0.9, -0.5, 0.0, 0.3, 0.5]], "9a")
     eps_figure("fig9b", "Fig. 9(b): elastic Hertz, density",
-               [(f"rho={d}", with_(HERTZ, dissipation=0, density=d), SPEED) for d in [1000, 2000, 4000, 8000]], "9b")
+               [(f"rho={d}", with_(HERTZ, dissipation=0, density=d), SPEED) for d in [1000, 2000, 4000, 8000]], "9b",
+               unit="kg/m³")
     eps_figure("fig9c", "Fig. 9(c): elastic Hertz, Young's modulus",
-               [(f"Y={y:g}", with_(HERTZ, dissipation=0, young=y), SPEED) for y in [5e6, 1e7, 5e7, 1e8]], "9c")
+               [(f"Y={y:g}", with_(HERTZ, dissipation=0, young=y), SPEED) for y in [5e6, 1e7, 5e7, 1e8]], "9c", unit="Pa")
     # Fig. 10: elastic smooth vs frictional (k_t = 1e5 N/m, μ = 1e8, the paper's cap Eq. 31).
     fric = {"friction_stiffness": 1e5, "friction_coefficient": 1e8, "friction_cap": "paper"}
     for panel, base in [("a", with_(DASHPOT, damping=0)), ("b", with_(HERTZ, dissipation=0))]:
@@ -195,9 +273,9 @@ def main():
         rough = sweep(f"fig10{panel}_friction", with_(base, **fric), figure="10" + panel, label="friction")
         es = [r["eccentricity"] for r in smooth]
         svg_plot(f"fig10{panel}", f"Fig. 10({panel}): smooth (solid) vs frictional (dashed)",
-                 "eccentricity e", "ε_n^HS",
+                 E_LABEL, EPS_LABEL,
                  [("smooth", es, [r["eps_n_hs"] for r in smooth], False),
-                  ("friction", es, [r["eps_n_hs"] for r in rough], True)], (), (-1.05, 1.05))
+                  ("friction", es, [r["eps_n_hs"] for r in rough], True)], (), (-1.05, 1.05), E_LIM)
 
     with open(os.path.join(OUT, "zero_crossings.csv"), "w", newline="") as f:
         wr = csv.DictWriter(f, ["figure", "curve", "speed", "zero_crossing", "eq20_estimate", "difference"])

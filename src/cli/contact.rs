@@ -3,6 +3,7 @@
 
 use super::model_args::{Model, ModelArgs, ModelName, SolverArgs};
 use edgas::contact::{Outcome, SolverOptions, hertz_constant, solve};
+use edgas::report::restitution_plot::{RestitutionCurve, restitution_svg};
 use edgas::theory::collision::{rotation_estimate_dashpot, rotation_estimate_hertz, zero_crossing};
 use edgas::{Error, Result};
 use rayon::prelude::*;
@@ -362,13 +363,24 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         write_atomically(path, csv(&jobs, &outcomes).as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        let svg = super::contact_plot::plot(
-            &speeds,
-            &grid,
-            &outcomes,
-            &crossings_for_plot(&crossings),
-            model_name(&model),
-        )?;
+        let curves: Vec<RestitutionCurve> = speeds
+            .iter()
+            .zip(outcomes.chunks(grid.len()))
+            .zip(&crossings)
+            .map(|((&speed, rows), c)| RestitutionCurve {
+                label: format!("v = {speed} m/s"),
+                eccentricity: grid.clone(),
+                eps_n_hs: rows.iter().map(|o| o.eps_n_hs).collect(),
+                eps_n: rows.iter().map(|o| o.eps_n).collect(),
+                zero_crossing: c.eccentricity,
+                estimate: c.eq20_estimate,
+            })
+            .collect();
+        let title = format!(
+            "coefficients of normal restitution ({})",
+            model_name(&model)
+        );
+        let svg = restitution_svg(&title, &curves)?;
         write_atomically(path, svg.as_bytes())?;
     }
     let summary = serde_json::json!({
@@ -400,12 +412,6 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn crossings_for_plot(c: &[Crossing]) -> Vec<(f64, Option<f64>, Option<f64>)> {
-    c.iter()
-        .map(|c| (c.speed, c.eccentricity, c.eq20_estimate))
-        .collect()
 }
 
 /// CSV with one row per collision; columns named like the JSON keys.

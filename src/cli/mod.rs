@@ -1,7 +1,6 @@
 //! Subcommands of the binary, one module each.
 
 pub mod contact;
-pub mod contact_plot;
 pub mod export;
 pub mod inspect;
 pub mod model_args;

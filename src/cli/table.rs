@@ -2,10 +2,10 @@
 //! table on the command line. Parse, call `edgas::rule`, print. No physics.
 
 use super::model_args::{ModelArgs, SolverArgs};
+use edgas::report::restitution_plot::{RestitutionCurve, restitution_svg};
 use edgas::rule::material_spec::from_scenario_file;
 use edgas::rule::{BuildOptions, Diagnostics, check, file};
 use edgas::{Error, Result};
-use plotters::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -435,89 +435,31 @@ fn lookup(args: LookupArgs) -> Result<()> {
     Ok(())
 }
 
-const COLORS: [RGBColor; 5] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-];
-
+/// `edgas table plot`: ε_n^HS(e) from the table at four speeds spaced
+/// evenly in log v over its range, 401 eccentricities from 0 to 0.9999.
 fn plot(args: PlotArgs) -> Result<()> {
     check_output(&args.output, "-o")?;
     let table = file::load(&args.file)?;
     let (vmin, vmax) = table.speed_range();
-    let speeds: Vec<f64> = (0..4)
-        .map(|k| vmin * (vmax / vmin).powf(k as f64 / 3.0))
-        .collect();
     let mut curves = Vec::new();
-    for &v in &speeds {
-        let mut curve = Vec::new();
-        for k in 0..=400 {
-            let e = 0.9999 * k as f64 / 400.0;
-            curve.push((e, table.diagnostics(e, v.min(vmax))?.eps_n_hs));
-        }
-        curves.push((v, curve));
+    for k in 0..4 {
+        let v = (vmin * (vmax / vmin).powf(k as f64 / 3.0)).min(vmax);
+        let eccentricity: Vec<f64> = (0..=400).map(|i| 0.9999 * i as f64 / 400.0).collect();
+        let eps_n_hs = eccentricity
+            .iter()
+            .map(|&e| Ok(table.diagnostics(e, v)?.eps_n_hs))
+            .collect::<Result<Vec<f64>>>()?;
+        curves.push(RestitutionCurve {
+            label: format!("v = {} m/s", edgas::format::significant(v, 3)),
+            eccentricity,
+            eps_n_hs,
+            ..RestitutionCurve::default()
+        });
     }
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 560)).into_drawing_area();
-        draw(&root, &curves, table.provenance.law.name())
-            .map_err(|e| Error::internal(format!("plot: {e}")))?;
-        root.present()
-            .map_err(|e| Error::internal(format!("plot: {e}")))?;
-    }
+    let title = format!(
+        "ε_n^HS(e) from the rule table ({})",
+        table.provenance.law.name()
+    );
+    let svg = restitution_svg(&title, &curves)?;
     file::write_atomically(&args.output, svg.as_bytes())
-}
-
-type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
-
-fn draw(
-    root: &Area<'_>,
-    curves: &[(f64, Vec<(f64, f64)>)],
-    law: &str,
-) -> std::result::Result<(), Box<dyn std::error::Error>> {
-    root.fill(&WHITE)?;
-    let lo = curves
-        .iter()
-        .flat_map(|(_, c)| c.iter().map(|p| p.1))
-        .fold(f64::INFINITY, f64::min)
-        .min(-1.0);
-    let hi = curves
-        .iter()
-        .flat_map(|(_, c)| c.iter().map(|p| p.1))
-        .fold(f64::NEG_INFINITY, f64::max)
-        .max(1.0);
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!("ε_n^HS(e) from the rule table ({law})"),
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0.0..1.0, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("eccentricity e")
-        .y_desc("ε_n^HS")
-        .draw()?;
-    for (k, (v, curve)) in curves.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
-        chart
-            .draw_series(LineSeries::new(
-                curve.iter().copied(),
-                color.stroke_width(2),
-            ))?
-            .label(format!("v = {v:.3e} m/s"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
 }

@@ -907,104 +907,18 @@ mod tests {
     use std::ops::Range;
 
     use super::*;
-
-    /// A `<text>` element of the SVG: position, anchor, rotation and text.
-    #[derive(Debug)]
-    struct SvgText {
-        x: f64,
-        y: f64,
-        anchor: String,
-        rotated: bool,
-        text: String,
-    }
-
-    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-        let key = format!(" {name}=\"");
-        let start = tag.find(&key)? + key.len();
-        let len = tag[start..].find('"')?;
-        Some(&tag[start..start + len])
-    }
-
-    fn unescape(s: &str) -> String {
-        s.replace("&lt;", "<")
-            .replace("&gt;", ">")
-            .replace("&quot;", "\"")
-            .replace("&apos;", "'")
-            .replace("&amp;", "&")
-    }
-
-    /// Every `<text ...>LABEL</text>` of `svg`, in order.
-    fn texts(svg: &str) -> Vec<SvgText> {
-        let mut out = Vec::new();
-        let mut rest = svg;
-        while let Some(open) = rest.find("<text") {
-            rest = &rest[open..];
-            let close = rest.find('>').expect("text tag closes");
-            let end = rest.find("</text>").expect("text element ends");
-            let tag = &rest[..close];
-            out.push(SvgText {
-                x: attr(tag, "x").and_then(|v| v.parse().ok()).expect("x"),
-                y: attr(tag, "y").and_then(|v| v.parse().ok()).expect("y"),
-                anchor: attr(tag, "text-anchor").unwrap_or("start").to_string(),
-                rotated: attr(tag, "transform").is_some(),
-                text: unescape(rest[close + 1..end].trim()),
-            });
-            rest = &rest[end + "</text>".len()..];
-        }
-        out
-    }
+    use crate::report::svg_text::{SvgText, attr, round_axis_problem, texts, tick_labels_in};
 
     /// The numeric tick labels of the panel spanning `rows` px: (x axis,
     /// y axis), as printed, in the order drawn.
     fn ticks_in(texts: &[SvgText], rows: Range<f64>) -> (Vec<String>, Vec<String>) {
-        let in_panel = |t: &&SvgText| {
-            rows.contains(&t.y)
-                && t.x < PLOT_W as f64
-                && !t.rotated
-                && t.text.parse::<f64>().is_ok()
-        };
-        let x = texts
-            .iter()
-            .filter(in_panel)
-            .filter(|t| t.anchor == "middle")
-            .map(|t| t.text.clone())
-            .collect();
-        let y = texts
-            .iter()
-            .filter(in_panel)
-            .filter(|t| t.anchor == "end")
-            .map(|t| t.text.clone())
-            .collect();
-        (x, y)
-    }
-
-    /// Significant digits of a printed number (leading and trailing zeros
-    /// not counted): "0.275" has 3, "100" has 1, "2.5e-4" has 2.
-    fn significant_digits(label: &str) -> usize {
-        let mantissa = label.split(['e', 'E']).next().unwrap_or("");
-        let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
-        digits.trim_start_matches('0').trim_end_matches('0').len()
+        tick_labels_in(texts, f64::NEG_INFINITY..PLOT_W as f64, rows)
     }
 
     /// ≥ 3 labels, each a round number (≤ 3 significant digits), distinct;
     /// on a linear axis evenly spaced.
     fn assert_round_axis(labels: &[String], linear: bool, what: &str) {
-        assert!(labels.len() >= 3, "{what}: {labels:?}");
-        for l in labels {
-            assert!(significant_digits(l) <= 3, "{what}: {l} is not round");
-        }
-        let mut values: Vec<f64> = labels.iter().map(|l| l.parse().unwrap()).collect();
-        values.sort_by(f64::total_cmp);
-        let gaps: Vec<f64> = values.windows(2).map(|w| w[1] - w[0]).collect();
-        assert!(gaps.iter().all(|g| *g > 0.0), "{what}: repeated {labels:?}");
-        if linear {
-            for g in &gaps {
-                assert!(
-                    (g - gaps[0]).abs() <= 1e-9 * gaps[0],
-                    "{what}: uneven {labels:?}"
-                );
-            }
-        }
+        assert_eq!(round_axis_problem(labels, linear), None, "{what}");
     }
 
     /// The labels of the legend column (left-aligned texts right of the plots).

@@ -37,6 +37,16 @@ pub fn fig4_dashpot() -> (Pair, NormalLaw) {
     )
 }
 
+/// Assert that both axes of the figure `svg` (named `what` in messages)
+/// carry at least three round, distinct, evenly spaced tick labels, read
+/// back by [`edgas::report::svg_text`].
+pub fn assert_round_ticks(svg: &str, what: &str) {
+    use edgas::report::svg_text::{round_axis_problem, tick_labels};
+    let (x, y) = tick_labels(svg);
+    assert_eq!(round_axis_problem(&x, true), None, "{what}: x axis");
+    assert_eq!(round_axis_problem(&y, true), None, "{what}: y axis");
+}
+
 /// A study's JSON text (study.json, summary.json, run.json) with the
 /// wall-clock keys removed, recursively, and the output `folder` (which
 /// names the scratch folder) replaced by `DIR`: what two studies of the
