@@ -19,6 +19,9 @@
 //! independent integrator), and the mean steps, rejected steps and rhs
 //! evaluations, then exits (no timings).
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use edgas::contact::{Integrator, NormalLaw, Outcome, Pair, SolverOptions, solve_with};
 use edgas::material::Material;
@@ -38,11 +41,7 @@ fn grid() -> Vec<f64> {
 fn models() -> [(&'static str, Pair, NormalLaw); 2] {
     let rubber = Material::preset("soft-silicon-rubber").unwrap();
     [
-        (
-            "dashpot",
-            Pair::equal(0.1, 1140.0).unwrap(),
-            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
-        ),
+        ("dashpot", support::fig4_pair(), support::fig4_law(1000.0)),
         (
             "hertz",
             Pair::equal(0.1, rubber.density).unwrap(),

@@ -1,26 +1,16 @@
 //! DSMC collisions per second on one core (BENCHMARKS.md, "DSMC"): N = 10⁵
 //! Maxwellian particles, constant ε = 0.9; one iteration = 10⁵ collisions.
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use edgas::dsmc::kernel::constant_outgoing;
 use edgas::dsmc::{Dsmc, DsmcGeometry};
-use glam::DVec3;
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
-use rand_pcg::Pcg64;
 
 fn bench(c: &mut Criterion) {
     let n = 100_000;
-    let mut rng = Pcg64::seed_from_u64(1);
-    let v: Vec<DVec3> = (0..n)
-        .map(|_| {
-            DVec3::new(
-                StandardNormal.sample(&mut rng),
-                StandardNormal.sample(&mut rng),
-                StandardNormal.sample(&mut rng),
-            )
-        })
-        .collect();
+    let v = support::normal_velocities(n, 1);
     let geometry = DsmcGeometry {
         sigma: 1.0,
         mass: 1.0,

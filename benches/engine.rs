@@ -3,37 +3,28 @@
 //!
 //! `cargo bench --bench engine`; larger systems: `tools/bench-engine-large.sh`.
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion};
+use edgas::engine::cells::CellGrid;
+use edgas::engine::{ConstantRestitution, Engine};
+use support::engine::{UnitGas, loop_time};
 
 /// An equilibrated elastic gas of `n` unit spheres at packing fraction `phi`.
 fn gas(n: usize, phi: f64) -> Engine<ConstantRestitution> {
     gas_with_cells(n, phi, edgas::engine::cells::DEFAULT_CELLS_PER_PARTICLE)
 }
 
-/// [`gas`] with at most `cells_per_particle` cells per particle.
+/// [`gas`] with at most `cells_per_particle` cells per particle, melted by
+/// 5 collisions per particle.
 fn gas_with_cells(n: usize, phi: f64, cells_per_particle: f64) -> Engine<ConstantRestitution> {
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 1);
-    let box_edge = geometry.box_edge;
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: u32::MAX,
-    };
-    let per_axis =
-        edgas::engine::cells::CellGrid::cells_per_axis_with(box_edge, 1.0, n, cells_per_particle)
-            .unwrap();
-    let rule = ConstantRestitution::new(1.0, 0.0, n);
-    let mut engine =
-        Engine::with_cells(&positions, &velocities, geometry, rule, storm, per_axis).unwrap();
-    // melt the lattice: 5 collisions per particle
-    let plan = RunPlan {
-        stop: StopAt::Collisions(5 * n as u64 / 2),
-        samples: 2,
-    };
-    engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
-    engine
+    let gas = UnitGas::new(n, phi);
+    let box_edge = gas.lattice().0.box_edge;
+    let per_axis = CellGrid::cells_per_axis_with(box_edge, 1.0, n, cells_per_particle).unwrap();
+    gas.cells(per_axis).melted(5).elastic()
 }
 
 fn throughput(c: &mut Criterion) {
@@ -56,20 +47,7 @@ fn throughput(c: &mut Criterion) {
         let collisions = 2 * n as u64; // C = 4 per iteration
         group.throughput(Throughput::Elements(collisions));
         group.bench_function(format!("N={n}/phi={phi}"), |b| {
-            b.iter_custom(|iterations| {
-                let mut seconds = 0.0;
-                for _ in 0..iterations {
-                    let plan = RunPlan {
-                        stop: StopAt::Collisions(collisions),
-                        samples: 2,
-                    };
-                    seconds += engine
-                        .run(&plan, &mut [], None, &mut |_| {})
-                        .unwrap()
-                        .loop_seconds;
-                }
-                Duration::from_secs_f64(seconds)
-            })
+            b.iter_custom(|iterations| loop_time(&mut engine, collisions, iterations))
         });
     }
     group.finish();
@@ -93,20 +71,7 @@ fn cell_size(c: &mut Criterion) {
             engine.cells_per_axis()
         );
         group.bench_function(name, |b| {
-            b.iter_custom(|iterations| {
-                let mut seconds = 0.0;
-                for _ in 0..iterations {
-                    let plan = RunPlan {
-                        stop: StopAt::Collisions(collisions),
-                        samples: 2,
-                    };
-                    seconds += engine
-                        .run(&plan, &mut [], None, &mut |_| {})
-                        .unwrap()
-                        .loop_seconds;
-                }
-                Duration::from_secs_f64(seconds)
-            })
+            b.iter_custom(|iterations| loop_time(&mut engine, collisions, iterations))
         });
     }
     group.finish();
@@ -119,23 +84,9 @@ fn queues(c: &mut Criterion) {
     use edgas::engine::calendar::CalendarQueue;
     use edgas::engine::queue::{BlockQueue, EventQueue, Scheduler};
     fn engine<Q: Scheduler>(n: usize, phi: f64) -> Engine<ConstantRestitution, Q> {
-        let (geometry, positions, velocities) =
-            edgas::scenario::initial::unit_sphere_gas(n, phi, 1);
-        let box_edge = geometry.box_edge;
-        let storm = StormCriterion {
-            window: 1.0,
-            collisions: u32::MAX,
-        };
-        let per_axis = edgas::engine::cells::CellGrid::cells_per_axis(box_edge, 1.0, n).unwrap();
-        let rule = ConstantRestitution::new(1.0, 0.0, n);
-        let mut e = Engine::<_, Q>::build(&positions, &velocities, geometry, rule, storm, per_axis)
-            .unwrap();
-        let plan = RunPlan {
-            stop: StopAt::Collisions(5 * n as u64 / 2),
-            samples: 2,
-        };
-        e.run(&plan, &mut [], None, &mut |_| {}).unwrap();
-        e
+        UnitGas::new(n, phi)
+            .melted(5)
+            .engine_on::<_, Q>(ConstantRestitution::new(1.0, 0.0, n))
     }
     fn bench<Q: Scheduler>(
         group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
@@ -146,20 +97,7 @@ fn queues(c: &mut Criterion) {
         let collisions = n as u64;
         group.throughput(Throughput::Elements(collisions));
         group.bench_function(format!("{name}/N={n}"), |b| {
-            b.iter_custom(|iterations| {
-                let mut seconds = 0.0;
-                for _ in 0..iterations {
-                    let plan = RunPlan {
-                        stop: StopAt::Collisions(collisions),
-                        samples: 2,
-                    };
-                    seconds += e
-                        .run(&plan, &mut [], None, &mut |_| {})
-                        .unwrap()
-                        .loop_seconds;
-                }
-                Duration::from_secs_f64(seconds)
-            })
+            b.iter_custom(|iterations| loop_time(&mut e, collisions, iterations))
         });
     }
     let mut group = c.benchmark_group("queue");

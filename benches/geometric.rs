@@ -5,31 +5,23 @@
 //!
 //! `cargo bench --bench geometric`
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use edgas::contact::{NormalLaw, Pair, SolverOptions};
-use edgas::engine::{
-    CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt, StormCriterion,
-};
+use edgas::contact::{NormalLaw, Pair};
+use edgas::engine::{CollisionRule, ConstantRestitution, Engine, GeometricRule};
 use edgas::rule::cache::{TableCache, required_speeds};
 use edgas::rule::material_spec::ResolvedModel;
-use edgas::rule::resolved::Fallback;
+use support::engine::{UnitGas, fallback, loop_time};
 
+/// `n` unit spheres at `phi` under `rule`, melted by 5 collisions per
+/// particle under that rule.
 fn gas<R: CollisionRule>(n: usize, phi: f64, rule: R) -> Engine<R> {
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 1);
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: u32::MAX,
-    };
-    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
-    let plan = RunPlan {
-        stop: StopAt::Collisions(5 * n as u64 / 2),
-        samples: 2,
-    };
-    engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
-    engine
+    UnitGas::new(n, phi).melted(5).engine(rule)
 }
 
 fn measure<R: CollisionRule>(c: &mut Criterion, name: &str, mut engine: Engine<R>, n: usize) {
@@ -41,20 +33,7 @@ fn measure<R: CollisionRule>(c: &mut Criterion, name: &str, mut engine: Engine<R
     let collisions = 2 * n as u64;
     group.throughput(Throughput::Elements(collisions));
     group.bench_function(name, |b| {
-        b.iter_custom(|iterations| {
-            let mut seconds = 0.0;
-            for _ in 0..iterations {
-                let plan = RunPlan {
-                    stop: StopAt::Collisions(collisions),
-                    samples: 2,
-                };
-                seconds += engine
-                    .run(&plan, &mut [], None, &mut |_| {})
-                    .unwrap()
-                    .loop_seconds;
-            }
-            Duration::from_secs_f64(seconds)
-        })
+        b.iter_custom(|iterations| loop_time(&mut engine, collisions, iterations))
     });
     group.finish();
 }
@@ -76,12 +55,7 @@ fn rule_cost(c: &mut Criterion) {
     // of collisions is slower and goes to the solver, counted).
     let speeds = (1.0 / 32.0, required_speeds(1.0, 1.0).unwrap().1);
     let (table, _) = cache.table_for(&model, speeds, 1e-8, false).unwrap();
-    let fallback = Fallback {
-        pair: model.pair,
-        law: model.law,
-        options: SolverOptions::default(),
-        use_low_speed_limit: true,
-    };
+    let fallback = fallback(model.pair, model.law);
     for (n, phi) in [(10_000usize, 0.001), (10_000, 0.01), (10_000, 0.1)] {
         let constant = gas(n, phi, ConstantRestitution::new(1.0, 0.0, n));
         measure(c, &format!("constant/N={n}/phi={phi}"), constant, n);

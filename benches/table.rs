@@ -4,6 +4,9 @@
 //! Run: `cargo bench --bench table`. Build times and errors are printed
 //! (one build each); lookups and loading are criterion measurements.
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use criterion::{Criterion, criterion_group};
 use edgas::contact::{NormalLaw, Pair};
 use edgas::rule::check::random_points;
@@ -16,8 +19,8 @@ fn models() -> [(&'static str, Pair, NormalLaw, f64, f64); 2] {
         // The seed's Fig. 4 dashpot over three decades.
         (
             "dashpot",
-            Pair::equal(0.1, 1140.0).unwrap(),
-            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
+            support::fig4_pair(),
+            support::fig4_law(1000.0),
             0.01,
             10.0,
         ),
@@ -25,8 +28,8 @@ fn models() -> [(&'static str, Pair, NormalLaw, f64, f64); 2] {
         // (at ~90 m/s the overlap of a central impact reaches l).
         (
             "viscoelastic",
-            Pair::equal(0.1, 2000.0).unwrap(),
-            NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap(),
+            support::rubber_pair(),
+            support::rubber_law(1e-4),
             0.05,
             50.0,
         ),

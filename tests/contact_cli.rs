@@ -10,10 +10,10 @@ use std::process::Command;
 
 use support::edgas;
 
+/// A fresh folder; unique per call (tests run in parallel, some with the
+/// same name).
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("edgas-contact-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::unique_scratch("contact_cli", name)
 }
 
 const DASHPOT: [&str; 8] = [

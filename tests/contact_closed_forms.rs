@@ -1,15 +1,13 @@
 //! Central collisions against closed forms (docs/collision-solver.md).
 
+mod support;
+
 use edgas::contact::{NormalLaw, Pair, SolverOptions, hertz_constant, solve};
 use edgas::material::Material;
 use edgas::theory::collision::{
     dashpot_central, dashpot_elastic_time, hertz_elastic_time, viscoelastic_restitution_series,
 };
-
-fn fig4_pair() -> Pair {
-    // Seed Fig. 4: R = 0.1 m, ρ = 1140 kg/m³.
-    Pair::equal(0.1, 1140.0).unwrap()
-}
+use support::fig4_pair;
 
 fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()

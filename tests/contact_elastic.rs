@@ -2,6 +2,8 @@
 //! (theory::collision::elastic_orbit: τ and φ′ as integrals over r between
 //! the turning point and l) and against conservation laws.
 
+mod support;
+
 use edgas::contact::{NormalLaw, Pair, SolverOptions, hertz_constant, solve};
 use edgas::material::Material;
 use edgas::theory::collision::{ElasticLaw, elastic_eps_n_hs, elastic_orbit};
@@ -72,8 +74,7 @@ fn check(pair: &Pair, law: &NormalLaw, reference: ElasticLaw, v: f64, label: &st
 #[test]
 fn elastic_dashpot_matches_orbit_quadrature_at_every_eccentricity() {
     // Seed Fig. 4 parameters with γ = 0: k = 1.5e5 N/m, R = 0.1 m, ρ = 1140, v = 10 m/s.
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let (pair, law) = support::fig4_elastic();
     check(
         &pair,
         &law,

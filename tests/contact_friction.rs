@@ -2,6 +2,8 @@
 //! R_i − ξ/2: conservation of total angular momentum, and the paper's
 //! Eq. 30 limit of a rolling dumbbell.
 
+mod support;
+
 use edgas::contact::{Friction, FrictionCap, NormalLaw, Outcome, Pair, SolverOptions, solve};
 use edgas::material::Material;
 
@@ -24,14 +26,8 @@ fn total_angular_momentum_is_conserved_with_the_contact_point_arm() {
     // both caps, both laws, damped, unequal spheres.
     let rubber = Material::preset("soft-silicon-rubber").unwrap();
     let laws = [
-        (
-            Pair::equal(0.1, 1140.0).unwrap(),
-            NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap(),
-        ),
-        (
-            Pair::equal(0.1, 1140.0).unwrap(),
-            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
-        ),
+        (support::fig4_pair(), support::fig4_law(0.0)),
+        (support::fig4_pair(), support::fig4_law(1000.0)),
         (
             Pair::new(0.1, 0.03, 1140.0, 3000.0).unwrap(),
             NormalLaw::linear_dashpot(5e4, 100.0).unwrap(),
@@ -85,8 +81,7 @@ fn sticking_friction_slows_the_rotation_as_eq_30_predicts() {
     // contact is short and the spring stiff (here k_t = 100 k, μ = 1e8,
     // small rotation at v = 0.1 m/s). The estimate neglects the spring's
     // loading phase, so agreement to 2% is what it supports.
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let (pair, law) = support::fig4_elastic();
     let friction = Friction::new(1.5e7, 1e8, FrictionCap::Coulomb).unwrap();
     let smooth = solve(&pair, &law, None, 0.1, 0.5, &SolverOptions::default()).unwrap();
     let rough = solve(
@@ -111,8 +106,7 @@ fn energy_left_in_the_spring_is_reported_and_lost() {
     // and holds energy when the contact ends; with the Coulomb cap it is
     // emptied by F_n → 0. Energy bookkeeping (elastic normal law):
     // translational + rotational + spring = initial, to the tolerance.
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let (pair, law) = support::fig4_elastic();
     let v = 10.0;
     for (cap, expect_spring) in [(FrictionCap::Paper, true), (FrictionCap::Coulomb, false)] {
         let friction = Friction::new(1e5, if expect_spring { 1e8 } else { 0.3 }, cap).unwrap();

@@ -6,6 +6,8 @@
 //! step. It shares only the force laws with the solver, not its
 //! variables, integrator, error control, event location or initial-mode rule.
 
+mod support;
+
 use edgas::contact::{
     Friction, FrictionCap, NormalLaw, Pair, SolverOptions, hertz_constant, solve,
 };
@@ -373,10 +375,7 @@ fn compare_at(case: &Case, tol: f64) -> u64 {
 }
 
 fn fig4(damping: f64) -> (Pair, NormalLaw) {
-    (
-        Pair::equal(0.1, 1140.0).unwrap(),
-        NormalLaw::linear_dashpot(1.5e5, damping).unwrap(),
-    )
+    (support::fig4_pair(), support::fig4_law(damping))
 }
 
 #[test]
@@ -557,7 +556,7 @@ fn loose_tolerances_keep_their_promise() {
         }
     }
     // Friction: stick/slip and spring/cap switches located at loose tolerances.
-    let elastic = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let elastic = support::fig4_law(0.0);
     for tol in [1e-6, 1e-8] {
         for (label, p, law, cap, mu, e) in [
             (

@@ -3,62 +3,40 @@
 //! Eq. 21 and Eq. 24–25) and what it refuses (exit status 2, nothing
 //! written). No LAMMPS needed.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod support;
 
-fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
+use std::path::{Path, PathBuf};
+
+use support::edgas;
+use support::scenario::{Scenario, fig4_material};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("dem_export")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::scratch("dem_export", name)
 }
 
-/// A scene of 300 spheres with `material` and `rule` sections.
+/// A scene of 300 spheres (placed at random) with the `material` and
+/// `rule` lines, written as `dir/scene.toml`.
 fn scene(dir: &Path, material: &str, rule: &str) -> PathBuf {
-    let text = format!(
-        r#"version = 1
-[scene]
-kind = "event-driven"
-particles = 300
-packing_fraction = 0.02
-seed = 7
-[species]
-radius = 0.1
-density = 1140.0
-{material}
-[initial]
-temperature = 60.0
-placement = "random"
-[rule]
-{rule}
-[run]
-collisions_per_particle = 1.0
-[output]
-dir = "{}"
-"#,
-        dir.join("out").display()
-    );
+    let text = Scenario::new(300, 0.02)
+        .material(material)
+        .initial("temperature = 60.0\nplacement = \"random\"")
+        .rule(rule)
+        .run("collisions_per_particle = 1.0")
+        .text(&dir.join("out"));
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     path
 }
 
-const DASHPOT: &str = "[material]\nmodel = \"linear-dashpot\"\nstiffness = 1.5e5\ndamping = 1000.0";
+/// The seed's Fig. 4 dashpot, γ = 1000 kg/s.
+fn dashpot() -> String {
+    fig4_material(1000.0)
+}
 
 #[test]
 fn the_data_file_holds_the_engines_initial_state_and_the_script_the_dashpot() {
     let dir = scratch("dashpot");
-    let file = scene(&dir, DASHPOT, "kind = \"geometric\"");
+    let file = scene(&dir, &dashpot(), "kind = \"geometric\"");
     let out = dir.join("lammps");
     let o = edgas(&[
         "export",
@@ -151,8 +129,7 @@ fn section(data: &str, title: &str) -> Vec<Vec<f64>> {
 #[test]
 fn the_viscoelastic_damping_maps_to_lammps_eta() {
     let dir = scratch("hertz");
-    let material =
-        "[material]\nmodel = \"viscoelastic\"\nyoung = 1e7\npoisson = 0.3\ndissipation = 1e-4";
+    let material = "model = \"viscoelastic\"\nyoung = 1e7\npoisson = 0.3\ndissipation = 1e-4";
     let file = scene(
         &dir,
         material,
@@ -189,6 +166,7 @@ fn the_viscoelastic_damping_maps_to_lammps_eta() {
 
 #[test]
 fn what_dem_cannot_do_is_refused_with_status_2_and_nothing_written() {
+    let dashpot = dashpot();
     let cases = [
         (
             "constant_without_material",
@@ -198,7 +176,7 @@ fn what_dem_cannot_do_is_refused_with_status_2_and_nothing_written() {
         ),
         (
             "tc_model",
-            DASHPOT,
+            dashpot.as_str(),
             "kind = \"constant\"\nrestitution = 0.9\ntc = 1e-4",
             "rule.tc: the TC model",
         ),
@@ -223,7 +201,7 @@ fn what_dem_cannot_do_is_refused_with_status_2_and_nothing_written() {
     let dir = scratch("friction");
     let file = scene(
         &dir,
-        &format!("{DASHPOT}\nfriction_coefficient = 0.5"),
+        &format!("{dashpot}\nfriction_coefficient = 0.5"),
         "kind = \"geometric\"",
     );
     let o = edgas(&[
@@ -239,7 +217,7 @@ fn what_dem_cannot_do_is_refused_with_status_2_and_nothing_written() {
 #[test]
 fn dem_section_keys_are_checked() {
     let dir = scratch("dem_keys");
-    let file = scene(&dir, DASHPOT, "kind = \"geometric\"");
+    let file = scene(&dir, &dashpot(), "kind = \"geometric\"");
     let out = dir.join("lammps");
     for (set, expected) in [
         (

@@ -9,7 +9,9 @@
 //! is off by O(dt): at τ/2000 by up to 1e-4 for the dashpot (issue 20's
 //! measurement), and halving dt halves the error.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::PathBuf;
 
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
 use edgas::dem::DemSettings;
@@ -29,32 +31,19 @@ fn lammps() -> bool {
 
 /// A fresh folder; unique per call (tests run in parallel).
 fn scratch(name: &str) -> PathBuf {
-    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("dem_lammps")
-        .join(format!("{name}-{k}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::unique_scratch("dem_lammps", name)
 }
 
 /// The seed's Fig. 4 dashpot: k = 1.5e5 N/m, γ = 1000 kg/s, R = 0.1 m,
 /// ρ = 1140 kg/m³.
 fn dashpot() -> (Pair, NormalLaw) {
-    (
-        Pair::equal(0.1, 1140.0).unwrap(),
-        NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
-    )
+    (support::fig4_pair(), support::fig4_law(1000.0))
 }
 
 /// A soft viscoelastic rubber (Eq. 24–25): Y = 10 MPa, ν = 0.5 (the
 /// seed's soft silicon rubber), A = 1e-4 s, R = 0.1 m, ρ = 2000 kg/m³.
 fn rubber() -> (Pair, NormalLaw) {
-    (
-        Pair::equal(0.1, 2000.0).unwrap(),
-        NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap(),
-    )
+    (support::rubber_pair(), support::rubber_law(1e-4))
 }
 
 /// (LAMMPS ε_n^HS, solver ε_n^HS) at impact speed 7 m/s and eccentricity

@@ -2,28 +2,19 @@
 //! correction, the van Noije–Ernst a2, energy conservation of elastic
 //! rules, and the cooling per collision predicted by the quadrature.
 
+mod support;
+
 use edgas::dsmc::kernel::constant_outgoing;
 use edgas::dsmc::{Dsmc, DsmcGeometry};
 use edgas::observe::measure;
 use edgas::theory::{cooling, gas};
 use glam::DVec3;
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
-use rand_pcg::Pcg64;
 
 const MASS: f64 = 1.0;
 
+/// Maxwellian velocities at T = 1 J (m = 1 kg), zero total momentum.
 fn maxwellian(n: usize, seed: u64) -> Vec<DVec3> {
-    let mut rng = Pcg64::seed_from_u64(seed);
-    let mut v: Vec<DVec3> = (0..n)
-        .map(|_| {
-            DVec3::new(
-                StandardNormal.sample(&mut rng),
-                StandardNormal.sample(&mut rng),
-                StandardNormal.sample(&mut rng),
-            )
-        })
-        .collect();
+    let mut v = support::normal_velocities(n, seed);
     let mean = v.iter().copied().sum::<DVec3>() / n as f64;
     for x in &mut v {
         *x -= mean;

@@ -3,45 +3,50 @@
 //! of elastic laws and cooling per collision against the quadrature of
 //! theory::cooling.
 
+mod support;
+
 use std::path::PathBuf;
 
 use edgas::rule::cache::TableCache;
 use edgas::rule::resolved::ResolvedRule;
 use edgas::scenario::{self, simulate_dsmc::simulate_dsmc_with_rule};
 use edgas::theory::cooling::{Resolution, cooling_per_collision};
+use support::scenario::{Scenario, fig4_material};
 
-const DASHPOT: &str = r#"
-[species]
-radius = 0.1
-density = 1140.0
-[material]
-model = "linear-dashpot"
-stiffness = 1.5e5
-damping = DAMPING
-[initial]
-temperature = 60.0
-"#;
+/// A scene's materials: [species], [material] and [initial] for a damping
+/// (or dissipative constant) and a number of particles.
+type Material = fn(f64, usize) -> Scenario;
 
-const RUBBER: &str = r#"
-[species]
-radius = 0.01
-density = 1140.0
-[material]
-model = "viscoelastic"
-preset = "soft-silicon-rubber"
-dissipation = DAMPING
-[initial]
-temperature = 1e-3
-"#;
+/// The seed's Fig. 4 spheres and dashpot with damping γ (kg/s), T0 = 60 J.
+fn dashpot(damping: f64, particles: usize) -> Scenario {
+    Scenario::new(particles, 0.001).material(&fig4_material(damping))
+}
 
-fn scene(material: &str, damping: f64, rule: &str, particles: usize, c: f64) -> scenario::Scenario {
+/// Soft silicon rubber spheres of R = 0.01 m (ρ = 1140 kg/m³) with the
+/// dissipative constant A (s), T0 = 1e-3 J.
+fn rubber(dissipation: f64, particles: usize) -> Scenario {
+    Scenario::new(particles, 0.001)
+        .species("radius = 0.01\ndensity = 1140.0")
+        .material(&format!(
+            "model = \"viscoelastic\"\npreset = \"soft-silicon-rubber\"\ndissipation = {dissipation:e}"
+        ))
+        .initial("temperature = 1e-3")
+}
+
+fn scene(
+    material: Material,
+    damping: f64,
+    rule: &str,
+    particles: usize,
+    c: f64,
+) -> scenario::Scenario {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dsmc-geometric");
     std::fs::create_dir_all(&dir).unwrap();
-    let text = format!(
-        "version = 1\n[scene]\nkind = \"dsmc\"\nparticles = {particles}\npacking_fraction = 0.001\nseed = 7\n{}\n[rule]\nkind = \"{rule}\"\nmax_error = 1e-7\n[run]\ncollisions_per_particle = {c}\nsamples = 2\n[output]\ndir = \"{}\"\n",
-        material.replace("DAMPING", &format!("{damping:e}")),
-        dir.join("out").display()
-    );
+    let text = material(damping, particles)
+        .kind("dsmc")
+        .rule(&format!("kind = \"{rule}\"\nmax_error = 1e-7"))
+        .run(&format!("collisions_per_particle = {c}\nsamples = 2"))
+        .text(&dir.join("out"));
     let path = dir.join(format!("{rule}-{damping}-{particles}.toml"));
     std::fs::write(&path, text).unwrap();
     scenario::load(&path, &[]).unwrap()
@@ -58,7 +63,7 @@ fn elastic_geometric_rule_conserves_energy_over_a_million_collisions() {
     // Reference: an elastic law conserves energy, and the geometric rule
     // rebuilds ε* ≡ 1 by law (docs/rule-table.md), although ε_n^HS ≠ 1. Rounding
     // over 10⁶ collisions: a random walk of ≈ 1e-16·√10⁶ = 1e-13 ≪ 1e-10.
-    for (material, damping) in [(DASHPOT, 0.0), (RUBBER, 0.0)] {
+    for (material, damping) in [(dashpot as Material, 0.0), (rubber, 0.0)] {
         let s = scene(material, damping, "geometric", 10_000, 200.0);
         let rule = resolve(&s);
         let out = simulate_dsmc_with_rule(&s, &rule, &mut |_| {}).unwrap();
@@ -80,7 +85,7 @@ fn elastic_geometric_rule_conserves_energy_over_a_million_collisions() {
 /// ln E removes the first-order drift of T over the window (a loss ∝ T
 /// gives ln T linear in C); the remaining drift, from v-dependence and the
 /// a2 that builds up within C = 0.1, is below 0.1%.
-fn check_cooling(material: &str, damping: f64, rule_kind: &str) {
+fn check_cooling(material: Material, damping: f64, rule_kind: &str) {
     let n = 4_000_000;
     let s = scene(material, damping, rule_kind, n, 0.1);
     let rule = resolve(&s);
@@ -103,16 +108,16 @@ fn check_cooling(material: &str, damping: f64, rule_kind: &str) {
 
 #[test]
 fn geometric_dashpot_cools_at_the_quadrature_rate() {
-    check_cooling(DASHPOT, 1000.0, "geometric");
+    check_cooling(dashpot, 1000.0, "geometric");
 }
 
 #[test]
 fn geometric_viscoelastic_cools_at_the_quadrature_rate() {
-    check_cooling(RUBBER, 1e-4, "geometric");
+    check_cooling(rubber, 1e-4, "geometric");
 }
 
 #[test]
 fn normal_only_elastic_cools_at_the_quadrature_rate() {
     // The naive rule removes energy although the law is elastic.
-    check_cooling(DASHPOT, 0.0, "normal-only");
+    check_cooling(dashpot, 0.0, "normal-only");
 }

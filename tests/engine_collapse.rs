@@ -4,13 +4,16 @@
 //! (Luding & McNamara 1998; t_c = 10⁻⁵ of the initial mean free time) it
 //! reaches C = 100.
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StopReason, StormCriterion};
+mod support;
+
+use edgas::engine::{ConstantRestitution, StopAt, StopReason};
 use edgas::theory::gas;
+use support::engine::{UnitGas, run, storm};
 
 fn collapse_run(tc_in_mean_free_times: f64, target_c: u64) -> (StopReason, u64, u64, f64) {
     let (n, phi, restitution) = (4000usize, 0.3, 0.3);
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 9);
-    let box_edge = geometry.box_edge;
+    let gas_of = UnitGas::new(n, phi).seed(9);
+    let box_edge = gas_of.lattice().0.box_edge;
     // initial mean free time 1/ν(T0), Enskog with Carnahan–Starling g2
     let nu0 = gas::enskog_collision_frequency(
         gas::carnahan_starling_g2(phi),
@@ -22,17 +25,10 @@ fn collapse_run(tc_in_mean_free_times: f64, target_c: u64) -> (StopReason, u64, 
     let mean_free_time = 1.0 / nu0;
     // the documented criterion: > 10⁴ collisions of one particle within one
     // initial mean free time
-    let storm = StormCriterion {
-        window: mean_free_time,
-        collisions: 10_000,
-    };
+    let storm = storm(mean_free_time);
     let rule = ConstantRestitution::new(restitution, tc_in_mean_free_times * mean_free_time, n);
-    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
-    let plan = RunPlan {
-        stop: StopAt::Collisions(target_c * n as u64 / 2),
-        samples: 10,
-    };
-    let report = engine.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+    let mut engine = gas_of.storm(storm).engine(rule);
+    let report = run(&mut engine, StopAt::Collisions(target_c * n as u64 / 2), 10);
     let c = 2.0 * report.counters.collisions as f64 / n as f64;
     (
         report.stop,

@@ -4,30 +4,27 @@
 //! N = 40 000, large enough for the engine's arrays to be mapped on
 //! huge-page-advised memory (`edgas::pages`), and 10⁶ at N = 10⁶.
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion};
+mod support;
+
+use edgas::engine::StopAt;
 use edgas::observe::{TimeSeries, measure};
+use support::engine::{UnitGas, run_observed, storm};
 
 fn conservation(phi: f64, seed: u64) {
     conservation_of(4000, phi, seed, 1_000_000);
 }
 
 fn conservation_of(n: usize, phi: f64, seed: u64, collisions: u64) {
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, seed);
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 10_000,
-    };
-    let rule = ConstantRestitution::new(1.0, 0.0, n);
-    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
-    let initial = measure(&velocities, 1.0);
+    let gas = UnitGas::new(n, phi).seed(seed).storm(storm(1.0));
+    let mut engine = gas.elastic();
+    let initial = measure(&gas.lattice().2, 1.0);
     let mut series = TimeSeries::default();
-    let plan = RunPlan {
-        stop: StopAt::Collisions(collisions),
-        samples: 20,
-    };
-    let report = engine
-        .run(&plan, &mut [&mut series], None, &mut |_| {})
-        .unwrap();
+    let report = run_observed(
+        &mut engine,
+        StopAt::Collisions(collisions),
+        20,
+        &mut [&mut series],
+    );
     assert_eq!(report.counters.collisions, collisions);
     let last = series.rows.last().unwrap();
     let drift = (last.kinetic_energy - initial.kinetic_energy).abs() / initial.kinetic_energy;

@@ -2,9 +2,12 @@
 //! (eccentricity distribution), the Enskog collision frequency, and the
 //! Carnahan–Starling equation of state.
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, RunReport, StopAt, StormCriterion};
+mod support;
+
+use edgas::engine::{RunReport, StopAt};
 use edgas::observe::measure;
 use edgas::theory::gas;
+use support::engine::{UnitGas, run, storm};
 
 struct Measured {
     report: RunReport,
@@ -21,43 +24,12 @@ struct Measured {
 /// `collisions` collisions.
 fn equilibrium(phi: f64, seed: u64, collisions: u64) -> Measured {
     let n = 4000;
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, seed);
-    let box_edge = geometry.box_edge;
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 10_000,
-    };
-    let mut engine = Engine::new(
-        &positions,
-        &velocities,
-        geometry,
-        ConstantRestitution::new(1.0, 0.0, n),
-        storm,
-    )
-    .unwrap();
+    let gas = UnitGas::new(n, phi).seed(seed).storm(storm(1.0));
+    let box_edge = gas.lattice().0.box_edge;
+    let mut engine = gas.elastic();
     let melt = 10 * n as u64 / 2;
-    let warm = engine
-        .run(
-            &RunPlan {
-                stop: StopAt::Collisions(melt),
-                samples: 2,
-            },
-            &mut [],
-            None,
-            &mut |_| {},
-        )
-        .unwrap();
-    let report = engine
-        .run(
-            &RunPlan {
-                stop: StopAt::Collisions(collisions),
-                samples: 2,
-            },
-            &mut [],
-            None,
-            &mut |_| {},
-        )
-        .unwrap();
+    let warm = run(&mut engine, StopAt::Collisions(melt), 2);
+    let report = run(&mut engine, StopAt::Collisions(collisions), 2);
     let mut histogram = report.counters.eccentricity_histogram;
     for (h, w) in histogram
         .iter_mut()

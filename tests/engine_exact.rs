@@ -1,8 +1,11 @@
 //! Exact dynamics: few-particle systems whose collision times are known in
 //! closed form (elementary kinematics, derivations beside each test).
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
+mod support;
+
+use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, SystemGeometry};
 use glam::DVec3;
+use support::engine::{NO_STORM, run};
 
 fn engine(positions: &[DVec3], velocities: &[DVec3], box_edge: f64) -> Engine<ConstantRestitution> {
     let geometry = SystemGeometry {
@@ -10,22 +13,14 @@ fn engine(positions: &[DVec3], velocities: &[DVec3], box_edge: f64) -> Engine<Co
         diameter: 1.0,
         mass: 1.0,
     };
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 1_000_000,
-    };
     let rule = ConstantRestitution::new(1.0, 0.0, positions.len());
-    let mut e = Engine::new(positions, velocities, geometry, rule, storm).unwrap();
+    let mut e = Engine::new(positions, velocities, geometry, rule, NO_STORM).unwrap();
     e.record_collisions();
     e
 }
 
 fn run_collisions(e: &mut Engine<ConstantRestitution>, collisions: u64) {
-    let plan = RunPlan {
-        stop: StopAt::Collisions(collisions),
-        samples: 2,
-    };
-    let report = e.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+    let report = run(e, StopAt::Collisions(collisions), 2);
     assert_eq!(report.counters.collisions, collisions);
 }
 
@@ -147,11 +142,7 @@ fn time_planned_run_ends_at_the_planned_time() {
         &[DVec3::new(-0.7, 0.0, 0.0), DVec3::new(0.7, 0.0, 0.0)],
         5.0,
     );
-    let plan = RunPlan {
-        stop: StopAt::Time(10.0),
-        samples: 5,
-    };
-    let report = e.run(&plan, &mut [], None, &mut |_| {}).unwrap();
+    let report = run(&mut e, StopAt::Time(10.0), 5);
     assert_eq!(report.final_time, 10.0);
     // collisions at t_k = 0.5/1.4 + k·3/1.4 ≤ 10 → k ≤ 4.47 → 5 collisions.
     assert_eq!(report.counters.collisions, 5);

@@ -9,25 +9,20 @@ use std::process::Command;
 use std::sync::Arc;
 
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
-use edgas::engine::{Engine, GeometricRule, RunPlan, StopAt, StormCriterion, SystemGeometry};
+use edgas::engine::{Engine, GeometricRule, RunPlan, StopAt, SystemGeometry};
+use edgas::rule::RuleTable;
 use edgas::rule::resolved::Fallback;
-use edgas::rule::{BuildOptions, RuleTable, build};
 use glam::DVec3;
+use support::engine::{NO_STORM, UnitGas, coarse_table, fallback};
+use support::scenario::{Scenario, fig4_material};
+use support::{fig4_law, fig4_pair};
 
 /// A tiny table (6 × 6 nodes, 1–2 m/s) of `law` for `pair` and its solver
 /// fallback: every collision faster than 2 m/s is a direct solver call
 /// (exact, no interpolation).
 fn tiny_table(pair: Pair, law: NormalLaw) -> (Arc<RuleTable>, Fallback) {
-    let mut options = BuildOptions::new(1.0, 2.0);
-    options.resolution = Some((6, 6));
-    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
-    let fallback = Fallback {
-        pair,
-        law,
-        options: SolverOptions::default(),
-        use_low_speed_limit: true,
-    };
-    (table, fallback)
+    let table = Arc::new(coarse_table(&pair, &law, (1.0, 2.0)));
+    (table, fallback(pair, law))
 }
 
 /// An isolated pair in a box of 40σ: sphere 1 at rest at the centre,
@@ -38,9 +33,8 @@ fn tiny_table(pair: Pair, law: NormalLaw) -> (Arc<RuleTable>, Fallback) {
 /// centre of mass c(t) = c(0) + V t; after release at t_c + τ*, the relative
 /// vector is l n* + g* (t − t_c − τ*).
 fn isolated_pair(law: NormalLaw, e: f64) {
-    let (radius, density) = (0.1, 1140.0);
-    let pair = Pair::equal(radius, density).unwrap();
-    let l = 2.0 * radius;
+    let pair = fig4_pair();
+    let l = 2.0 * pair.radius1;
     let (table, fallback) = tiny_table(pair, law);
     let v = 5.0;
     let box_edge = 40.0 * l;
@@ -56,12 +50,8 @@ fn isolated_pair(law: NormalLaw, e: f64) {
         diameter: l,
         mass,
     };
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 1_000_000,
-    };
     let rule = GeometricRule::new(table, fallback);
-    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
+    let mut engine = Engine::new(&positions, &velocities, geometry, rule, NO_STORM).unwrap();
     let exact = solve(&pair, &law, None, v, e, &SolverOptions::default()).unwrap();
     let t_contact = gap / v;
     let t_end = t_contact + exact.release_time + 0.05;
@@ -108,16 +98,16 @@ fn isolated_pair(law: NormalLaw, e: f64) {
 fn isolated_pair_follows_the_solver_elastic_dashpot() {
     // The seed's Fig. 4 stiffness, elastic (γ = 0).
     for e in [0.0, 0.5, 0.95] {
-        isolated_pair(NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap(), e);
+        isolated_pair(fig4_law(0.0), e);
     }
 }
 
 #[test]
 fn isolated_pair_follows_the_solver_dissipative_laws() {
     for e in [0.0, 0.5, 0.95] {
-        isolated_pair(NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(), e);
+        isolated_pair(fig4_law(1000.0), e);
         // Soft silicon rubber (Table I: Y = 10 MPa, ν = 0.5), A = 1e-4 s.
-        isolated_pair(NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap(), e);
+        isolated_pair(support::rubber_law(1e-4), e);
     }
 }
 
@@ -134,35 +124,11 @@ fn run(
     cpp: f64,
 ) -> (serde_json::Value, String) {
     let dir = scratch(name);
-    let text = format!(
-        r#"version = 1
-[scene]
-kind = "event-driven"
-particles = {particles}
-packing_fraction = {phi}
-seed = 7
-[material]
-model = "linear-dashpot"
-stiffness = 1.5e5
-damping = {damping:?}
-[species]
-radius = 0.1
-density = 1140.0
-[initial]
-temperature = 60.0
-[rule]
-kind = "geometric"
-max_error = 1e-6
-[run]
-collisions_per_particle = {cpp:?}
-samples = 51
-[output]
-dir = "{}"
-"#,
-        dir.join("out").display()
-    );
-    let file = dir.join("scenario.toml");
-    std::fs::write(&file, text).unwrap();
+    let file = Scenario::new(particles, phi)
+        .material(&fig4_material(damping))
+        .rule("kind = \"geometric\"\nmax_error = 1e-6")
+        .run(&format!("collisions_per_particle = {cpp:?}\nsamples = 51"))
+        .write(&dir);
     let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("engine_geometric_cache");
     let output = Command::new(env!("CARGO_BIN_EXE_edgas"))
         .args(["run", file.to_str().unwrap(), "--json"])
@@ -286,29 +252,16 @@ fn grid_against_large_cells(drift: DVec3, per_particle: u64) {
     // interpolation), as in `isolated_pair`.
     let (table, fallback) = tiny_table(pair, law);
     let (n, phi) = (1000usize, 0.05);
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 3);
-    let box_edge = geometry.box_edge;
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: u32::MAX,
-    };
+    let storm = NO_STORM;
     // Melt the lattice first (its symmetric start has exactly tied events,
     // whose order is arbitrary).
-    let mut melt = Engine::new(
-        &positions,
-        &velocities,
-        geometry,
-        edgas::engine::ConstantRestitution::new(1.0, 0.0, n),
-        storm,
-    )
-    .unwrap();
-    let melt_plan = RunPlan {
-        stop: StopAt::Collisions(5 * n as u64 / 2),
-        samples: 2,
-    };
-    melt.run(&melt_plan, &mut [], None, &mut |_| {}).unwrap();
-    let positions = melt.positions();
-    let velocities: Vec<DVec3> = melt.velocities().iter().map(|&v| v + drift).collect();
+    let (geometry, positions, velocities) = UnitGas::new(n, phi)
+        .seed(3)
+        .storm(storm)
+        .melted(5)
+        .melted_state();
+    let box_edge = geometry.box_edge;
+    let velocities: Vec<DVec3> = velocities.iter().map(|&v| v + drift).collect();
     let plan = RunPlan {
         stop: StopAt::Collisions(per_particle * n as u64),
         samples: 2,
@@ -395,14 +348,10 @@ fn few_body_engine(
         diameter: l,
         mass,
     };
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 1_000_000,
-    };
     let rule = GeometricRule::new(table, fallback);
     match cells {
-        None => Engine::new(positions, velocities, geometry, rule, storm).unwrap(),
-        Some(n) => Engine::with_cells(positions, velocities, geometry, rule, storm, n).unwrap(),
+        None => Engine::new(positions, velocities, geometry, rule, NO_STORM).unwrap(),
+        Some(n) => Engine::with_cells(positions, velocities, geometry, rule, NO_STORM, n).unwrap(),
     }
 }
 
@@ -429,9 +378,8 @@ fn three_bodies(
     [DVec3; 2],
     [DVec3; 2],
 ) {
-    let (radius, density) = (0.1, 1140.0);
-    let pair = Pair::equal(radius, density).unwrap();
-    let l = 2.0 * radius;
+    let pair = fig4_pair();
+    let l = 2.0 * pair.radius1;
     let (table, fallback) = tiny_table(pair, law);
     let v = 5.0;
     let exact = solve(&pair, &law, None, v, e, &SolverOptions::default()).unwrap();
@@ -486,7 +434,7 @@ fn third_sphere_near_the_pair_but_off_its_release_arcs_is_no_conflict() {
     // is touched by C only at centre distance σ + (σ/2) sin(φ*/2) — checked
     // below from the solver's φ* — so the pair is never touched: no
     // conflict, one contact, C untouched. Elastic Fig. 4 dashpot, e = 0.5.
-    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let law = fig4_law(0.0);
     let l = 0.2;
     let h = 1.45 * l;
     for cells in [None, Some(39)] {
@@ -516,7 +464,7 @@ fn third_sphere_inside_a_bounding_sphere_but_off_the_release_arcs_is_no_conflict
     // members approach c along x with impact parameter σ/2 (e = 0.5) and
     // are ≥ σ/2 from c in the plane before and after the contact, so C is
     // never touched then either. Elastic Fig. 4 dashpot.
-    let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+    let law = fig4_law(0.0);
     let l = 0.2;
     let h = 0.9 * l;
     for cells in [None, Some(39)] {
@@ -545,7 +493,7 @@ fn third_sphere_inside_a_bounding_sphere_but_off_the_release_arcs_is_no_conflict
 /// `three_bodies`). Then the pair is released at once and C goes on.
 fn third_sphere_hits(law: NormalLaw, cells: Option<usize>) -> (edgas::engine::RunReport, Watch) {
     let l = 0.2;
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
+    let pair = fig4_pair();
     let exact = solve(&pair, &law, None, 5.0, 0.5, &SolverOptions::default()).unwrap();
     let w = l / exact.release_time;
     let h = 1.5 * l + 0.2 * exact.release_time * w;
@@ -568,7 +516,7 @@ fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_elastic(
     // (docs/geometric-rule.md), so the sampled kinetic energy is exactly conserved (1e-12
     // relative: rounding of three velocities) and nothing is dissipated.
     for cells in [None, Some(39)] {
-        let law = NormalLaw::linear_dashpot(1.5e5, 0.0).unwrap();
+        let law = fig4_law(0.0);
         let (report, watch) = third_sphere_hits(law, cells);
         let e0 = watch.energy[0];
         for &e in &watch.energy {
@@ -584,7 +532,7 @@ fn third_sphere_hitting_a_pair_in_contact_is_a_conflict_without_overlap_dissipat
     // never rises (energy booked once, at release) and the balance
     // E(t) + dissipated = E(0) holds to rounding (1e-12 relative).
     for cells in [None, Some(39)] {
-        let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+        let law = fig4_law(1000.0);
         let (report, watch) = third_sphere_hits(law, cells);
         let e0 = watch.energy[0];
         for w in watch.energy.windows(2) {
@@ -657,10 +605,9 @@ fn third_sphere_aimed_at_a_member_just_after_its_release_hits_it_on_time() {
     // execute that second contact, at t_hit (1e-9 relative: rounding of
     // the lines), with no conflict; with the contact grid (box of 40 σ:
     // 39 cells per axis) and without (13 cells, edge 3.1 σ ≥ 2.5 σ).
-    let (radius, density) = (0.1, 1140.0);
-    let pair = Pair::equal(radius, density).unwrap();
-    let l = 2.0 * radius;
-    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let pair = fig4_pair();
+    let l = 2.0 * pair.radius1;
+    let law = fig4_law(1000.0);
     let (table, fallback) = tiny_table(pair, law);
     let (v, w, e) = (5.0, 10.0, 0.5);
     let box_edge = 40.0 * l;
@@ -741,10 +688,9 @@ fn sample_inside_a_contact_shows_the_members_on_their_arcs_with_incoming_energy(
     // samples at t = 0, t_c + τ*/2 (f = 1/2) and 2 t_c + τ* (after the
     // release) of a time-planned run with 3 samples. Dissipative Fig. 4
     // dashpot, e = 0.5, with and without the contact grid.
-    let (radius, density) = (0.1, 1140.0);
-    let pair = Pair::equal(radius, density).unwrap();
-    let l = 2.0 * radius;
-    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let pair = fig4_pair();
+    let l = 2.0 * pair.radius1;
+    let law = fig4_law(1000.0);
     let (table, fallback) = tiny_table(pair, law);
     let (v, e) = (5.0, 0.5);
     let box_edge = 40.0 * l;

@@ -1,9 +1,12 @@
 //! Homogeneous cooling (ε = 0.9, φ = 0.05, N = 10⁴) against Haff's law with
 //! the Sonine correction (van Noije & Ernst, Granular Matter 1, 57 (1998)).
 
-use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion};
+mod support;
+
+use edgas::engine::{ConstantRestitution, Engine, StopAt};
 use edgas::observe::TimeSeries;
 use edgas::theory::gas;
+use support::engine::{UnitGas, run_observed, storm};
 
 /// Start from an equilibrated elastic gas (the lattice melted by 10
 /// collisions per particle, so that the pair correlation and hence the
@@ -25,42 +28,23 @@ use edgas::theory::gas;
 #[test]
 fn cooling_follows_haffs_law() {
     let (n, phi, restitution) = (10_000usize, 0.05, 0.9);
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 3);
+    let storm = storm(1.0);
+    let (geometry, positions, velocities) = UnitGas::new(n, phi)
+        .seed(3)
+        .storm(storm)
+        .melted(10)
+        .melted_state();
     let box_edge = geometry.box_edge;
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 10_000,
-    };
-    let mut melt = Engine::new(
-        &positions,
-        &velocities,
-        geometry,
-        ConstantRestitution::new(1.0, 0.0, n),
-        storm,
-    )
-    .unwrap();
-    melt.run(
-        &RunPlan {
-            stop: StopAt::Collisions(5 * n as u64),
-            samples: 2,
-        },
-        &mut [],
-        None,
-        &mut |_| {},
-    )
-    .unwrap();
-    let (positions, velocities) = (melt.positions(), melt.velocities());
 
     let rule = ConstantRestitution::new(restitution, 0.0, n);
     let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm).unwrap();
     let mut series = TimeSeries::default();
-    let plan = RunPlan {
-        stop: StopAt::Collisions(15 * n as u64),
-        samples: 61,
-    };
-    engine
-        .run(&plan, &mut [&mut series], None, &mut |_| {})
-        .unwrap();
+    run_observed(
+        &mut engine,
+        StopAt::Collisions(15 * n as u64),
+        61,
+        &mut [&mut series],
+    );
 
     let a2 = gas::van_noije_ernst_a2(restitution);
     let slope = gas::log_temperature_per_collision(restitution, a2);

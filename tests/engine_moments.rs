@@ -7,25 +7,21 @@
 
 mod support;
 
-use std::sync::Arc;
-
-use edgas::contact::{Pair, SolverOptions};
 use edgas::engine::{
-    CollisionRule, ConstantRestitution, Engine, GeometricRule, Observer, RunPlan, Snapshot, StopAt,
-    StormCriterion, SystemGeometry,
+    CollisionRule, ConstantRestitution, Engine, GeometricRule, Observer, Snapshot, StopAt,
+    SystemGeometry,
 };
 use edgas::observe::{Moments, TimeSeries};
-use edgas::rule::resolved::Fallback;
-use edgas::rule::{BuildOptions, build};
 use glam::DVec3;
 use rand::SeedableRng;
+use support::engine::{NO_STORM, coarse_rule, run_observed};
 
 const EPS: f64 = f64::EPSILON;
 
 /// A gas of `n` spheres (R = 0.1 m, ρ = 1140 kg/m³, m = 4.78 kg) at
 /// packing fraction `phi`, T0 = 60 J, lattice start (seed 5).
 fn gas(n: usize, phi: f64) -> (SystemGeometry, Vec<DVec3>, Vec<DVec3>) {
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
+    let pair = support::fig4_pair();
     let sigma = 0.2;
     let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt() * sigma;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
@@ -39,27 +35,12 @@ fn gas(n: usize, phi: f64) -> (SystemGeometry, Vec<DVec3>, Vec<DVec3>) {
     (geometry, positions, velocities)
 }
 
-/// No event-storm stop.
-const STORM: StormCriterion = StormCriterion {
-    window: 1.0,
-    collisions: u32::MAX,
-};
-
 /// The geometric rule of the seed's Fig. 4 dashpot (k = 1.5e5 N/m,
 /// γ = 1000 kg/s): a coarse table (6 × 6 nodes per binade, 0.01–100 m/s)
 /// and the solver as fallback. Its accuracy does not matter here.
 fn dashpot_rule() -> GeometricRule {
     let (pair, law) = support::fig4_dashpot();
-    let mut options = BuildOptions::new(0.01, 100.0);
-    options.resolution = Some((6, 6));
-    let table = Arc::new(build(&pair, &law, &options, None).unwrap());
-    let fallback = Fallback {
-        pair,
-        law,
-        options: SolverOptions::default(),
-        use_low_speed_limit: true,
-    };
-    GeometricRule::new(table, fallback)
+    coarse_rule(pair, law, (0.01, 100.0))
 }
 
 /// What an observer saw at one sample.
@@ -220,11 +201,7 @@ fn run<R: CollisionRule>(
     samples: usize,
     observers: &mut [&mut dyn Observer],
 ) -> (Vec<DVec3>, Vec<DVec3>, edgas::engine::Counters, f64) {
-    let plan = RunPlan {
-        stop: StopAt::Collisions(collisions),
-        samples,
-    };
-    let report = engine.run(&plan, observers, None, &mut |_| {}).unwrap();
+    let report = run_observed(engine, StopAt::Collisions(collisions), samples, observers);
     assert_eq!(report.counters.collisions, collisions);
     (
         engine.positions(),
@@ -254,7 +231,7 @@ fn cooling_gas<R: CollisionRule>(
 ) {
     let (geometry, positions, velocities) = gas(n, phi);
     let mass = geometry.mass;
-    let make = || Engine::new(&positions, &velocities, geometry, rule(), STORM).unwrap();
+    let make = || Engine::new(&positions, &velocities, geometry, rule(), NO_STORM).unwrap();
 
     // (1) every sample full
     let mut engine = make();

@@ -1,11 +1,12 @@
 //! The stop flag (for SIGINT/SIGTERM handlers): a raised flag ends the run
 //! cleanly with a last sample, and the observers see every sample.
 
+mod support;
+
 use std::sync::atomic::AtomicBool;
 
-use edgas::engine::{
-    ConstantRestitution, Engine, Observer, RunPlan, Snapshot, StopAt, StopReason, StormCriterion,
-};
+use edgas::engine::{ConstantRestitution, Engine, Observer, RunPlan, Snapshot, StopAt, StopReason};
+use support::engine::{UnitGas, run_observed, storm};
 
 struct Times(Vec<(f64, u64)>);
 
@@ -18,19 +19,7 @@ impl Observer for Times {
 
 fn gas() -> Engine<ConstantRestitution> {
     let (n, phi) = (2000usize, 0.1);
-    let (geometry, positions, velocities) = edgas::scenario::initial::unit_sphere_gas(n, phi, 8);
-    let storm = StormCriterion {
-        window: 1.0,
-        collisions: 10_000,
-    };
-    Engine::new(
-        &positions,
-        &velocities,
-        geometry,
-        ConstantRestitution::new(1.0, 0.0, n),
-        storm,
-    )
-    .unwrap()
+    UnitGas::new(n, phi).seed(8).storm(storm(1.0)).elastic()
 }
 
 #[test]
@@ -61,13 +50,12 @@ fn raised_stop_flag_ends_the_run_cleanly() {
 fn samples_are_equally_spaced_in_collisions_and_include_both_ends() {
     let mut engine = gas();
     let mut times = Times(Vec::new());
-    let plan = RunPlan {
-        stop: StopAt::Collisions(10_000),
-        samples: 11,
-    };
-    engine
-        .run(&plan, &mut [&mut times], None, &mut |_| {})
-        .unwrap();
+    run_observed(
+        &mut engine,
+        StopAt::Collisions(10_000),
+        11,
+        &mut [&mut times],
+    );
     let collisions: Vec<u64> = times.0.iter().map(|&(_, c)| c).collect();
     // sample k at the collision that makes the count reach k × 1000
     assert_eq!(collisions, (0..=10).map(|k| k * 1000).collect::<Vec<_>>());
@@ -78,13 +66,7 @@ fn samples_are_equally_spaced_in_collisions_and_include_both_ends() {
 fn samples_are_equally_spaced_in_time_for_a_timed_run() {
     let mut engine = gas();
     let mut times = Times(Vec::new());
-    let plan = RunPlan {
-        stop: StopAt::Time(2.0),
-        samples: 5,
-    };
-    engine
-        .run(&plan, &mut [&mut times], None, &mut |_| {})
-        .unwrap();
+    run_observed(&mut engine, StopAt::Time(2.0), 5, &mut [&mut times]);
     let t: Vec<f64> = times.0.iter().map(|&(t, _)| t).collect();
     assert_eq!(t, vec![0.0, 0.5, 1.0, 1.5, 2.0]);
 }

@@ -12,18 +12,13 @@ mod support;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use edgas::contact::{NormalLaw, Pair};
 use edgas::observe::mcap_read::read_log;
-use edgas::rule::{BuildOptions, RuleTable, build};
+use edgas::rule::RuleTable;
+use support::engine::coarse_table;
+use support::scenario::{Scenario, fig4_material};
 
 fn scratch(name: &str) -> PathBuf {
     support::scratch("mcap_geometric", name)
-}
-
-/// The seed's dissipative linear dashpot (Fig. 4: k = 1.5e5 N/m,
-/// γ = 1000 kg/s) for spheres of R = 0.1 m, ρ = 1140 kg/m³.
-fn material() -> (Pair, NormalLaw) {
-    support::fig4_dashpot()
 }
 
 /// A coarse table (fixed 6 × 6 nodes per binade) over 0.01–100 m/s: at
@@ -31,10 +26,8 @@ fn material() -> (Pair, NormalLaw) {
 /// collision of the run falls outside it (checked: `table_misses` = 0). Its
 /// accuracy does not matter here: the records must equal its outcomes.
 fn table(path: &Path) -> RuleTable {
-    let (pair, law) = material();
-    let mut options = BuildOptions::new(0.01, 100.0);
-    options.resolution = Some((6, 6));
-    let table = build(&pair, &law, &options, None).unwrap();
+    let (pair, law) = support::fig4_dashpot();
+    let table = coarse_table(&pair, &law, (0.01, 100.0));
     edgas::rule::file::save(&table, path).unwrap();
     table
 }
@@ -42,39 +35,16 @@ fn table(path: &Path) -> RuleTable {
 /// 600 spheres at φ = 0.01, geometric rule from `table`, C = 2 (600
 /// collisions); `output` adds [output] lines.
 fn scenario(dir: &Path, table: &Path, output: &str) -> PathBuf {
-    let text = format!(
-        r#"version = 1
-[scene]
-kind = "event-driven"
-particles = 600
-packing_fraction = 0.01
-seed = 11
-[material]
-model = "linear-dashpot"
-stiffness = 1.5e5
-damping = 1000.0
-[species]
-radius = 0.1
-density = 1140.0
-[initial]
-temperature = 60.0
-[rule]
-kind = "geometric"
-table = "{}"
-[run]
-collisions_per_particle = 2.0
-samples = 6
-[output]
-dir = "{}"
-final_state = "final.csv"
-{output}
-"#,
-        table.display(),
-        dir.join("out").display()
-    );
-    let path = dir.join("scenario.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    Scenario::new(600, 0.01)
+        .seed(11)
+        .material(&fig4_material(1000.0))
+        .rule(&format!(
+            "kind = \"geometric\"\ntable = \"{}\"",
+            table.display()
+        ))
+        .run("collisions_per_particle = 2.0\nsamples = 6")
+        .output(&format!("final_state = \"final.csv\"\n{output}"))
+        .write(dir)
 }
 
 fn run_json(file: &Path) -> serde_json::Value {
@@ -95,7 +65,7 @@ fn a_geometric_run_logs_the_tables_outcomes_and_is_unchanged_by_its_log() {
     let dir = scratch("sampled");
     let table_path = dir.join("table.json");
     let table = table(&table_path);
-    let (pair, _) = material();
+    let (pair, _) = support::fig4_dashpot();
 
     let file = scenario(
         &dir,

@@ -18,6 +18,7 @@ use edgas::observe::mcap_read::read_log;
 use edgas::observe::read_state_csv;
 
 use support::edgas;
+use support::scenario::Scenario;
 
 fn scratch(name: &str) -> PathBuf {
     support::scratch("mcap_run", name)
@@ -26,32 +27,11 @@ fn scratch(name: &str) -> PathBuf {
 /// A scenario of `particles` spheres (R = 0.1 m, ρ = 1140 kg/m³, φ = 0.1,
 /// T0 = 60 J, ε = 0.9) with the given [run] and extra [output] lines.
 fn scenario(dir: &Path, particles: usize, run: &str, output: &str) -> PathBuf {
-    let text = format!(
-        r#"version = 1
-[scene]
-kind = "event-driven"
-particles = {particles}
-packing_fraction = 0.1
-seed = 4
-[species]
-radius = 0.1
-density = 1140.0
-[initial]
-temperature = 60.0
-[rule]
-kind = "constant"
-restitution = 0.9
-[run]
-{run}
-[output]
-dir = "{}"
-{output}
-"#,
-        dir.join("out").display()
-    );
-    let path = dir.join("scenario.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    Scenario::new(particles, 0.1)
+        .seed(4)
+        .run(run)
+        .output(output)
+        .write(dir)
 }
 
 fn run_ok(file: &Path, extra: &[&str]) {

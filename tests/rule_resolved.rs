@@ -1,9 +1,11 @@
 //! The run-ready rules' per-collision map (src/rule/resolved.rs) against the
 //! contact solver and closed forms.
 
+mod support;
+
 use std::sync::Arc;
 
-use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
+use edgas::contact::{Pair, SolverOptions, solve};
 use edgas::rule::cache::TableCache;
 use edgas::rule::central::CentralRestitution;
 use edgas::rule::material_spec::ResolvedModel;
@@ -12,8 +14,8 @@ use edgas::rule::resolved::{ResolvedRule, RuleContext, RuleSpec, TableSource, re
 fn dashpot() -> ResolvedModel {
     // The seed's Fig. 4 dashpot: k = 1.5e5 N/m, γ = 1000 kg/s, R = 0.1 m, ρ = 1140 kg/m³.
     ResolvedModel {
-        pair: Pair::equal(0.1, 1140.0).unwrap(),
-        law: NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
+        pair: support::fig4_pair(),
+        law: support::fig4_law(1000.0),
         preset: None,
     }
 }
@@ -123,7 +125,7 @@ fn central_restitution_word_is_epsilon_at_rms_normal_speed() {
     // over Maxwellian collisions: ⟨g²⟩_coll = 8T/m, ⟨1−e²⟩ = 1/2).
     let m = ResolvedModel {
         pair: Pair::equal(0.01, 1000.0).unwrap(),
-        law: NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap(),
+        law: support::rubber_law(1e-4),
         preset: None,
     };
     let mass = m.pair.mass1;

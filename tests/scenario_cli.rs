@@ -2,59 +2,21 @@
 //! written), outputs, `--set`, `--json`, determinism, state round trip and
 //! the event-storm exit status.
 
+mod support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
+use support::scenario::Scenario;
+use support::{edgas, stderr};
 
 /// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("scenario_cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::scratch("scenario_cli", name)
 }
 
 /// A small valid scenario (1000 particles, 5 collisions per particle).
 fn small_scenario(dir: &Path, extra: &str) -> PathBuf {
-    let text = format!(
-        r#"version = 1
-[scene]
-kind = "event-driven"
-particles = 1000
-packing_fraction = 0.1
-seed = 4
-[species]
-radius = 0.1
-density = 1140.0
-[initial]
-temperature = 60.0
-[rule]
-kind = "constant"
-restitution = 0.9
-[run]
-collisions_per_particle = 5.0
-samples = 11
-[output]
-dir = "{}"
-{extra}"#,
-        dir.join("out").display()
-    );
-    let path = dir.join("scenario.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    Scenario::new(1000, 0.1).seed(4).output(extra).write(dir)
 }
 
 /// Bad scenario files live in tests/bad_scenarios/NAME.toml with the

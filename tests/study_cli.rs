@@ -181,10 +181,9 @@ fn csv_log_cooling(run: &serde_json::Value) -> f64 {
 /// 12.5 ms: 0.39%, matches
 /// the measured conflicts after the start of the contact, 192 of 50 000.)
 fn conflicts_in_flight(phi: f64, t: f64) -> f64 {
-    use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
+    use edgas::contact::{SolverOptions, solve};
     use std::f64::consts::PI;
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let (pair, law) = support::fig4_dashpot();
     let sigma = 0.2f64;
     let m = pair.mass1;
     let n = 6.0 * phi / (PI * sigma.powi(3));
@@ -207,11 +206,10 @@ fn conflicts_in_flight(phi: f64, t: f64) -> f64 {
     sum / weight
 }
 
-/// A scratch folder under the test target dir, emptied.
+/// A scratch folder under the test target dir, emptied (the study makes
+/// it).
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    support::fresh("study_cli", name)
 }
 
 /// `edgas study FILE --json` (FILE relative to the crate) with `sets`

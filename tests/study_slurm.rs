@@ -7,25 +7,15 @@ mod support;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::Value;
-use support::without_clock;
+use support::{edgas, without_clock};
 
-/// A scratch folder under the test target dir, emptied.
+/// A scratch folder under the test target dir, emptied (the study makes
+/// it).
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-/// `edgas ARGS` in the crate's folder.
-fn edgas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgas"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
+    support::fresh("study_slurm", name)
 }
 
 fn ok(out: &Output) -> String {

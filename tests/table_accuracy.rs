@@ -2,6 +2,8 @@
 //! runs, grazing impacts, and the low-speed limits. Each table is built
 //! once per test binary.
 
+mod support;
+
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
 use edgas::rule::check::check;
 use edgas::rule::{BuildOptions, Lookup, RuleTable, build};
@@ -12,8 +14,7 @@ use std::sync::OnceLock;
 fn dashpot() -> &'static (Pair, NormalLaw, RuleTable) {
     static T: OnceLock<(Pair, NormalLaw, RuleTable)> = OnceLock::new();
     T.get_or_init(|| {
-        let pair = Pair::equal(0.1, 1140.0).unwrap();
-        let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+        let (pair, law) = support::fig4_dashpot();
         let table = build(&pair, &law, &BuildOptions::new(0.01, 10.0), None).unwrap();
         (pair, law, table)
     })
@@ -23,8 +24,7 @@ fn dashpot() -> &'static (Pair, NormalLaw, RuleTable) {
 fn rubber() -> &'static (Pair, NormalLaw, RuleTable) {
     static T: OnceLock<(Pair, NormalLaw, RuleTable)> = OnceLock::new();
     T.get_or_init(|| {
-        let pair = Pair::equal(0.1, 2000.0).unwrap();
-        let law = NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap();
+        let (pair, law) = support::rubber();
         let table = build(&pair, &law, &BuildOptions::new(1.0, 20.0), None).unwrap();
         (pair, law, table)
     })

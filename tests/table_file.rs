@@ -1,7 +1,9 @@
 //! The table file: save → load bit-exact, and every bad-file case is an
 //! input error (exit status 2 through the binary) naming the file and problem.
 
-use edgas::contact::{NormalLaw, Pair};
+mod support;
+
+use edgas::contact::Pair;
 use edgas::rule::file::{from_slice, load, save, to_json};
 use edgas::rule::{BuildOptions, Lookup, RuleTable, build};
 use std::path::PathBuf;
@@ -9,8 +11,7 @@ use std::process::Command;
 
 fn small_table() -> RuleTable {
     // The seed's Fig. 4 dashpot, coarse (the file format does not care).
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let law = NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap();
+    let (pair, law) = support::fig4_dashpot();
     let mut options = BuildOptions::new(0.5, 4.0);
     options.resolution = Some((8, 8));
     options.random_checks = 10;
@@ -151,22 +152,15 @@ fn bad_files_exit_with_status_2_through_the_binary() {
 #[test]
 fn a_table_for_another_model_is_refused() {
     let table = small_table();
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
-    let other = NormalLaw::linear_dashpot(1.5e5, 999.0).unwrap();
+    let pair = support::fig4_pair();
+    let other = support::fig4_law(999.0);
     let err = table.matches(&pair, &other).expect_err("other damping");
     assert!(matches!(err, edgas::Error::Input(_)) && err.to_string().contains("built for"));
     let other_pair = Pair::equal(0.2, 1140.0).unwrap();
     assert!(
         table
-            .matches(
-                &other_pair,
-                &NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap()
-            )
+            .matches(&other_pair, &support::fig4_law(1000.0))
             .is_err()
     );
-    assert!(
-        table
-            .matches(&pair, &NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap())
-            .is_ok()
-    );
+    assert!(table.matches(&pair, &support::fig4_law(1000.0)).is_ok());
 }

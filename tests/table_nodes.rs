@@ -2,6 +2,8 @@
 //! and its rebuilt state conserves what the geometric rule promises (1e-14)
 //! at any resolution, including deliberately coarse tables.
 
+mod support;
+
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
 use edgas::rule::grid::eccentricity_of_half_angle;
 use edgas::rule::{BuildOptions, Lookup, RuleTable, build, eccentricity_of};
@@ -9,18 +11,12 @@ use rand::{RngExt, SeedableRng};
 
 /// The seed's Fig. 4 dashpot (k = 1.5e5 N/m, γ = 1000 kg/s, R = 0.1 m, ρ = 1140 kg/m³).
 fn dashpot(damping: f64) -> (Pair, NormalLaw) {
-    (
-        Pair::equal(0.1, 1140.0).unwrap(),
-        NormalLaw::linear_dashpot(1.5e5, damping).unwrap(),
-    )
+    (support::fig4_pair(), support::fig4_law(damping))
 }
 
 /// Soft silicon rubber of the seed's Table I, R = 0.1 m, A = `dissipation`.
 fn rubber(dissipation: f64) -> (Pair, NormalLaw) {
-    (
-        Pair::equal(0.1, 2000.0).unwrap(),
-        NormalLaw::viscoelastic(1e7, 0.5, dissipation).unwrap(),
-    )
+    (support::rubber_pair(), support::rubber_law(dissipation))
 }
 
 fn coarse(

@@ -3,6 +3,8 @@
 //! a CPU without AVX2/FMA both calls take the portable path and the test
 //! compares it with itself.
 
+mod support;
+
 use edgas::contact::{NormalLaw, Pair};
 use edgas::rule::check::random_points;
 use edgas::rule::{BuildOptions, Lookup, RuleTable, build};
@@ -25,15 +27,10 @@ fn vector_lookup_equals_the_portable_lookup_to_rounding() {
     // ~2·36·Λ²·5·1.1e-16 ≈ 4e-13 (worst case; typical ~1e-15), and the
     // rebuild (|n*| = 1, |g*| ≤ 1) does not amplify it. Hence 1e-12.
     let models = [
+        (support::fig4_pair(), support::fig4_law(1000.0), 0.01, 10.0),
         (
-            Pair::equal(0.1, 1140.0).unwrap(),
-            NormalLaw::linear_dashpot(1.5e5, 1000.0).unwrap(),
-            0.01,
-            10.0,
-        ),
-        (
-            Pair::equal(0.1, 2000.0).unwrap(),
-            NormalLaw::viscoelastic(1e7, 0.5, 1e-4).unwrap(),
+            support::rubber_pair(),
+            support::rubber_law(1e-4),
             0.05,
             50.0,
         ),

@@ -5,7 +5,9 @@
 //! and fresh solver runs (grazing ones included) must stay within the
 //! stored error figure.
 
-use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
+mod support;
+
+use edgas::contact::{NormalLaw, SolverOptions, solve};
 use edgas::rule::check::check;
 use edgas::rule::{BuildOptions, Lookup, build, eccentricity_of};
 
@@ -14,7 +16,7 @@ fn stiff_elastic_dashpot_at_low_speeds_builds_and_meets_its_error() {
     // k = 1.5e7 N/m, γ = 0, R = 0.1 m, ρ = 1140 kg/m³, 1e-5 to 1e-2 m/s:
     // s(VMIN) = 1e-5 · √(2.39/1.5e7)/0.2 ≈ 2e-8, so b = s/2 would put the
     // first node at t ≈ 1e-9, where e = 1 − 2t² rounds to 1.
-    let pair = Pair::equal(0.1, 1140.0).unwrap();
+    let pair = support::fig4_pair();
     let law = NormalLaw::linear_dashpot(1.5e7, 0.0).unwrap();
     let table = build(&pair, &law, &BuildOptions::new(1e-5, 1e-2), None).unwrap();
     let stored = table.provenance.max_error;
