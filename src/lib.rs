@@ -38,8 +38,11 @@
 //! ([`scenario::load`], [`scenario::simulate()`]); [`theory`] holds the closed
 //! forms (the seed paper's Eqs. 16–27, Haff's law, Enskog's collision
 //! frequency); [`material`] the seed's Table I presets; [`report`] the SVG
-//! figures; [`format`](mod@format) numbers for messages; [`pages`] arrays on huge
-//! pages; [`error`] the one error type, [`Error`].
+//! figures, every axis with round labelled ticks (a study's estimates and
+//! cooling curves, [`report::study_plot`]; ε_n^HS(e) of a sweep or a table,
+//! [`report::restitution_plot`]); [`format`](mod@format) numbers for
+//! messages; [`pages`] arrays on huge pages; [`error`] the one error type,
+//! [`Error`].
 //!
 //! Kernels ([`contact`], [`theory`]) take plain numbers; the engine is the
 //! only code that mutates particle state; the binary holds no physics.
