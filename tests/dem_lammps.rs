@@ -27,6 +27,37 @@ fn lammps() -> bool {
     false
 }
 
+/// Whether `mpirun` can run here (with LAMMPS); prints the skip note when
+/// not. Under EDGAS_REQUIRE_LAMMPS=1 a missing `mpirun` fails the test:
+/// Debian's `lammps` depends on `mpi-default-bin` (`openmpi-bin`), and
+/// .ci/run installs that too.
+fn mpirun() -> bool {
+    if !lammps() {
+        return false;
+    }
+    if edgas::dem::find_executable("mpirun").is_some() {
+        return true;
+    }
+    if std::env::var("EDGAS_REQUIRE_LAMMPS").as_deref() == Ok("1") {
+        panic!("EDGAS_REQUIRE_LAMMPS=1 but mpirun is not on PATH (apt-get install openmpi-bin)");
+    }
+    eprintln!("skipped: mpirun not found");
+    false
+}
+
+/// Held by the tests that keep both cores busy (the gas study with
+/// `--jobs 2`, the two MPI ranks), so that they do not run at the same
+/// time: two MPI ranks that busy-wait on a core another job holds slow
+/// down many times.
+static BOTH_CORES: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn both_cores() -> std::sync::MutexGuard<'static, ()> {
+    BOTH_CORES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The DEM command of two MPI ranks (OpenMPI refuses root without the flag).
+const TWO_RANKS: &str = "mpirun -np 2 --allow-run-as-root lmp";
+
 /// A fresh folder; unique per call (tests run in parallel).
 fn scratch(name: &str) -> PathBuf {
     static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -160,6 +191,7 @@ fn dem_gas_cools_like_the_geometric_rule_and_not_the_classic_one() {
     if !lammps() {
         return;
     }
+    let _cores = both_cores();
     let dir = scratch("gas-study");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_edgas"))
         .args([
@@ -221,4 +253,189 @@ fn dem_gas_cools_like_the_geometric_rule_and_not_the_classic_one() {
         d_classic.abs() > 5.0 * se_classic,
         "classic: {d_classic} ± {se_classic}"
     );
+}
+
+/// `edgas run scenarios/dem-dashpot.toml` (the Fig. 4 dashpot, φ = 0.01,
+/// T0 = 60 J) with `sets`, in `dir`: (summary.json, timeseries rows of
+/// time, T, collisions).
+fn dem_run(dir: &Path, sets: &[&str]) -> (serde_json::Value, Vec<(f64, f64, u64)>) {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_edgas"));
+    command
+        .args(["run", "scenarios/dem-dashpot.toml", "--quiet", "--set"])
+        .arg(format!("output.dir=\"{}\"", dir.display()))
+        .current_dir(env!("CARGO_MANIFEST_DIR"));
+    for set in sets {
+        command.args(["--set", set]);
+    }
+    let out = command.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, temperature, collisions) =
+        (column("time"), column("temperature"), column("collisions"));
+    let rows = lines
+        .map(|l| {
+            let w: Vec<&str> = l.split(',').collect();
+            (
+                w[t].parse().unwrap(),
+                w[temperature].parse().unwrap(),
+                w[collisions].parse().unwrap(),
+            )
+        })
+        .collect();
+    (summary, rows)
+}
+
+/// A DEM run to C stops at the end of the first chunk (one sample
+/// interval, `sample_every` steps) whose counted onsets reach C·N/2, not
+/// at the planned upper bound: the sample before it is short of the
+/// target, and the overshoot is at most one chunk's onsets. A chunk holds
+/// at most (N/2)·ν_E(T0)·M·dt onsets on average (T falls, and DEM collides
+/// less than Enskog's ν_E); the bound adds 4 Poisson s.d. LAMMPS's own
+/// output (ke.dat) ends at the same step.
+#[test]
+fn a_dem_run_to_c_stops_within_one_chunk_of_the_target() {
+    if !lammps() {
+        return;
+    }
+    let dir = scratch("stop-at-c");
+    let (n, c) = (1000u64, 1.1);
+    let (summary, rows) = dem_run(
+        &dir,
+        &[
+            "scene.particles=1000",
+            "run.collisions_per_particle=1.1",
+            "run.samples=41",
+        ],
+    );
+    let target = c * n as f64 / 2.0;
+    let steps = summary["steps"].as_u64().unwrap();
+    let limit = summary["steps_limit"].as_u64().unwrap();
+    let dt = summary["timestep"].as_f64().unwrap();
+    let last = rows.last().unwrap();
+    let before = rows[rows.len() - 2];
+    let chunk = (rows[1].0 - rows[0].0) / dt;
+    assert!(
+        (chunk - chunk.round()).abs() < 1e-6 && chunk >= 1.0,
+        "chunk {chunk}"
+    );
+    let chunk = chunk.round();
+    assert!(
+        (last.0 / dt - steps as f64).abs() < 1e-6,
+        "last sample at {} s, {steps} steps",
+        last.0
+    );
+    assert!(steps < limit, "ran to the bound: {steps} of {limit} steps");
+    assert!(
+        (before.2 as f64) < target && last.2 as f64 >= target,
+        "{before:?} {last:?} target {target}"
+    );
+    // Enskog's ν at T0: 4√π g2 n σ² √(T/m), Carnahan–Starling g2.
+    let (phi, sigma, t0) = (0.01f64, 0.2f64, 60.0f64);
+    let m = 1140.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-3;
+    let number_density = phi / (std::f64::consts::PI * sigma.powi(3) / 6.0);
+    let g2 = (1.0 - phi / 2.0) / (1.0 - phi).powi(3);
+    let nu =
+        4.0 * std::f64::consts::PI.sqrt() * g2 * number_density * sigma * sigma * (t0 / m).sqrt();
+    let per_chunk = n as f64 / 2.0 * nu * chunk * dt;
+    let bound = per_chunk + 4.0 * per_chunk.sqrt();
+    eprintln!(
+        "stopped at {} onsets (target {target}), {steps} of {limit} steps; chunk {chunk} steps, ≤ {per_chunk:.1} onsets expected",
+        last.2
+    );
+    assert!(
+        last.2 as f64 - target <= bound,
+        "overshoot {} > {bound}",
+        last.2 as f64 - target
+    );
+    let ke = std::fs::read_to_string(dir.join("lammps/ke.dat")).unwrap();
+    let ke_last: u64 = ke
+        .lines()
+        .rfind(|l| !l.starts_with('#'))
+        .and_then(|l| l.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(ke_last, steps, "LAMMPS's last sample");
+}
+
+/// `[dem] command = "mpirun -np 2 --allow-run-as-root lmp"` gives what one
+/// rank gives. Two ranks split the box: each computes the forces of its
+/// own atoms, with the other rank's as ghost copies (positions and, by
+/// `comm_modify vel yes`, velocities), and a pair's force may be summed
+/// in another order. So the results agree to rounding, not bit for bit:
+/// the binary collision's ε_n^HS within 1e-9 (one pair; a ghost without
+/// its velocity would change ε_n^HS by 1e-2), and the small gas's counted
+/// collisions at every sample equal and its T within 1e-9 relative (over
+/// C = 0.5, chaos amplifies the rounding of 1e-16 to about 1e-15).
+#[test]
+fn two_mpi_ranks_agree_with_one() {
+    if !mpirun() {
+        return;
+    }
+    let _cores = both_cores();
+    let (pair, law) = dashpot();
+    let options = SolverOptions::default();
+    let speed = 7.0;
+    let central = solve(&pair, &law, None, speed, 0.0, &options).unwrap();
+    let reference = solve(&pair, &law, None, speed, 0.5, &options).unwrap();
+    let setup = CollisionSetup {
+        speed,
+        eccentricity: 0.5,
+        timestep: central.contact_time / 2000.0,
+        duration: 3.0 * reference.release_time,
+    };
+    let two = DemSettings {
+        command: TWO_RANKS.split_whitespace().map(String::from).collect(),
+        ..DemSettings::default()
+    };
+    let one_rank = binary_collision(
+        &DemSettings::default(),
+        &pair,
+        &law,
+        &setup,
+        &scratch("mpi-pair-1"),
+    )
+    .unwrap();
+    let two_ranks = binary_collision(&two, &pair, &law, &setup, &scratch("mpi-pair-2")).unwrap();
+    eprintln!(
+        "binary collision e = 0.5: 1 rank {:.17} 2 ranks {:.17}",
+        one_rank.eps_n_hs, two_ranks.eps_n_hs
+    );
+    assert!((one_rank.eps_n_hs - two_ranks.eps_n_hs).abs() <= 1e-9);
+    assert!((one_rank.out_tangential - two_ranks.out_tangential).abs() <= 1e-9);
+    assert_eq!(one_rank.steps, two_ranks.steps);
+
+    let sets = [
+        "scene.particles=500",
+        "run.collisions_per_particle=0.5",
+        "run.samples=41",
+    ];
+    let (s1, rows1) = dem_run(&scratch("mpi-gas-1"), &sets);
+    let command = format!("dem.command=\"{TWO_RANKS}\"");
+    let mut sets2 = sets.to_vec();
+    sets2.push(&command);
+    let (s2, rows2) = dem_run(&scratch("mpi-gas-2"), &sets2);
+    assert_eq!(s1["steps"], s2["steps"]);
+    assert_eq!(rows1.len(), rows2.len());
+    let mut worst = 0.0f64;
+    for (a, b) in rows1.iter().zip(&rows2) {
+        assert_eq!((a.0, a.2), (b.0, b.2), "time and collisions at a sample");
+        worst = worst.max((a.1 / b.1 - 1.0).abs());
+    }
+    eprintln!(
+        "gas N = 500 to C = 0.5: {} onsets on both, T within {worst:.1e}; CPU s 1 rank {}, 2 ranks {}",
+        rows1.last().unwrap().2,
+        s1["cpu_seconds"],
+        s2["cpu_seconds"]
+    );
+    assert!(worst <= 1e-9, "T differs by {worst}");
 }

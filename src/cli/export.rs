@@ -39,10 +39,15 @@ pub fn export(args: ExportArgs) -> Result<()> {
             let scenario = scenario::load(&args.file, &args.set)?;
             let plan = export::write(&scenario, &args.dir)?;
             println!(
-                "wrote {} and {} in {}: {} steps of {:e} s (τ_c = {:e} s / {}), t_end = {:e} s",
+                "wrote {} and {} in {}: {}{} steps of {:e} s (τ_c = {:e} s / {}), t_end = {:e} s",
                 export::INPUT_NAME,
                 export::DATA_NAME,
                 args.dir.display(),
+                if plan.target_collisions_per_particle.is_some() {
+                    "at most "
+                } else {
+                    ""
+                },
                 plan.steps,
                 plan.timestep,
                 plan.contact_time,

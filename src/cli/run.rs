@@ -226,7 +226,7 @@ fn run_dem(scenario: &scenario::Scenario, args: &RunArgs) -> Result<()> {
             s.collisions,
             s.collisions_per_particle,
             s.simulated_time,
-            outcome.plan.steps,
+            outcome.steps_run,
             outcome.plan.timestep,
             outcome.cpu_seconds,
             s.collisions_per_second

@@ -19,7 +19,13 @@
 //!   2√(T0/m);
 //! - output: the kinetic energy every sample (`ke.dat`), and every step
 //!   the pairs in contact with their distance (`contacts.dump`), from
-//!   which edgas counts contact onsets and the elastic energy.
+//!   which edgas counts contact onsets and the elastic energy;
+//! - the run in chunks of one sample interval (a `label`/`next`/`jump`
+//!   loop), at most the planned upper bound; with `-var handshake 1`
+//!   (what `method = "dem"` passes) LAMMPS reads `control.fifo` after
+//!   each chunk, where edgas, which counts the onsets, answers whether the
+//!   requested C is reached, and the loop ends there. Run by hand
+//!   (`lmp -in in.lammps`) the loop runs to the bound.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -39,6 +45,10 @@ pub const DATA_NAME: &str = "data.lammps";
 pub const KE_NAME: &str = "ke.dat";
 /// The default contact dump (the script's `contacts` variable).
 pub const CONTACTS_NAME: &str = "contacts.dump";
+/// The FIFO the script reads after each chunk under `-var handshake 1`:
+/// edgas writes `variable done equal 1` there once the counted C has
+/// reached the requested C (else `variable done equal 0`).
+pub const CONTROL_NAME: &str = "control.fifo";
 /// DEM counts at least this fraction of Enskog's collisions at φ ≤ 0.2
 /// (measured: 0.93, 0.88, 0.80 at φ = 0.05, 0.1, 0.2): the run length is
 /// planned with it.
@@ -55,10 +65,11 @@ pub struct DemPlan {
     pub contact_time: f64,
     /// τ_c / steps_per_contact, s.
     pub timestep: f64,
-    /// steps of the run.
+    /// steps of the run at most (the upper bound: a run to C stops at the
+    /// first chunk's end where the counted C reaches the target).
     pub steps: u64,
     /// a sample (kinetic energy, elastic energy, collisions) every this
-    /// many steps.
+    /// many steps; also the chunk the run is made of (steps is a multiple).
     pub sample_every: u64,
     /// the requested C, if the run length is given that way.
     pub target_collisions_per_particle: Option<f64>,
@@ -297,9 +308,10 @@ pub fn input_script(scenario: &Scenario, plan: &DemPlan) -> Result<String> {
     );
     line(&format!("thermo {}", plan.sample_every), "progress");
     line("thermo_style custom step time c_ke cpuremain", "");
+    let chunks = plan.steps / plan.sample_every;
     let length = match plan.target_collisions_per_particle {
         Some(c) => format!(
-            "to t = {:e} s: C = {c} is planned at {:e} s (Enskog, central epsilon), x {} / {DEM_FREQUENCY_FLOOR} (DEM collides 0.8-1 x Enskog)",
+            "at most to t = {:e} s: C = {c} is planned at {:e} s (Enskog, central epsilon), x {} / {DEM_FREQUENCY_FLOOR} (DEM collides 0.8-1 x Enskog)",
             plan.steps as f64 * plan.timestep,
             plan.planned_time,
             RUN_MARGIN
@@ -309,7 +321,39 @@ pub fn input_script(scenario: &Scenario, plan: &DemPlan) -> Result<String> {
             plan.steps as f64 * plan.timestep
         ),
     };
-    line(&format!("run {}", plan.steps), &length);
+    line(
+        "variable handshake index 0",
+        &format!(
+            "1 (edgas: -var handshake 1): after each chunk read {CONTROL_NAME}, where edgas, counting the onsets, says whether C is reached"
+        ),
+    );
+    line(
+        "variable done equal 0",
+        &format!("set to 1 through {CONTROL_NAME} once the counted C reaches the requested C"),
+    );
+    line(
+        &format!("variable chunk loop {chunks}"),
+        &format!("{chunks} chunks of {} steps, {length}", plan.sample_every),
+    );
+    line("label chunk", "one chunk = one sample interval");
+    line(
+        &format!("run {} pre no post no", plan.sample_every),
+        "continue the same run (no setup between chunks: the same trajectory as one run)",
+    );
+    line(
+        &format!("if \"${{handshake}} == 1\" then \"include {CONTROL_NAME}\""),
+        "edgas answers: variable done equal 0 or 1",
+    );
+    line(
+        "if \"${done} == 1\" then \"jump SELF end\"",
+        "the counted C has reached the requested C: stop here",
+    );
+    line(
+        "next chunk",
+        "the last chunk ends the loop (the next jump is skipped)",
+    );
+    line("jump SELF chunk", "the next chunk");
+    line("label end", "end of the run");
     Ok(s)
 }
 

@@ -10,9 +10,12 @@
 //!   LAMMPS and U_el the elastic energy of every overlapping pair
 //!   (k ξ²/2, Eq. 21; (2/5) ρ_el ξ^{5/2}, Eq. 24–25). The total momentum
 //!   is zero, so KE is the peculiar kinetic energy.
-//! - A run to a requested C runs LAMMPS to the planned time
-//!   ([`super::export::plan`]) and keeps the samples up to the first one
-//!   with C ≥ the requested C.
+//! - A run to a requested C stops there: LAMMPS runs in chunks of one
+//!   sample interval and, after each, waits on a second FIFO for edgas's
+//!   answer (`variable done equal 0|1`), which edgas gives once it has
+//!   counted that chunk's last step; the first sample with C ≥ the
+//!   requested C is the last step LAMMPS runs and the last sample kept.
+//!   The planned time ([`super::export::plan`]) is the upper bound.
 
 use std::collections::HashSet;
 use std::io::BufRead;
@@ -57,6 +60,9 @@ pub struct DemOutcome {
     pub lammps_version: Option<String>,
     /// whether `stop` ended LAMMPS early (then nothing is to be kept).
     pub interrupted: bool,
+    /// the steps LAMMPS ran (at most `plan.steps`; a run to C stops at
+    /// the first chunk's end where the counted C reaches the target).
+    pub steps_run: u64,
 }
 
 /// What the contact counter saw at each sample step.
@@ -68,11 +74,13 @@ struct Counted {
 }
 
 /// Read the contact stream: every step's pairs in contact; count onsets,
-/// and at every `every`-th step the elastic energy of the pairs.
+/// and at every `every`-th step the elastic energy of the pairs. `sampled`
+/// is called with each sample once its step has been read whole.
 fn count_contacts(
     reader: impl BufRead,
     every: u64,
     energy: &dyn Fn(f64) -> f64,
+    sampled: &mut dyn FnMut(&Counted) -> std::result::Result<(), String>,
 ) -> std::result::Result<Vec<Counted>, String> {
     let mut lines = reader.lines();
     let mut next = || -> std::result::Result<Option<String>, String> {
@@ -131,11 +139,13 @@ fn count_contacts(
         first = false;
         std::mem::swap(&mut previous, &mut current);
         if sample {
-            out.push(Counted {
+            let counted = Counted {
                 step,
                 onsets,
                 elastic_energy: u,
-            });
+            };
+            sampled(&counted)?;
+            out.push(counted);
         }
     }
     Ok(out)
@@ -175,6 +185,35 @@ fn make_fifo(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Write `answer` into the control FIFO once LAMMPS opens it for reading
+/// (its `include`). The open does not block, so that a LAMMPS that ended
+/// instead (`exited`) does not leave the reader waiting: it is retried
+/// every 100 µs until LAMMPS reads or has exited.
+fn answer(control: &Path, text: &str, exited: &AtomicBool) -> std::result::Result<(), String> {
+    use std::io::Write as _;
+    use std::os::unix::fs::OpenOptionsExt;
+    loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(control)
+        {
+            Ok(mut file) => {
+                return file
+                    .write_all(text.as_bytes())
+                    .map_err(|e| format!("{}: {e}", control.display()));
+            }
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) => {
+                if exited.load(Ordering::Relaxed) {
+                    return Err(format!("LAMMPS ended before reading {}", control.display()));
+                }
+                std::thread::sleep(std::time::Duration::from_micros(100));
+            }
+            Err(e) => return Err(format!("{}: {e}", control.display())),
+        }
+    }
+}
+
 /// Release a reader blocked in opening `fifo` (LAMMPS never opened it):
 /// a non-blocking open for writing succeeds only if a reader waits.
 fn release_reader(fifo: &Path) {
@@ -197,25 +236,65 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
     export::write(scenario, &dir)?;
     let fifo = dir.join(FIFO_NAME);
     make_fifo(&fifo)?;
+    let control = dir.join(export::CONTROL_NAME);
+    let target = plan.target_collisions_per_particle;
+    if target.is_some() {
+        make_fifo(&control)?;
+    }
     let model = scenario.material.clone().expect("checked by plan");
     let sigma = scenario.diameter();
     let r_eff = model.pair.r_eff;
     let energy = move |d: f64| export::elastic_energy(&model.law, r_eff, sigma - d);
+    let n = scenario.particles;
     let pid = AtomicU32::new(0);
     let done = AtomicBool::new(false);
+    // The reader failed: LAMMPS is ended (it may wait for an answer).
+    let failed = AtomicBool::new(false);
     let (lammps, counted) = std::thread::scope(|scope| {
         let reader = scope.spawn(|| {
             let cpu = crate::study::runs::thread_cpu_seconds();
-            let file = std::fs::File::open(&fifo).map_err(|e| e.to_string())?;
-            let counted = count_contacts(
-                std::io::BufReader::with_capacity(1 << 20, file),
-                plan.sample_every,
-                &energy,
-            );
+            let mut reached = false;
+            // After each chunk (a sample past step 0) LAMMPS waits for
+            // the answer: whether the counted C has reached the target.
+            let mut sampled = |c: &Counted| -> std::result::Result<(), String> {
+                let Some(target) = target else {
+                    return Ok(());
+                };
+                if c.step == 0 || reached {
+                    return Ok(());
+                }
+                reached = 2.0 * c.onsets as f64 / n as f64 >= target;
+                answer(
+                    &control,
+                    &format!("variable done equal {}\n", u8::from(reached)),
+                    &done,
+                )
+            };
+            let counted = std::fs::File::open(&fifo)
+                .map_err(|e| e.to_string())
+                .and_then(|file| {
+                    count_contacts(
+                        std::io::BufReader::with_capacity(1 << 20, file),
+                        plan.sample_every,
+                        &energy,
+                        &mut sampled,
+                    )
+                });
+            if counted.is_err() {
+                failed.store(true, Ordering::Relaxed);
+            }
             counted.map(|c| (c, crate::study::runs::thread_cpu_seconds() - cpu))
         });
         let watcher = scope.spawn(|| {
             while !done.load(Ordering::Relaxed) {
+                if failed.load(Ordering::Relaxed) {
+                    let p = pid.load(Ordering::Relaxed);
+                    if p != 0 {
+                        // SAFETY: signalling our own child process.
+                        unsafe { libc::kill(p as libc::pid_t, libc::SIGTERM) };
+                    }
+                    return false;
+                }
                 if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                     let p = pid.load(Ordering::Relaxed);
                     if p != 0 {
@@ -228,7 +307,10 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
             }
             false
         });
-        let extra = ["-var".to_string(), "contacts".into(), FIFO_NAME.into()];
+        let mut extra = vec!["-var".to_string(), "contacts".into(), FIFO_NAME.into()];
+        if target.is_some() {
+            extra.extend(["-var".to_string(), "handshake".into(), "1".into()]);
+        }
         let lammps =
             super::lammps::run(&scenario.dem, &dir, export::INPUT_NAME, &extra, &mut |p| {
                 pid.store(p, Ordering::Relaxed)
@@ -240,11 +322,23 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
         (lammps.map(|c| (c, interrupted)), counted)
     });
     let _ = std::fs::remove_file(&fifo);
+    let _ = std::fs::remove_file(&control);
     let (cost, interrupted) = match lammps {
         Err(_) if stop.is_some_and(|s| s.load(Ordering::Relaxed)) => {
             return Ok(interrupted_outcome(plan));
         }
-        Err(e) => return Err(e),
+        // Ended by the watcher because the reader failed: its error.
+        Err(e) => {
+            if let Err(reading) = &counted
+                && failed.load(Ordering::Relaxed)
+            {
+                return Err(Error::internal(format!(
+                    "{}: reading LAMMPS's contacts: {reading}",
+                    fifo.display()
+                )));
+            }
+            return Err(e);
+        }
         Ok(x) => x,
     };
     if interrupted {
@@ -257,7 +351,6 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
         ))
     })?;
     let ke = read_kinetic_energy(&dir.join(export::KE_NAME))?;
-    let n = scenario.particles;
     let mut series = TimeSeries::default();
     let mut counts = counted.iter().peekable();
     for (step, kinetic) in ke {
@@ -346,6 +439,7 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
         lammps_wall_seconds: cost.wall_seconds,
         lammps_version: super::lammps::version(&dir),
         interrupted: false,
+        steps_run: counted.last().map_or(0, |c| c.step),
     })
 }
 
@@ -358,6 +452,7 @@ fn interrupted_outcome(plan: DemPlan) -> DemOutcome {
         lammps_wall_seconds: 0.0,
         lammps_version: None,
         interrupted: true,
+        steps_run: 0,
     }
 }
 
@@ -402,8 +497,9 @@ impl DemOutcome {
     /// `summary.json` text: [`Summary`] without [`ABSENT_KEYS`], plus
     /// `method` = "dem", `cpu_seconds` (LAMMPS, all ranks, and the
     /// contact counting), `lammps_wall_seconds`, `lammps_version`,
-    /// `timestep` (s), `steps_per_contact`, `contact_time` (s) and
-    /// `steps`. `collisions_per_second` is contact onsets per CPU second.
+    /// `timestep` (s), `steps_per_contact`, `contact_time` (s), `steps`
+    /// (run) and `steps_limit` (the planned upper bound).
+    /// `collisions_per_second` is contact onsets per CPU second.
     pub fn summary_json(&self, scenario: &Scenario) -> String {
         let mut value = serde_json::to_value(&self.summary).expect("a summary serialises");
         let object = value.as_object_mut().expect("a summary is an object");
@@ -430,7 +526,8 @@ impl DemOutcome {
             scenario.dem.steps_per_contact.into(),
         );
         object.insert("contact_time".into(), self.plan.contact_time.into());
-        object.insert("steps".into(), self.plan.steps.into());
+        object.insert("steps".into(), self.steps_run.into());
+        object.insert("steps_limit".into(), self.plan.steps.into());
         serde_json::to_string_pretty(&value).expect("JSON value serialises") + "\n"
     }
 }
