@@ -439,3 +439,113 @@ fn two_mpi_ranks_agree_with_one() {
     );
     assert!(worst <= 1e-9, "T differs by {worst}");
 }
+
+/// A study with DEM reports each other configuration's γ0 over DEM's at
+/// the same point (`dem_ratio` in study.json, paired by replica: the
+/// ratio of the means), a `γ0 / DEM` column in the table, and a panel of
+/// it in study.svg. A tiny gas (N = 300, 3 replicas, C = 0.6): the numbers
+/// are not the point.
+#[test]
+fn a_study_with_dem_reports_each_method_against_dem() {
+    if !lammps() {
+        return;
+    }
+    let dir = scratch("dem-ratio");
+    let file = dir.join("study.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"version = 1
+[scene]
+kind = "event-driven"
+particles = 300
+packing_fraction = 0.01
+seed = 3
+[species]
+radius = 0.1
+density = 1140.0
+[material]
+model = "linear-dashpot"
+stiffness = 1.5e5
+damping = 1000.0
+[initial]
+temperature = 60.0
+[rule]
+kind = "geometric"
+[run]
+collisions_per_particle = 0.6
+[output]
+dir = "{}"
+[study]
+rules = [{{ kind = "geometric" }}]
+methods = ["event-driven", "dem"]
+replicas = 3
+grid = {{ "scene.packing_fraction" = [0.01, 0.02] }}
+"#,
+            dir.join("out").display()
+        ),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args(["study", file.to_str().unwrap(), "--jobs", "2"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("| γ0 / first rule | γ0 / DEM | ν/ν_E |"),
+        "{table}"
+    );
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/study.json")).unwrap())
+            .unwrap();
+    let configurations = study["configurations"].as_array().unwrap();
+    let rates = |method: &str, point: u64| -> Vec<f64> {
+        let index = configurations
+            .iter()
+            .find(|c| c["method"] == method && c["point_index"] == point)
+            .unwrap()["configuration"]
+            .clone();
+        let mut runs: Vec<(u64, f64)> = study["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["configuration"] == index)
+            .map(|r| {
+                (
+                    r["replica"].as_u64().unwrap(),
+                    r["cooling_rate"].as_f64().unwrap(),
+                )
+            })
+            .collect();
+        runs.sort_by_key(|r| r.0);
+        runs.into_iter().map(|r| r.1).collect()
+    };
+    let mut checked = 0;
+    for c in configurations {
+        let point = c["point_index"].as_u64().unwrap();
+        if c["method"] == "dem" {
+            assert!(c.get("dem_ratio").is_none(), "DEM against itself: {c}");
+            continue;
+        }
+        let (engine, dem) = (rates("event-driven", point), rates("dem", point));
+        assert_eq!((engine.len(), dem.len()), (3, 3));
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        let expected = mean(&engine) / mean(&dem);
+        let got = c["dem_ratio"]["value"].as_f64().unwrap();
+        assert!(
+            (got - expected).abs() <= 1e-12 * expected.abs(),
+            "{got} vs {expected}"
+        );
+        assert!(c["dem_ratio"]["se"].as_f64().unwrap() > 0.0);
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
+    let svg = std::fs::read_to_string(dir.join("out/study.svg")).unwrap();
+    assert!(svg.contains("γ0 / DEM"), "study.svg has the panel");
+}

@@ -777,3 +777,64 @@ fn the_outputs_have_their_fixed_names() {
     let s = scenario::load(&folder.join("scenario.toml"), &[]).unwrap();
     assert_eq!(s.seed, run["seed"].as_u64().unwrap());
 }
+
+/// The shipped validity map (scenarios/validity-map.toml, docs/validity-map.md)
+/// parses and plans: `--slurm --dry-run` validates every configuration
+/// (fit windows included) and writes the manifest of its runs without
+/// running any. DEM's command is only looked up, not run, so any
+/// executable stands in for LAMMPS here.
+#[test]
+fn the_shipped_validity_map_parses_and_plans() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("validity-map-plan");
+    let out = Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args([
+            "study",
+            "scenarios/validity-map.toml",
+            "--slurm",
+            "--dry-run",
+            "--quiet",
+            "--set",
+            "dem.command=\"true\"",
+            "--set",
+        ])
+        .arg(format!("output.dir=\"{}\"", dir.display()))
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let manifest: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("slurm/manifest.json")).unwrap())
+            .unwrap();
+    let mut runs: BTreeMap<String, usize> = BTreeMap::new();
+    for task in manifest["tasks"].as_array().unwrap() {
+        for run in task["runs"].as_array().unwrap() {
+            *runs
+                .entry(run["configuration"].as_str().unwrap().to_string())
+                .or_default() += 1;
+        }
+    }
+    // 4 packing fractions × (DEM, engine and DSMC under 2 rules), 24 replicas.
+    assert_eq!(runs.len(), 20, "{runs:?}");
+    assert!(runs.values().all(|&n| n == 24), "{runs:?}");
+    for p in 0..4 {
+        for folder in [
+            "r0-material-dem",
+            "r0-constant-event-driven",
+            "r0-constant-dsmc",
+            "r1-geometric-event-driven",
+            "r1-geometric-dsmc",
+        ] {
+            assert!(
+                runs.contains_key(&format!("p{p}-{folder}")),
+                "p{p}-{folder}"
+            );
+        }
+    }
+    let text = std::fs::read_to_string(root.join("scenarios/validity-map.toml")).unwrap();
+    assert!(text.starts_with('#'), "opens with a comment");
+}

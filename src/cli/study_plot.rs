@@ -11,7 +11,7 @@ use edgas::report::study_plot::{
 use edgas::scenario::study::short_value;
 use edgas::study::Study;
 use edgas::study::aggregate::Stat;
-use edgas::study::report::{StudyReport, rule_label};
+use edgas::study::report::{StudyReport, has_dem, rule_label};
 
 /// The axis description of a grid key, with its units.
 fn key_label(key: &str) -> String {
@@ -119,10 +119,64 @@ fn theory(study: &Study, c: usize, rate: bool) -> f64 {
     if rate { p.theory_rate() } else { p.theory_zeta }.unwrap_or(f64::NAN)
 }
 
+/// The y axis of the panel of γ0 over DEM's (studies with DEM).
+const DEM_RATIO_LABEL: &str = "γ0 / DEM's γ0 (paired by replica)";
+
+/// γ0 of configuration `c` over DEM's at its point, as a plotted estimate
+/// (DEM itself: 1, without an error bar).
+fn dem_ratio(study: &Study, report: &StudyReport, c: usize) -> Option<Stat> {
+    if study.prepared[c].configuration.method == edgas::scenario::Method::Dem {
+        return Some(Stat {
+            mean: 1.0,
+            se: f64::NAN,
+            n: report.configurations[c].replicas,
+        });
+    }
+    report.configurations[c].dem_ratio.map(|r| Stat {
+        mean: r.value,
+        se: r.se,
+        n: report.configurations[c].replicas,
+    })
+}
+
+/// The panel of γ0 over DEM's against a numeric grid variable: one series
+/// per rule × method, DEM as the line at 1.
+fn dem_ratio_panel(study: &Study, report: &StudyReport, values: &[f64]) -> EstimatePanel {
+    let mut series: Vec<EstimateSeries> = Vec::new();
+    let mut xs: Vec<f64> = Vec::new();
+    for (c, p) in study.prepared.iter().enumerate() {
+        let x = values[p.configuration.point];
+        if !xs.contains(&x) {
+            xs.push(x);
+        }
+        if p.configuration.method == edgas::scenario::Method::Dem {
+            continue;
+        }
+        let label = series_label(study, c, false);
+        let point = error_point(x, &dem_ratio(study, report, c));
+        match series.iter_mut().find(|s| s.label == label) {
+            Some(s) => s.points.push(point),
+            None => series.push(EstimateSeries {
+                label,
+                points: vec![point],
+            }),
+        }
+    }
+    EstimatePanel {
+        y_label: DEM_RATIO_LABEL.to_string(),
+        series,
+        theory: vec![(
+            "DEM (= 1)".to_string(),
+            xs.into_iter().map(|x| (x, 1.0)).collect(),
+        )],
+    }
+}
+
 /// The panels against a numeric grid variable (`values`): one series per
-/// rule × method, one theory line per rule.
+/// rule × method, one theory line per rule; with DEM, a third panel of
+/// γ0 over DEM's.
 fn grid_panels(study: &Study, report: &StudyReport, values: &[f64]) -> Vec<EstimatePanel> {
-    QUANTITIES
+    let mut panels: Vec<EstimatePanel> = QUANTITIES
         .iter()
         .map(|&(y_label, rate)| {
             let mut series: Vec<EstimateSeries> = Vec::new();
@@ -138,7 +192,11 @@ fn grid_panels(study: &Study, report: &StudyReport, values: &[f64]) -> Vec<Estim
                         points: vec![point],
                     }),
                 }
-                // theory depends on the rule and the point, not the method
+                // theory depends on the rule and the point, not the method;
+                // DEM has none
+                if p.configuration.method == edgas::scenario::Method::Dem {
+                    continue;
+                }
                 let name = format!("theory · {}", p.configuration.rule_kind);
                 let y = theory(study, c, rate);
                 match lines.iter_mut().find(|t| t.0 == name) {
@@ -153,16 +211,49 @@ fn grid_panels(study: &Study, report: &StudyReport, values: &[f64]) -> Vec<Estim
                 theory: lines,
             }
         })
-        .collect()
+        .collect();
+    if has_dem(study) {
+        panels.push(dem_ratio_panel(study, report, values));
+    }
+    panels
 }
 
 /// The panels without a numeric grid variable: per quantity and grid
 /// point one panel, the configurations of that point side by side as
 /// categories (rule × method, the same in every panel), theory as a short
-/// line at each.
+/// line at each; with DEM, per point a panel of γ0 over DEM's (DEM at 1).
 fn category_panels(study: &Study, report: &StudyReport) -> Vec<EstimatePanel> {
     let mut panels = Vec::new();
     let points = study.plan.points.len();
+    if has_dem(study) {
+        for point in 0..points {
+            let mine = study
+                .prepared
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.configuration.point == point);
+            let mut series = Vec::new();
+            let mut line = Vec::new();
+            for (k, (c, _)) in mine.enumerate() {
+                series.push(EstimateSeries {
+                    label: series_label(study, c, false),
+                    points: vec![error_point(k as f64, &dem_ratio(study, report, c))],
+                });
+                line.push((k as f64, 1.0));
+            }
+            let y_label = if points > 1 {
+                format!("{DEM_RATIO_LABEL}, {}", point_label(study, point))
+            } else {
+                DEM_RATIO_LABEL.to_string()
+            };
+            panels.push(EstimatePanel {
+                y_label,
+                series,
+                theory: vec![("DEM (= 1)".to_string(), line)],
+            });
+        }
+    }
+    let mut ratio_panels = std::mem::take(&mut panels);
     for &(y_label, rate) in &QUANTITIES {
         for point in 0..points {
             let mut series = Vec::new();
@@ -191,6 +282,7 @@ fn category_panels(study: &Study, report: &StudyReport) -> Vec<EstimatePanel> {
             });
         }
     }
+    panels.append(&mut ratio_panels);
     panels
 }
 

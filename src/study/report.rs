@@ -1,6 +1,6 @@
 //! What a study reports: per run (estimator values, cost), per
 //! configuration (means with standard errors, theory, z, the ratio to the
-//! first rule), the mean T(t) curves, and the printed table. The file
+//! first rule and to DEM), the mean T(t) curves, and the printed table. The file
 //! formats are fixed (docs/studies.md): scripts depend on the names.
 
 use serde_json::{Map, Value, json};
@@ -31,6 +31,9 @@ pub struct ConfigurationResult {
     pub conflict_fraction: Option<Stat>,
     /// `cooling_rate` against the first rule at the same point and method.
     pub ratio: Option<Ratio>,
+    /// `cooling_rate` against DEM's at the same point (paired by replica);
+    /// None for DEM itself and in a study without DEM.
+    pub dem_ratio: Option<Ratio>,
     pub cpu_seconds_per_replica: Option<f64>,
     /// mean over replicas of the runs' collisions per second.
     pub collisions_per_second: Option<f64>,
@@ -72,6 +75,28 @@ fn reference_of(study: &Study, c: usize) -> Option<usize> {
     })
 }
 
+/// The DEM configuration at the point of `c` (None if `c` is DEM or the
+/// study has none there).
+fn dem_of(study: &Study, c: usize) -> Option<usize> {
+    let me = &study.prepared[c].configuration;
+    if me.method == crate::scenario::Method::Dem {
+        return None;
+    }
+    study.prepared.iter().position(|p| {
+        let o = &p.configuration;
+        o.point == me.point && o.method == crate::scenario::Method::Dem
+    })
+}
+
+/// Whether the study has a DEM configuration (then the table has a
+/// `γ0 / DEM` column and study.svg a panel of it).
+pub fn has_dem(study: &Study) -> bool {
+    study
+        .prepared
+        .iter()
+        .any(|p| p.configuration.method == crate::scenario::Method::Dem)
+}
+
 /// Build the report from the runs' records (one per spec; None = missing).
 pub fn build(study: &Study, specs: &[RunSpec], records: Vec<Option<RunRecord>>) -> StudyReport {
     let mut runs = Vec::new();
@@ -109,6 +134,7 @@ pub fn build(study: &Study, specs: &[RunSpec], records: Vec<Option<RunRecord>>) 
         let rates = by_replica(c, &rate);
         let ratio =
             reference_of(study, c).and_then(|k| paired_ratio(&rates, &by_replica(k, &rate)));
+        let dem_ratio = dem_of(study, c).and_then(|k| paired_ratio(&rates, &by_replica(k, &rate)));
         let cpu = by_replica(c, &|r| Some(r.record.cpu_seconds));
         let speed = by_replica(c, &|r| r.record.summary["collisions_per_second"].as_f64());
         configurations.push(ConfigurationResult {
@@ -120,6 +146,7 @@ pub fn build(study: &Study, specs: &[RunSpec], records: Vec<Option<RunRecord>>) 
                 r.record.summary["conflict_fraction"].as_f64()
             })),
             ratio,
+            dem_ratio,
             cpu_seconds_per_replica: mean_se(&cpu).map(|s| s.mean),
             collisions_per_second: mean_se(&speed).map(|s| s.mean),
             replicas: runs.iter().filter(|r| r.record.configuration == c).count(),
@@ -326,6 +353,9 @@ impl StudyReport {
                 if let Some(r) = c.ratio {
                     entry["ratio"] = json!({"value": number(r.value), "se": number(r.se)});
                 }
+                if let Some(r) = c.dem_ratio {
+                    entry["dem_ratio"] = json!({"value": number(r.value), "se": number(r.se)});
+                }
                 if let Some(s) = &c.conflict_fraction {
                     entry["conflict_fraction"] = stat_json(&Some(*s));
                 }
@@ -445,11 +475,19 @@ impl StudyReport {
     }
 
     /// The printed Markdown table: estimates and theory, error and cost
-    /// side by side.
+    /// side by side; with a `γ0 / DEM` column after `γ0 / first rule` when
+    /// the study runs DEM.
     pub fn table(&self, study: &Study) -> String {
-        let mut out = String::from(
-            "| point | rule | method | γ0 (1/s) | theory γ | z | ζ0 | theory ζ | z | γ0 / first rule | ν/ν_E | conflicts | CPU s/replica | collisions/s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        );
+        let dem = has_dem(study);
+        let mut out = if dem {
+            String::from(
+                "| point | rule | method | γ0 (1/s) | theory γ | z | ζ0 | theory ζ | z | γ0 / first rule | γ0 / DEM | ν/ν_E | conflicts | CPU s/replica | collisions/s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            )
+        } else {
+            String::from(
+                "| point | rule | method | γ0 (1/s) | theory γ | z | ζ0 | theory ζ | z | γ0 / first rule | ν/ν_E | conflicts | CPU s/replica | collisions/s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            )
+        };
         for c in &self.configurations {
             let p = &study.prepared[c.index];
             let cfg = &p.configuration;
@@ -461,8 +499,15 @@ impl StudyReport {
                     .and_then(|s| z_score(s, t))
                     .map_or("–".to_string(), |z| format!("{z:.1}"))
             };
+            let ratio =
+                |r: &Option<Ratio>| r.map_or("–".to_string(), |r| plus_minus(r.value, r.se));
+            let dem_column = if dem {
+                format!(" {} |", ratio(&c.dem_ratio))
+            } else {
+                String::new()
+            };
             out.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |{dem_column} {} | {} | {} | {} |\n",
                 describe_point(&study.plan.points[cfg.point]),
                 rule_label(study, c.index),
                 cfg.method.name(),
@@ -472,8 +517,7 @@ impl StudyReport {
                 stat(&c.zeta0),
                 sig(theory, 4),
                 z(&c.zeta0, theory),
-                c.ratio
-                    .map_or("–".to_string(), |r| plus_minus(r.value, r.se)),
+                ratio(&c.ratio),
                 stat(&c.frequency_ratio),
                 c.conflict_fraction
                     .map_or("–".to_string(), |s| format!("{:.2}%", 100.0 * s.mean)),
