@@ -11,7 +11,7 @@
 
 mod support;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use edgas::contact::{NormalLaw, Pair, SolverOptions, solve};
 use edgas::dem::DemSettings;
@@ -537,4 +537,66 @@ grid = {{ "scene.packing_fraction" = [0.01, 0.02] }}
     assert_eq!(checked, 2);
     let svg = std::fs::read_to_string(dir.join("out/study.svg")).unwrap();
     assert!(svg.contains("γ0 / DEM"), "study.svg has the panel");
+}
+
+/// The children of process `pid` (from /proc/*/stat's parent field).
+fn children(pid: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(child) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
+            continue;
+        };
+        // pid (comm) state ppid …: comm may hold spaces, so split after ')'.
+        let after = &stat[stat.rfind(')').unwrap_or(0) + 1..];
+        if after.split_whitespace().nth(1) == Some(&pid.to_string()) {
+            out.push(child);
+        }
+    }
+    out
+}
+
+/// edgas killed with SIGKILL in the middle of a DEM run takes LAMMPS with
+/// it (the child's parent-death signal), instead of leaving it running or
+/// waiting for ever on the control FIFO.
+#[test]
+fn lammps_ends_when_edgas_is_killed() {
+    if !lammps() {
+        return;
+    }
+    let dir = scratch("killed");
+    let mut edgas = std::process::Command::new(env!("CARGO_BIN_EXE_edgas"))
+        .args(["run", "scenarios/dem-dashpot.toml", "--quiet", "--set"])
+        .arg(format!("output.dir=\"{}\"", dir.display()))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let lmp = loop {
+        if let Some(&child) = children(edgas.id()).first() {
+            break child;
+        }
+        assert!(start.elapsed().as_secs() < 60, "LAMMPS never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    edgas.kill().unwrap();
+    edgas.wait().unwrap();
+    let gone = |pid: u32| {
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).map_or(true, |s| {
+            s[s.rfind(')').unwrap() + 1..].trim_start().starts_with('Z')
+        })
+    };
+    let start = std::time::Instant::now();
+    while !gone(lmp) {
+        assert!(
+            start.elapsed().as_secs() < 10,
+            "LAMMPS ({lmp}) still runs 10 s after edgas was killed"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
 }

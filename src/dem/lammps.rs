@@ -41,22 +41,23 @@ pub fn run(
         .try_clone()
         .map_err(|e| Error::internal(format!("{OUTPUT_NAME}: {e}")))?;
     let wall = Instant::now();
-    let child = Command::new(&settings.command[0])
+    let mut command = Command::new(&settings.command[0]);
+    command
         .args(&settings.command[1..])
         .args(["-in", input, "-log", LOG_NAME, "-screen", "none", "-nocite"])
         .args(extra)
         .current_dir(dir)
         .stdin(Stdio::null())
         .stdout(output)
-        .stderr(errors)
-        .spawn()
-        .map_err(|e| {
-            Error::input(format!(
-                "cannot start LAMMPS (`{}`): {e}; {}",
-                settings.command.join(" "),
-                super::INSTALL_HINT
-            ))
-        })?;
+        .stderr(errors);
+    end_with_this_thread(&mut command);
+    let child = command.spawn().map_err(|e| {
+        Error::input(format!(
+            "cannot start LAMMPS (`{}`): {e}; {}",
+            settings.command.join(" "),
+            super::INSTALL_HINT
+        ))
+    })?;
     let pid = child.id();
     started(pid);
     let mut status: libc::c_int = 0;
@@ -121,3 +122,25 @@ pub fn version(dir: &Path) -> Option<String> {
         .find(|l| l.starts_with("LAMMPS ("))
         .map(|l| l.trim().to_string())
 }
+
+/// LAMMPS gets SIGTERM if the thread that started it ends without ending
+/// it (edgas killed with SIGKILL, say): else it could wait for ever on the
+/// control FIFO that nobody will write. The thread waits for the child, so
+/// this fires only when the process dies.
+#[cfg(target_os = "linux")]
+fn end_with_this_thread(command: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    // SAFETY: prctl is async-signal-safe and touches no memory of the
+    // parent, as pre_exec requires.
+    unsafe {
+        command.pre_exec(|| {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn end_with_this_thread(_: &mut Command) {}
