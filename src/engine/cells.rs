@@ -388,7 +388,7 @@ impl CellGrid {
 
     /// Call `visit(slot, shift)` for the (2r + 1)³ cells within `radius` = r
     /// cells of `cell` along every axis (r = 2 for the 125 cells a member
-    /// of a pair in contact scans), with the image shift of each. Needs
+    /// of a held pair scans), with the image shift of each. Needs
     /// `per_axis ≥ 2r + 1` (distinct cells).
     #[inline(always)]
     pub fn for_block(&self, cell: u32, radius: usize, mut visit: impl FnMut(usize, DVec3)) {
@@ -432,6 +432,82 @@ impl CellGrid {
             }
         }
         DVec3::from_array(shift)
+    }
+}
+
+/// Call `visit(slot)` for every cell of a box of cells (x, y, z from–to,
+/// unwrapped: from ≥ −n, to < 2n) in a grid of `per_axis` = n cells per
+/// axis (x fastest): a held pair's box (`event_loop::delayed::Hold::scan_box`).
+#[inline(always)]
+pub fn for_box(per_axis: usize, scan_box: &[i32; 6], visit: impl FnMut(usize)) {
+    for_box_rows::<true>(per_axis, scan_box, visit)
+}
+
+/// [`for_box`] for a box that does not wrap along x (`scan_box[0]` ≥ 0,
+/// `scan_box[3]` < `per_axis`): each row's slots counted up without the
+/// wrap test (3 instructions per cell less).
+#[inline(always)]
+pub fn for_box_inside_x(per_axis: usize, scan_box: &[i32; 6], visit: impl FnMut(usize)) {
+    debug_assert!(scan_box[0] >= 0 && scan_box[3] < per_axis as i32);
+    for_box_rows::<false>(per_axis, scan_box, visit)
+}
+
+/// [`for_box`] (`WRAP_X`), or [`for_box_inside_x`].
+#[inline(always)]
+fn for_box_rows<const WRAP_X: bool>(
+    per_axis: usize,
+    scan_box: &[i32; 6],
+    mut visit: impl FnMut(usize),
+) {
+    let n = per_axis as i32;
+    // a box spans at most `per_axis` cells from ≥ −per_axis: one fold each
+    let wrap = |c: i32| {
+        (if c < 0 {
+            c + n
+        } else if c >= n {
+            c - n
+        } else {
+            c
+        }) as usize
+    };
+    // One call site of `visit`, so that the compiler inlines it (with
+    // two, for rows inside the grid and wrapped ones, the first member's
+    // box scan was a call per cell: ~60 instructions per cell).
+    // Along x a running wrapped index (a fold per cell cost ~12
+    // instructions).
+    // So are y and z (counted loops: a `..=` range costs a test more).
+    let count = |axis: usize| (scan_box[axis + 3] - scan_box[axis] + 1).max(0);
+    let (x_first, y_first) = (wrap(scan_box[0]), wrap(scan_box[1]));
+    let (x_cells, y_cells) = (count(0), count(1));
+    let mut z = wrap(scan_box[2]);
+    for _ in 0..count(2) {
+        let mut y = y_first;
+        for _ in 0..y_cells {
+            let row = per_axis * (y + per_axis * z);
+            if WRAP_X {
+                let mut x = x_first;
+                for _ in 0..x_cells {
+                    visit(row + x);
+                    x += 1;
+                    if x == per_axis {
+                        x = 0;
+                    }
+                }
+            } else {
+                let first = row + x_first;
+                for slot in first..first + x_cells as usize {
+                    visit(slot);
+                }
+            }
+            y += 1;
+            if y == per_axis {
+                y = 0;
+            }
+        }
+        z += 1;
+        if z == per_axis {
+            z = 0;
+        }
     }
 }
 

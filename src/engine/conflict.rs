@@ -1,15 +1,15 @@
-//! When a free sphere touches a member of a pair in contact (the conflict
+//! When a free sphere touches a member of a held pair (the conflict
 //! policy of docs/geometric-rule.md, exact form).
 //!
-//! During a contact the pair's centre of mass c moves uniformly and each
-//! member's centre, as the engine would release it (`event_loop::release`:
+//! During a hold the pair's centre of mass c moves uniformly and each
+//! member's centre, as the engine would release it (`Engine::release`:
 //! at elapsed fraction f, at c ± a n(f φ*)), turns on an arc of radius a
 //! about c at the constant rate ω = φ*/τ*. A third sphere moving on a
 //! straight line is in conflict with the member only if it comes within
 //! the touch distance of that moving point before the release. The
 //! bounding sphere of a member (`event_loop::member_bound`) is a fast,
 //! conservative filter; this kernel decides exactly, so that a sphere that
-//! merely lies inside the bounding sphere at the contact's start (e.g. the
+//! merely lies inside the bounding sphere at the hold's start (e.g. the
 //! member's previous partner, receding) is no conflict.
 
 use glam::DVec3;
@@ -25,13 +25,13 @@ const MAX_STEPS: usize = 200;
 /// over the approach speed.)
 const TOUCH_TOLERANCE: f64 = 2e-13;
 
-/// The arc one member of a pair in contact moves on, in the frame of the
+/// The arc one member of a held pair moves on, in the frame of the
 /// pair's centre of mass: centre at `side` · `radius` · n(θ + ω τ) at
 /// τ seconds from now, n(θ) = cos θ n0 + sin θ t0 (docs/geometric-rule.md: the pair's
 /// axis turns from n0 towards t0 by φ* during τ*).
 #[derive(Clone, Copy, Debug)]
 pub struct MemberArc {
-    /// unit normal at contact start (from the first member to the second).
+    /// unit normal at the hold's start (from the first member to the second).
     pub n0: DVec3,
     /// unit tangent of the collision plane (⟂ n0).
     pub t0: DVec3,
@@ -62,7 +62,7 @@ impl MemberArc {
 /// within `reach` (m, the sum of the two radii) of the member on `arc`,
 /// searched on [`from`, `window`) — `from` (s) a time before which no
 /// touch is possible (the bounding-sphere time), `window` (s) the rest of
-/// the contact. +∞ if there is no touch before `window`.
+/// the hold. +∞ if there is no touch before `window`.
 ///
 /// Method: h(τ) = |x + g τ − p(τ)|² − reach², p the member on its arc,
 /// has |h''| ≤ M = 2|g|² + 2a(2|ω||g| + ω² (Y + a)) with Y ≥ |x + g τ| on

@@ -22,7 +22,7 @@ pub struct Snapshot<'a> {
     /// m, in the box `[0, L)³` up to rounding (empty at a light sample).
     pub positions: &'a [DVec3],
     /// m/s (empty at a light sample). At a sample these are the booked
-    /// velocities: a pair in contact under a delayed rule counts with its
+    /// velocities: a held pair under a delayed rule counts with its
     /// incoming velocities (docs/geometric-rule.md); a frame shows the velocities
     /// the particles move with.
     pub velocities: &'a [DVec3],
@@ -90,12 +90,12 @@ pub trait Observer {
 }
 
 /// One executed pair collision, as a [`CollisionWatcher`] sees it. SI units.
-/// Under a delayed (geometric) rule it is reported when the contact starts,
+/// Under a delayed (geometric) rule it is reported when the hold starts,
 /// with the rule's outcome for an undisturbed release at t + τ*; a conflict
 /// that releases the pair early can change the energy booked then.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CollisionEvent {
-    /// s (contact start under a delayed rule).
+    /// s (the hold's start under a delayed rule).
     pub time: f64,
     /// impact eccentricity e = |g_t| / |g| ∈ [0, 1] (seed paper, Eq. 13).
     pub eccentricity: f64,

@@ -54,6 +54,35 @@ pub fn earlier(a: f64, b: f64) -> f64 {
     if b < a { b } else { a }
 }
 
+/// The earliest pair event found so far for one particle: its time (s
+/// from the moment scanned; +∞ = none) and its partner (`NO_PARTNER` =
+/// `u32::MAX` = none). Scans [`Candidate::offer`] each partner's time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// s from the scan's moment.
+    pub time: f64,
+    /// the partner's particle id, or `u32::MAX`.
+    pub partner: u32,
+}
+
+impl Candidate {
+    /// No event yet: +∞, no partner.
+    pub const NONE: Candidate = Candidate {
+        time: f64::INFINITY,
+        partner: u32::MAX,
+    };
+
+    /// Keep `partner` at `time` (s) if strictly earlier than the present
+    /// one (ties keep the first offered).
+    #[inline(always)]
+    pub fn offer(&mut self, time: f64, partner: u32) {
+        if time < self.time {
+            self.time = time;
+            self.partner = partner;
+        }
+    }
+}
+
 /// `if condition { a } else { b }` through bit masks, without a branch.
 #[inline(always)]
 fn select(condition: bool, a: f64, b: f64) -> f64 {

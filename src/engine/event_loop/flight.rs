@@ -5,27 +5,37 @@ use glam::DVec3;
 
 use super::{Engine, NO_PARTNER};
 use crate::engine::cells::{lists, unpack};
+use crate::engine::collision_rule::CollisionRule;
 use crate::engine::observer::CollisionEvent;
-use crate::engine::prediction::{earlier, interval_exit_time, pair_collision_time};
+use crate::engine::prediction::{Candidate, earlier, interval_exit_time, pair_collision_time};
 use crate::engine::queue::Scheduler;
-use crate::engine::rule::CollisionRule;
 use crate::engine::state::NONE;
 
-/// [`Engine::scan_list`]: no members of pairs in contact (the constant rule).
+/// [`Engine::scan_list`]: no members of held pairs (the instantaneous rules).
 pub(super) const MEMBERS_NONE: u8 = 0;
-/// [`Engine::scan_list`]: members passed over (found through the contact grid).
+/// [`Engine::scan_list`]: members passed over (found through the hold grid).
 pub(super) const MEMBERS_SKIPPED: u8 = 1;
 /// [`Engine::scan_list`]: members passed over and reported (`members_met`):
-/// the caller, a free particle `i` without a contact grid, rescans with
+/// the caller, a free particle `i` without a hold grid, rescans with
 /// the members on their release arcs ([`Engine::free_with_members`]).
 pub(super) const MEMBERS_REPORTED: u8 = 2;
+
+/// The 9 cells a particle newly neighbours after a crossing: the entered
+/// cell (packed, and its coordinates), its head-array index, the crossed
+/// axis and the direction (±1).
+pub(super) struct NewLayer {
+    pub cell: u32,
+    pub coordinates: [usize; 3],
+    pub slot: usize,
+    pub axis: usize,
+    pub sign: isize,
+}
 
 impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     #[inline]
     pub(super) fn requeue(&mut self, i: usize) {
         let p = &self.predictions[i];
-        self.queue
-            .update(i, earlier(p.collision_time, p.crossing_time));
+        self.queue.update(i, earlier(p.pair_time, p.crossing_time));
     }
 
     /// Absolute times at which particle `i` (updated at `t`) leaves its
@@ -43,9 +53,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     }
 
     /// [`Self::scan_list`] of the cell at head-array index `slot`, for a
-    /// free particle `i` when pairs in contact live in the contact grid:
-    /// members are skipped (their conflicts with `i` are found through the
-    /// contact grid, on their release arcs).
+    /// free particle `i` when held pairs live in the hold grid: members are
+    /// skipped (their conflicts with `i` are found through the hold grid,
+    /// on their release arcs).
     #[inline(always)]
     pub(super) fn scan_cell_free(
         &self,
@@ -53,40 +63,29 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         t: f64,
         slot: usize,
         shift: DVec3,
-        best: &mut f64,
-        partner: &mut u32,
+        found: &mut Candidate,
     ) {
-        self.scan_list::<MEMBERS_SKIPPED>(
-            i,
-            t,
-            self.cells.head(slot),
-            shift,
-            best,
-            partner,
-            &mut false,
-        )
+        self.scan_list::<MEMBERS_SKIPPED>(i, t, self.cells.head(slot), shift, found, &mut false)
     }
 
     /// Earliest collision of particle `i` (updated at `t`) with the
     /// particles of the cell list that starts at particle `first`, whose
-    /// image is shifted by `shift`; improves (`best`, `partner`) in place.
-    /// `MEMBERS` says what a member of a pair in contact in the list is:
-    /// [`MEMBERS_NONE`] (the constant rule has none), [`MEMBERS_SKIPPED`]
-    /// (found through the contact grid, [`Self::scan_cell_free`]) or
-    /// [`MEMBERS_REPORTED`] (no contact grid: `i` free, members passed over
+    /// image is shifted by `shift`; improves `found`. `MEMBERS` says what a
+    /// member of a held pair in the list is: [`MEMBERS_NONE`] (the
+    /// instantaneous rules have none), [`MEMBERS_SKIPPED`] (found through
+    /// the hold grid, [`Self::scan_cell_free`]) or [`MEMBERS_REPORTED`] (no
+    /// hold grid: `i` free, members passed over
     /// and `members_met` set; no call in the loop, which would make it
     /// reload the engine's fields at every cell: BENCHMARKS.md, "Tried and
     /// not kept").
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn scan_list<const MEMBERS: u8>(
         &self,
         i: usize,
         t: f64,
         first: u32,
         shift: DVec3,
-        best: &mut f64,
-        partner: &mut u32,
+        found: &mut Candidate,
         members_met: &mut bool,
     ) {
         let items = &self.particles.items;
@@ -100,10 +99,10 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
             // Under the constant rule (no members to skip) `i` itself is
             // not excluded: a full prediction runs with `i` updated at `t`,
             // so its own term is r = 0, b = 0, "receding", +∞, which never
-            // beats `best` (and the 9-cell layer of a crossing never holds
+            // beats `found` (and the 9-cell layer of a crossing never holds
             // `i`): one coin-flip branch per candidate less, same result.
             let candidate = match MEMBERS {
-                MEMBERS_SKIPPED => k as usize != i && self.contact_partner[k as usize] == NONE,
+                MEMBERS_SKIPPED => k as usize != i && self.held_with[k as usize] == NONE,
                 MEMBERS_REPORTED => k as usize != i,
                 _ => true,
             };
@@ -112,14 +111,11 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                 let g = q.velocity - vi;
                 let mut dt = pair_collision_time(r, g, self.sigma_sq);
                 if MEMBERS == MEMBERS_REPORTED {
-                    let member = self.contact_partner[k as usize] != NONE;
+                    let member = self.held_with[k as usize] != NONE;
                     *members_met |= member;
                     dt = if member { f64::INFINITY } else { dt };
                 }
-                if dt < *best {
-                    *best = dt;
-                    *partner = k;
-                }
+                found.offer(dt, k);
             }
             k = q.next;
         }
@@ -128,33 +124,27 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
     /// Full prediction for particle `i`, whose state is at `t`.
     pub(super) fn predict(&mut self, i: usize, t: f64) {
         debug_assert!(R::DELAYED || self.particles.items[i].time == t);
-        let mut best = f64::INFINITY;
-        let mut partner = NO_PARTNER;
+        let mut found = Candidate::NONE;
         if R::DELAYED {
-            self.delayed_candidates(i, t, &mut best, &mut partner);
+            self.delayed_candidates(i, t, &mut found);
         } else {
             self.cells
                 .for_occupied_neighbourhood(self.particles.items[i].cell, |first, shift| {
-                    self.scan_list::<MEMBERS_NONE>(
-                        i,
-                        t,
-                        first,
-                        shift,
-                        &mut best,
-                        &mut partner,
-                        &mut false,
-                    )
+                    self.scan_list::<MEMBERS_NONE>(i, t, first, shift, &mut found, &mut false)
                 });
         }
         // (without a branch: whether a partner was found is a coin flip)
-        let found = partner != NO_PARTNER;
-        let counter_of = std::hint::select_unpredictable(found, partner as usize, i);
-        let partner_collisions =
-            std::hint::select_unpredictable(found, self.predictions[counter_of].collisions, 0);
+        let has_partner = found.partner != NO_PARTNER;
+        let counter_of = std::hint::select_unpredictable(has_partner, found.partner as usize, i);
+        let partner_collisions = std::hint::select_unpredictable(
+            has_partner,
+            self.predictions[counter_of].collisions,
+            0,
+        );
         let exits = self.exit_times(i, t);
         let p = &mut self.predictions[i];
-        p.collision_time = t + best;
-        p.partner = partner;
+        p.pair_time = t + found.time;
+        p.partner = found.partner;
         p.partner_collisions = partner_collisions;
         p.set_exits(exits);
     }
@@ -208,7 +198,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         p.cell = crate::engine::cells::pack(c);
         let new_cell = p.cell;
         lists::insert_at(&mut self.cells, &mut self.particles, i, new_slot);
-        if R::DELAYED && self.contact_partner[i] != NONE && self.contact_grid.is_some() {
+        if R::DELAYED && self.held_with[i] != NONE && self.hold_grid.is_some() {
             self.cross_member(i, old_cell, new_cell, t);
             return;
         }
@@ -221,18 +211,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         if candidate_valid {
             // The old candidate still holds; only the newly adjacent layer
             // of 9 cells can offer an earlier collision.
-            let mut best = f64::INFINITY;
-            let mut partner = NO_PARTNER;
+            let mut found = Candidate::NONE;
             if R::DELAYED {
-                self.delayed_new_layer(
-                    i,
-                    t,
-                    (new_cell, c, new_slot),
+                let layer = NewLayer {
+                    cell: new_cell,
+                    coordinates: c,
+                    slot: new_slot,
                     axis,
                     sign,
-                    &mut best,
-                    &mut partner,
-                );
+                };
+                self.delayed_new_layer(i, t, &layer, &mut found);
             } else {
                 self.cells
                     .for_new_layer_at(c, new_slot, axis, sign, |slot, shift| {
@@ -241,17 +229,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                             t,
                             self.cells.head(slot),
                             shift,
-                            &mut best,
-                            &mut partner,
+                            &mut found,
                             &mut false,
                         )
                     });
             }
-            if t + best < old.collision_time {
-                self.predictions[i].collision_time = t + best;
-                self.predictions[i].partner = partner;
+            if t + found.time < old.pair_time {
+                self.predictions[i].pair_time = t + found.time;
+                self.predictions[i].partner = found.partner;
                 self.predictions[i].partner_collisions =
-                    self.predictions[partner as usize].collisions;
+                    self.predictions[found.partner as usize].collisions;
             }
             // Only the crossed axis has new bounds; the other two exit
             // times are unchanged (same velocity and bounds; absolute).
@@ -264,12 +251,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.requeue(i);
     }
 
-    /// Particles `i` and `j` collide at `t`.
+    /// [`PairEvent::Collision`](crate::engine::PairEvent::Collision): particles `i` and `j` collide at `t`
+    /// under an instantaneous rule.
     pub(super) fn collide(&mut self, i: usize, j: usize, t: f64) {
-        if R::DELAYED {
-            self.collide_delayed(i, j, t);
-            return;
-        }
         let items = &mut self.particles.items;
         items[i].advance(t);
         items[j].advance(t);
@@ -321,7 +305,7 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         self.after_pair_event(i, j, t);
     }
 
-    /// After a collision or a contact start of `i` and `j` at `t`: their
+    /// After a collision or a hold's start of `i` and `j` at `t`: their
     /// collision counters move on (so queued events of theirs go stale), the
     /// event-storm window counts them, and both are re-predicted and queued.
     #[inline(always)]

@@ -1,13 +1,13 @@
 //! Collision rules: what happens to a pair at contact.
 //!
 //! The engine is generic over [`CollisionRule`] and monomorphised for each
-//! rule, so the constant-ε gas pays no dynamic dispatch and no contact
-//! bookkeeping. [`ConstantRestitution`] is the classic constant ε (with the
+//! rule, so the constant-ε gas pays no dynamic dispatch and no bookkeeping of
+//! held pairs. [`ConstantRestitution`] is the classic constant ε (with the
 //! TC model); [`CentralRule`] is ε(v_n) of a central collision, another
-//! [`CollisionRule::restitution`]; [`GeometricRule`] keeps a pair in contact
+//! [`CollisionRule::restitution`]; [`GeometricRule`] holds a touching pair
 //! for τ* ([`CollisionRule::DELAYED`]) and gives a second kind of outcome,
-//! [`CollisionRule::contact`], whose delayed release the event loop
-//! schedules (src/engine/event_loop/delayed.rs; docs/geometric-rule.md,
+//! [`CollisionRule::delayed_outcome`], whose delayed release the event loop
+//! schedules (src/engine/event_loop/delayed/; docs/geometric-rule.md,
 //! docs/engine.md).
 
 /// A collision rule for equal smooth spheres, applied at contact.
@@ -27,14 +27,14 @@ pub trait CollisionRule {
         None
     }
 
-    /// True for rules that keep the pair in contact for τ* and release it
-    /// later (the geometric rule); the engine then calls [`Self::contact`]
-    /// instead of [`Self::restitution`]. A constant, so the instantaneous
+    /// True for rules that hold a touching pair for τ* and release it
+    /// later (the geometric rule); the engine then calls
+    /// [`Self::delayed_outcome`] instead of [`Self::restitution`]. A constant, so the instantaneous
     /// rules compile to the classic loop.
     const DELAYED: bool = false;
 
     /// The delayed rule at eccentricity e and impact speed v (m/s).
-    fn contact(&mut self, _e: f64, _v: f64) -> RuleOutcome {
+    fn delayed_outcome(&mut self, _e: f64, _v: f64) -> RuleOutcome {
         RuleOutcome::instantaneous(1.0, 0.0, 1.0)
     }
 }
@@ -76,7 +76,7 @@ impl CollisionRule for GeometricRule {
     const DELAYED: bool = true;
 
     #[inline]
-    fn contact(&mut self, e: f64, v: f64) -> RuleOutcome {
+    fn delayed_outcome(&mut self, e: f64, v: f64) -> RuleOutcome {
         match geometric(&self.table, &self.fallback, e, v) {
             Ok(o) => {
                 self.misses += o.table_miss as u64;

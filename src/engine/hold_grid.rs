@@ -1,8 +1,8 @@
-//! The contact grid of a delayed (geometric) rule: a coarse cell grid that
-//! holds only the members of pairs in contact, so that everyone else keeps
+//! The hold grid of a delayed (geometric) rule: a coarse cell grid that
+//! holds only the members of held pairs, so that everyone else keeps
 //! the fine cells of edge ≥ σ (docs/geometric-rule.md, docs/engine.md).
 //!
-//! Reach: each member of a pair in contact is bounded by its own sphere
+//! Reach: each member of a held pair is bounded by its own sphere
 //! (`event_loop::member_bound`: centre ≤ σ/2 from the member, radius ≤ σ
 //! for equal masses); a free sphere touches it at most 2σ from the member,
 //! and two members' spheres touch with the members at most 3σ apart. A
@@ -12,17 +12,17 @@
 //! changes coarse cell only when it crosses a fine cell (where the engine
 //! updates the lists, and a member re-predicts).
 //!
-//! Reach flags: each fine cell keeps the latest release time of the pairs
-//! in contact whose box (the cells where a free sphere can touch either
-//! member's bounding sphere during the whole contact,
-//! `event_loop::Contact::scan_box`) contains it (an f64: exact, so the
+//! Reach flags: each fine cell keeps the latest release time of the held
+//! pairs whose box (the cells where a free sphere can touch either
+//! member's bounding sphere during the whole hold,
+//! `event_loop::delayed::Hold::scan_box`) contains it (an f64: exact, so the
 //! members released at that time do not see their own box flagged; an f32
 //! rounded up did, and cost each a needless coarse scan). A
 //! free particle in a cell whose time has passed cannot touch a member
 //! while there and skips the coarse scan; one that crosses into a flagged
 //! cell scans the coarse cells again (a pair may have started since its
 //! last scan). The first member of a pair flags its box while it scans it
-//! for free particles at the contact's start (a later rescan at a coarse
+//! for free particles at the hold's start (a later rescan at a coarse
 //! cell change flags the same cells with the same time again). A flag is
 //! never cleared: it lapses at the pair's planned release, so after a
 //! conflict (an earlier release) it merely costs free particles there a
@@ -31,13 +31,13 @@
 
 use glam::DVec3;
 
-use super::cells::{CellGrid, pack, unpack};
 #[cfg(test)]
-use super::event_loop::delayed::for_box;
+use super::cells::for_box;
+use super::cells::{CellGrid, pack, unpack};
 use super::state::NONE;
 
 /// Flag the fine cell at slot `slot` of the reach flags `flags`
-/// ([`ContactGrid::take_flags`]) as within reach of a pair in contact
+/// ([`HoldGrid::take_flags`]) as within reach of a held pair
 /// until `until` (its release time, s); returns the flag it had (s).
 #[inline(always)]
 pub fn flag(flags: &mut [f64], slot: usize, until: f64) -> f64 {
@@ -50,8 +50,8 @@ pub fn flag(flags: &mut [f64], slot: usize, until: f64) -> f64 {
 /// Fine cells per coarse cell along each axis.
 pub const BLOCK: usize = 3;
 
-/// Coarse grid with its own lists of members of pairs in contact.
-pub struct ContactGrid {
+/// Coarse grid with its own lists of members of held pairs.
+pub struct HoldGrid {
     /// the coarse cells (`per_axis` = fine cells per axis / [`BLOCK`]).
     pub grid: CellGrid,
     next: Vec<u32>,
@@ -62,12 +62,12 @@ pub struct ContactGrid {
     near: Vec<f64>,
 }
 
-impl ContactGrid {
-    /// An empty contact grid over a fine grid of `fine_per_axis` cells per
+impl HoldGrid {
+    /// An empty hold grid over a fine grid of `fine_per_axis` cells per
     /// axis (a multiple of [`BLOCK`], at least 3 blocks) for `n` particles.
     pub fn new(box_edge: f64, fine_per_axis: usize, n: usize) -> Self {
         debug_assert!(Self::fits(fine_per_axis));
-        ContactGrid {
+        HoldGrid {
             grid: CellGrid::new(box_edge, fine_per_axis / BLOCK),
             next: vec![NONE; n],
             prev: vec![NONE; n],
@@ -76,7 +76,7 @@ impl ContactGrid {
     }
 
     /// Whether the fine cell at slot `slot` lies, at time `t` (s), in the
-    /// box of a pair that may still be in contact (see the module doc).
+    /// box of a pair that may still be held (see the module doc).
     #[inline(always)]
     pub fn near(&self, slot: usize, t: f64) -> bool {
         self.near[slot] > t
@@ -109,7 +109,7 @@ impl ContactGrid {
     /// cells away when the cells have edge > σ (`free_reach_fits`;
     /// else the caller scans all 27). A member that later changes coarse
     /// cell re-predicts its pair against the free particles of its box
-    /// (`event_loop::delayed::cross_member`), and a free particle that
+    /// (`Engine::cross_member`), and a free particle that
     /// enters another flagged fine cell scans again.
     #[inline(always)]
     pub fn for_free_reach(&self, fine: u32, mut visit: impl FnMut(usize, DVec3)) {
@@ -150,7 +150,7 @@ impl ContactGrid {
     }
 
     /// Whether a fine grid of `fine_per_axis` cells per axis can carry a
-    /// contact grid.
+    /// hold grid.
     pub fn fits(fine_per_axis: usize) -> bool {
         fine_per_axis.is_multiple_of(BLOCK) && fine_per_axis >= 3 * BLOCK
     }
@@ -211,7 +211,7 @@ mod tests {
     #[test]
     fn lists_follow_inserts_and_removals() {
         // Reference: the members put in minus those taken out, per cell.
-        let mut g = ContactGrid::new(9.0, 9, 6);
+        let mut g = HoldGrid::new(9.0, 9, 6);
         let a = pack([0, 0, 0]);
         let b = pack([2, 1, 0]); // same coarse cell (0, 0, 0)
         let c = pack([3, 0, 8]); // coarse cell (1, 0, 2)
@@ -220,8 +220,8 @@ mod tests {
         g.insert(2, c);
         g.insert(3, a);
         g.remove(1, b);
-        let collect = |g: &ContactGrid, fine: u32| {
-            let mut k = g.grid.head(g.grid.slot(ContactGrid::coarse_cell(fine)));
+        let collect = |g: &HoldGrid, fine: u32| {
+            let mut k = g.grid.head(g.grid.slot(HoldGrid::coarse_cell(fine)));
             let mut seen = Vec::new();
             while k != NONE {
                 seen.push(k);
@@ -243,7 +243,7 @@ mod tests {
         // cells f + (dx, dy, dz), |d| ≤ 2 (periodic, 12 fine = 4 coarse
         // cells per axis), each once, with the image shift of the offset
         // (−L below 0, +L at or above L along that axis).
-        let g = ContactGrid::new(12.0, 12, 1);
+        let g = HoldGrid::new(12.0, 12, 1);
         for x in 0..12 {
             for y in 0..12 {
                 for z in [0usize, 1, 2, 5, 11] {
@@ -287,7 +287,7 @@ mod tests {
         // (periodic, 9 cells per axis, by direct test of the wrapped
         // coordinates) flagged with a release time after t.
         let cells = CellGrid::new(9.0, 9);
-        let mut g = ContactGrid::new(9.0, 9, 4);
+        let mut g = HoldGrid::new(9.0, 9, 4);
         let mut flags = g.take_flags();
         // a: wraps below 0 on x and y, released at 2 s; b: wraps above 8
         // on z, flagged twice (a rescan), released at 1 s
