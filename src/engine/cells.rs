@@ -567,7 +567,7 @@ pub mod lists {
 
     /// [`remove`] where the head-array index `slot` of the particle's cell
     /// is known.
-    #[inline]
+    #[inline(always)]
     pub fn remove_at(grid: &mut CellGrid, particles: &mut Particles, i: usize, slot: usize) {
         debug_assert_eq!(slot, grid.slot(particles.items[i].cell));
         let n = particles.items[i].next;

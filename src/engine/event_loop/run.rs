@@ -230,27 +230,28 @@ struct Observations<'o, 'a, 'f> {
 /// come (parallel motion): far more events than crossings of the whole
 /// box.
 struct QuietGuard {
+    /// events since the last pair event.
     events: u64,
+    /// the most allowed (never reached on a run on time).
     limit: u64,
-    on_collisions: bool,
 }
 
 impl QuietGuard {
-    /// The guard of a run of `particles` to `stop`: 10⁶ + 1000 N events.
+    /// The guard of a run of `particles` to `stop`: 10⁶ + 1000 N events on
+    /// a run on collisions.
     fn new(particles: usize, stop: StopAt) -> Self {
-        QuietGuard {
-            events: 0,
-            limit: 1_000_000 + 1000 * particles as u64,
-            on_collisions: matches!(stop, StopAt::Collisions(_)),
-        }
+        let limit = match stop {
+            StopAt::Collisions(_) => 1_000_000 + 1000 * particles as u64,
+            StopAt::Time(_) => u64::MAX,
+        };
+        QuietGuard { events: 0, limit }
     }
 
-    /// Count an event at `t` (s); fails past the limit on a run on
-    /// collisions.
+    /// Count an event at `t` (s); fails past the limit.
     #[inline(always)]
     fn count(&mut self, t: f64) -> crate::Result<()> {
         self.events += 1;
-        if self.events > self.limit && self.on_collisions {
+        if self.events > self.limit {
             return Err(crate::Error::internal(format!(
                 "no collision in {} events at t = {} s: the collision target cannot be reached (are all particles moving together?)",
                 self.events,

@@ -633,7 +633,16 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
                     });
             }
             if met {
-                *found = self.free_with_members(i, t, Some(layer), before);
+                // (a fresh copy of the layer here: a reference to the
+                // caller's would keep it in memory on every crossing)
+                let layer = NewLayer {
+                    cell: new_cell,
+                    coordinates: c,
+                    slot: new_slot,
+                    axis,
+                    sign,
+                };
+                *found = self.free_with_members(i, t, Some(&layer), before);
             }
         } else {
             // A member (its bounding sphere): the scan, too large to
