@@ -7,7 +7,7 @@
 
 use edgas::engine::{ConstantRestitution, Engine, RunPlan, StopAt, StormCriterion, SystemGeometry};
 use edgas::observe::{TimeSeries, measure};
-use edgas::scenario::initial::{maxwellian_velocities, random_positions};
+use edgas::run::placement::{maxwellian_velocities, random_positions};
 use edgas::theory::gas;
 use rand::SeedableRng;
 

@@ -26,7 +26,7 @@ fn gas(n: usize, phi: f64) -> (SystemGeometry, Vec<DVec3>, Vec<DVec3>) {
     let box_edge = (n as f64 * std::f64::consts::PI / 6.0 / phi).cbrt() * sigma;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
     let (positions, velocities) =
-        edgas::scenario::initial::generate(n, sigma, box_edge, pair.mass1, 60.0, &mut rng);
+        edgas::run::placement::generate(n, sigma, box_edge, pair.mass1, 60.0, &mut rng);
     let geometry = SystemGeometry {
         box_edge,
         diameter: sigma,

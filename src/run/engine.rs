@@ -13,7 +13,7 @@ use crate::engine::{
 };
 use crate::observe::{self, Summary, TimeSeries, summary::pressure};
 use crate::rule::resolved::{self, ResolvedRule};
-use crate::scenario::{InitialState, Placement, RunLength, Scenario, initial};
+use crate::scenario::{InitialState, Placement, RunLength, Scenario};
 use crate::theory::gas;
 use crate::{Error, Result};
 
@@ -36,19 +36,19 @@ pub struct RunOutcome {
 
 /// The initial particle state of a scenario (generated from its seed, or
 /// the state file). A random placement that fails (not expected below
-/// [`initial::RANDOM_PLACEMENT_MAX`]) is an internal error.
+/// [`crate::scenario::initial::RANDOM_PLACEMENT_MAX`]) is an internal error.
 pub fn initial_state(scenario: &Scenario) -> Result<(Vec<DVec3>, Vec<DVec3>)> {
     match &scenario.initial {
         InitialState::Generated { temperature } if scenario.placement == Placement::Random => {
             let mut rng = Pcg64::seed_from_u64(scenario.seed);
-            let positions = initial::random_positions(
+            let positions = super::placement::random_positions(
                 scenario.particles,
                 scenario.diameter(),
                 scenario.box_edge,
                 &mut rng,
             )
             .map_err(|e| Error::internal(format!("{}: initial.placement: {e}", scenario.file)))?;
-            let velocities = initial::maxwellian_velocities(
+            let velocities = super::placement::maxwellian_velocities(
                 scenario.particles,
                 scenario.mass(),
                 *temperature,
@@ -58,7 +58,7 @@ pub fn initial_state(scenario: &Scenario) -> Result<(Vec<DVec3>, Vec<DVec3>)> {
         }
         InitialState::Generated { temperature } => {
             let mut rng = Pcg64::seed_from_u64(scenario.seed);
-            Ok(initial::generate(
+            Ok(super::placement::generate(
                 scenario.particles,
                 scenario.diameter(),
                 scenario.box_edge,
@@ -173,8 +173,7 @@ fn run_engine<R: CollisionRule>(
         window: mean_free_time,
         collisions: STORM_COLLISIONS,
     };
-    let mut engine =
-        Engine::new(&positions, &velocities, geometry, rule, storm).map_err(Error::input)?;
+    let mut engine = Engine::new(&positions, &velocities, geometry, rule, storm)?;
     drop((positions, velocities)); // the engine holds its own copy
     let plan = RunPlan {
         stop: match scenario.length {

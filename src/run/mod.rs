@@ -7,6 +7,7 @@
 pub mod dsmc;
 pub mod engine;
 pub mod logging;
+pub mod placement;
 
 use std::path::Path;
 

@@ -156,7 +156,7 @@ fn check_event_driven_geometry(
         },
         particles,
     )
-    .map_err(|why| ("geometry", why))?;
+    .map_err(|why| ("geometry", why.to_string()))?;
     match initial {
         // Random placement: its limit is checked with its key.
         InitialState::Generated { .. } if placement == Placement::Random => {}

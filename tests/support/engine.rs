@@ -34,7 +34,7 @@ pub fn storm(window: f64) -> StormCriterion {
 }
 
 /// A gas of `n` unit spheres (σ = 1 m, m = 1 kg, T = 1 J) on lattice sites
-/// at packing fraction `phi` (`edgas::scenario::initial::unit_sphere_gas`),
+/// at packing fraction `phi` (`edgas::run::placement::unit_sphere_gas`),
 /// and the engine that runs it. Defaults: seed 1, no event-storm stop
 /// ([`NO_STORM`]), the engine's own cells, no melting.
 #[derive(Clone, Copy, Debug)]
@@ -90,7 +90,7 @@ impl UnitGas {
 
     /// The lattice state: geometry, positions and velocities.
     pub fn lattice(&self) -> (SystemGeometry, Vec<DVec3>, Vec<DVec3>) {
-        edgas::scenario::initial::unit_sphere_gas(self.n, self.phi, self.seed)
+        edgas::run::placement::unit_sphere_gas(self.n, self.phi, self.seed)
     }
 
     /// The engine of this gas under `rule`, melted if asked for.

@@ -153,12 +153,12 @@ pub struct Engine<R: CollisionRule, Q: Scheduler = DefaultQueue> {
 }
 
 /// Why an engine cannot be built for a state (bad input, exit status 2).
-pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> Result<usize, String> {
+pub fn check_geometry(geometry: &SystemGeometry, particles: usize) -> crate::Result<usize> {
     CellGrid::cells_per_axis(geometry.box_edge, geometry.diameter, particles).ok_or_else(|| {
         let (edge, three) = crate::format::distinct(geometry.box_edge, 3.0 * geometry.diameter);
-        format!(
+        crate::Error::input(format!(
             "the box edge {edge} m is less than 3 particle diameters ({three} m): the periodic cell grid needs at least 3 cells of edge ≥ σ per axis"
-        )
+        ))
     })
 }
 
@@ -169,8 +169,8 @@ pub type DefaultQueue = super::calendar::CalendarQueue;
 
 impl<R: CollisionRule> Engine<R, DefaultQueue> {
     /// An engine for particles at `positions` (in `[0, L)³`, m) with
-    /// `velocities` (m/s) at time 0 and collision `rule`. Fails with a
-    /// message if the box is too small for the cell grid. Overlaps are not
+    /// `velocities` (m/s) at time 0 and collision `rule`. An input error
+    /// ([`crate::Error::Input`]) if the box is too small for the cell grid. Overlaps are not
     /// checked here (the scenario does that).
     pub fn new(
         positions: &[DVec3],
@@ -178,7 +178,7 @@ impl<R: CollisionRule> Engine<R, DefaultQueue> {
         geometry: SystemGeometry,
         rule: R,
         storm: StormCriterion,
-    ) -> Result<Self, String> {
+    ) -> crate::Result<Self> {
         let n = positions.len();
         let per_axis = if R::DELAYED {
             delayed_cells_per_axis(&geometry, n)?
@@ -197,7 +197,7 @@ impl<R: CollisionRule> Engine<R, DefaultQueue> {
         rule: R,
         storm: StormCriterion,
         per_axis: usize,
-    ) -> Result<Self, String> {
+    ) -> crate::Result<Self> {
         Self::build(positions, velocities, geometry, rule, storm, per_axis)
     }
 }
@@ -211,18 +211,22 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         rule: R,
         storm: StormCriterion,
         per_axis: usize,
-    ) -> Result<Self, String> {
+    ) -> crate::Result<Self> {
         let n = positions.len();
         if positions.len() != velocities.len() {
-            return Err("positions and velocities differ in number".into());
+            return Err(crate::Error::input(format!(
+                "{} positions but {} velocities: give one of each per particle",
+                positions.len(),
+                velocities.len()
+            )));
         }
         if per_axis < 3
             || geometry.box_edge / (per_axis as f64) < geometry.diameter
             || per_axis > super::cells::MAX_CELLS_PER_AXIS
         {
-            return Err(format!(
+            return Err(crate::Error::input(format!(
                 "{per_axis} cells per axis: cells need edge ≥ σ, 3 to 1024 per axis"
-            ));
+            )));
         }
         let cells = CellGrid::new(geometry.box_edge, per_axis);
         let mut engine = Engine {
@@ -275,9 +279,9 @@ impl<R: CollisionRule, Q: Scheduler> Engine<R, Q> {
         };
         if R::DELAYED && engine.cells.width < DELAYED_CELL_EDGE * geometry.diameter {
             if !HoldGrid::fits(per_axis) {
-                return Err(format!(
+                return Err(crate::Error::input(format!(
                     "{per_axis} cells per axis: the geometric rule needs cells of edge ≥ {DELAYED_CELL_EDGE} σ, or a multiple of 3 cells per axis (at least 9)"
-                ));
+                )));
             }
             engine.hold_grid = Some(HoldGrid::new(geometry.box_edge, per_axis, n));
         }

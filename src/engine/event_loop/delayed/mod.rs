@@ -44,7 +44,7 @@ pub const DELAYED_CELL_EDGE: f64 = 2.5;
 /// Cells per axis for a delayed rule: the fine cells of edge ≥ σ (rounded
 /// down to a multiple of 3 for the hold grid) when there are at least 9,
 /// else cells of edge ≥ [`DELAYED_CELL_EDGE`] σ without a hold grid.
-pub(super) fn delayed_cells_per_axis(geometry: &SystemGeometry, n: usize) -> Result<usize, String> {
+pub(super) fn delayed_cells_per_axis(geometry: &SystemGeometry, n: usize) -> crate::Result<usize> {
     let fine = check_geometry(geometry, n)?;
     let width = geometry.box_edge / fine as f64;
     if width >= DELAYED_CELL_EDGE * geometry.diameter {
