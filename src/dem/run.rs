@@ -252,7 +252,7 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
     let failed = AtomicBool::new(false);
     let (lammps, counted) = std::thread::scope(|scope| {
         let reader = scope.spawn(|| {
-            let cpu = crate::study::runs::thread_cpu_seconds();
+            let cpu = crate::run::thread_cpu_seconds();
             let mut reached = false;
             // After each chunk (a sample past step 0) LAMMPS waits for
             // the answer: whether the counted C has reached the target.
@@ -283,7 +283,7 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
             if counted.is_err() {
                 failed.store(true, Ordering::Relaxed);
             }
-            counted.map(|c| (c, crate::study::runs::thread_cpu_seconds() - cpu))
+            counted.map(|c| (c, crate::run::thread_cpu_seconds() - cpu))
         });
         let watcher = scope.spawn(|| {
             while !done.load(Ordering::Relaxed) {

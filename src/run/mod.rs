@@ -1,6 +1,6 @@
 //! Running a validated scenario (src/scenario/) with one method: the rule
 //! made run-ready, the output folder checked, the engine
-//! ([`engine`]), DSMC ([`dsmc`]) or DEM ([`crate::dem::run`]) run, and
+//! ([`engine`]), DSMC ([`dsmc`]) or DEM (`dem::run`, a layer above) run, and
 //! the outputs and the MCAP log ([`logging`]) written. Studies
 //! (src/study/) run many of these.
 
@@ -70,4 +70,18 @@ pub fn check_output(scenario: &Scenario) -> Result<()> {
         std::fs::remove_file(&probe).map_err(fail)?;
     }
     Ok(())
+}
+
+/// CPU seconds used by the calling thread so far.
+pub fn thread_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the pointer given.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }

@@ -119,7 +119,7 @@ pub struct Scenario {
     pub text_as_run: String,
     /// `[dem]`: how LAMMPS runs a DEM scene (read, and ignored, by the
     /// other methods, so that a study file can carry it).
-    pub dem: crate::dem::DemSettings,
+    pub dem: dem_section::DemSettings,
 }
 
 /// The `[output]` keys of the MCAP log (README, "MCAP trajectory logs").
@@ -235,7 +235,7 @@ const SECTION_KEYS: &[(&str, &[&str])] = &[
     ("initial", &["temperature", "state", "placement"]),
     ("rule", rule_section::RULE_KEYS),
     ("run", &["collisions_per_particle", "time", "samples"]),
-    ("dem", crate::dem::DEM_KEYS),
+    ("dem", dem_section::DEM_KEYS),
     (
         "output",
         &[
@@ -417,7 +417,7 @@ fn validate(doc: &Document, base: &Path) -> Result<Scenario> {
         dem,
     };
     if method == Method::Dem
-        && let Some((path, why)) = crate::dem::unsupported(&scenario)
+        && let Some((path, why)) = dem_section::unsupported(&scenario)
     {
         let place = if path == ["material"] && doc.get(&["material"]).is_none() {
             &["scene", "kind"][..]

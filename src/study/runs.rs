@@ -17,7 +17,7 @@ use super::estimator::Sample;
 use super::{Prepared, RunSpec};
 use crate::engine::StopReason;
 use crate::observe::{self, mcap_run::fnv1a_hex};
-use crate::run::{dsmc, engine};
+use crate::run::{dsmc, engine, thread_cpu_seconds};
 use crate::scenario::Method;
 use crate::scenario::study::StudyPlan;
 use crate::{Error, Result};
@@ -103,20 +103,6 @@ pub fn spec(plan: &StudyPlan, c: usize, prepared: &Prepared, replica: usize) -> 
         hash,
         folder,
     })
-}
-
-/// CPU seconds used by the calling thread so far.
-pub fn thread_cpu_seconds() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec into the pointer given.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 /// Run `spec` and write its folder. None if `stop` was raised before it
