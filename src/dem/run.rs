@@ -392,17 +392,8 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
     // Per CPU second over the whole run (the samples kept are a part of it).
     let total_onsets = counted.last().map_or(0, |c| c.onsets);
     let summary = Summary {
-        edgas_version: env!("CARGO_PKG_VERSION").to_string(),
-        stop_reason: "completed".into(),
-        particles: n,
-        box_edge: scenario.box_edge,
-        packing_fraction: scenario.packing_fraction,
-        seed: scenario.seed,
         collisions: last.collisions,
         collisions_per_particle: last.collisions_per_particle,
-        events: 0,
-        cell_crossings: 0,
-        stale_events: 0,
         simulated_time: last.time,
         wall_seconds: wall.elapsed().as_secs_f64(),
         collisions_per_second: if cpu_seconds > 0.0 {
@@ -415,21 +406,15 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
         kinetic_energy_initial: first.kinetic_energy,
         kinetic_energy_final: last.kinetic_energy,
         energy_dissipated: 1.5 * n as f64 * (first.temperature - last.temperature),
-        momentum_error: f64::NAN,
-        min_separation: f64::NAN,
-        pressure: f64::NAN,
-        a2: f64::NAN,
-        tc_collisions: 0,
-        eccentricity_histogram: Vec::new(),
-        bytes_per_particle: f64::NAN,
-        rule: serde_json::Value::Null,
         material: Some(crate::rule::resolved::material_echo(
             scenario.material.as_ref().expect("checked"),
         )),
-        contacts: None,
-        conflicts: None,
-        conflict_fraction: None,
-        table_misses: None,
+        ..Summary::of_scene(
+            n,
+            scenario.box_edge,
+            scenario.packing_fraction,
+            scenario.seed,
+        )
     };
     Ok(DemOutcome {
         summary,
@@ -458,38 +443,8 @@ fn interrupted_outcome(plan: DemPlan) -> DemOutcome {
 
 fn empty_summary() -> Summary {
     Summary {
-        edgas_version: env!("CARGO_PKG_VERSION").to_string(),
         stop_reason: "interrupted".into(),
-        particles: 0,
-        box_edge: 0.0,
-        packing_fraction: 0.0,
-        seed: 0,
-        collisions: 0,
-        collisions_per_particle: 0.0,
-        events: 0,
-        cell_crossings: 0,
-        stale_events: 0,
-        simulated_time: 0.0,
-        wall_seconds: 0.0,
-        collisions_per_second: 0.0,
-        temperature_initial: 0.0,
-        temperature_final: 0.0,
-        kinetic_energy_initial: 0.0,
-        kinetic_energy_final: 0.0,
-        energy_dissipated: 0.0,
-        momentum_error: 0.0,
-        min_separation: 0.0,
-        pressure: 0.0,
-        a2: 0.0,
-        tc_collisions: 0,
-        eccentricity_histogram: Vec::new(),
-        bytes_per_particle: 0.0,
-        rule: serde_json::Value::Null,
-        material: None,
-        contacts: None,
-        conflicts: None,
-        conflict_fraction: None,
-        table_misses: None,
+        ..Summary::of_scene(0, 0.0, 0.0, 0)
     }
 }
 

@@ -91,6 +91,49 @@ pub fn pressure(
 }
 
 impl Summary {
+    /// The summary of a run of `particles` in a cube of edge `box_edge` (m)
+    /// at `packing_fraction` from `seed`, with nothing measured yet: "completed",
+    /// every count and energy 0, the quantities not every method measures
+    /// NaN (momentum error, smallest separation, pressure, a2, bytes per
+    /// particle), no eccentricity histogram, rule, material or contact
+    /// keys. Each method's runner fills in what it measures.
+    pub fn of_scene(particles: usize, box_edge: f64, packing_fraction: f64, seed: u64) -> Summary {
+        Summary {
+            edgas_version: env!("CARGO_PKG_VERSION").to_string(),
+            stop_reason: "completed".to_string(),
+            particles,
+            box_edge,
+            packing_fraction,
+            seed,
+            collisions: 0,
+            collisions_per_particle: 0.0,
+            events: 0,
+            cell_crossings: 0,
+            stale_events: 0,
+            simulated_time: 0.0,
+            wall_seconds: 0.0,
+            collisions_per_second: 0.0,
+            temperature_initial: 0.0,
+            temperature_final: 0.0,
+            kinetic_energy_initial: 0.0,
+            kinetic_energy_final: 0.0,
+            energy_dissipated: 0.0,
+            momentum_error: f64::NAN,
+            min_separation: f64::NAN,
+            pressure: f64::NAN,
+            a2: f64::NAN,
+            tc_collisions: 0,
+            eccentricity_histogram: Vec::new(),
+            bytes_per_particle: f64::NAN,
+            rule: serde_json::Value::Null,
+            material: None,
+            contacts: None,
+            conflicts: None,
+            conflict_fraction: None,
+            table_misses: None,
+        }
+    }
+
     /// Pretty JSON with every f64 digit, ending with `"interrupted"`: true
     /// when a signal stopped the run (`stop_reason` = "interrupted").
     pub fn to_json(&self) -> String {

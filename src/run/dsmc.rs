@@ -224,17 +224,8 @@ pub fn simulate_dsmc<R: DsmcRule>(
     let last = *series.rows.last().expect("non-empty");
     let counters = dsmc.counters;
     let summary = Summary {
-        edgas_version: env!("CARGO_PKG_VERSION").to_string(),
-        stop_reason: "completed".to_string(),
-        particles: n,
-        box_edge: scenario.box_edge,
-        packing_fraction: scenario.packing_fraction,
-        seed: scenario.seed,
         collisions: counters.collisions,
         collisions_per_particle: 2.0 * counters.collisions as f64 / n as f64,
-        events: 0,
-        cell_crossings: 0,
-        stale_events: 0,
         simulated_time: dsmc.time,
         wall_seconds,
         collisions_per_second: if loop_seconds > 0.0 {
@@ -248,19 +239,17 @@ pub fn simulate_dsmc<R: DsmcRule>(
         kinetic_energy_final: last.kinetic_energy,
         energy_dissipated: counters.energy_dissipated,
         momentum_error: last.momentum_error,
-        min_separation: f64::NAN,
-        pressure: f64::NAN,
         a2: last.a2,
-        tc_collisions: 0,
         eccentricity_histogram: counters.eccentricity_histogram.to_vec(),
         bytes_per_particle: dsmc.bytes_per_particle(),
-        rule: serde_json::Value::Null,
-        material: None,
-        // DSMC collisions are instantaneous: no contacts, no conflicts.
-        contacts: None,
-        conflicts: None,
-        conflict_fraction: None,
-        table_misses: None,
+        // DSMC collisions are instantaneous: no contacts, no conflicts, no
+        // positions (no smallest separation, no collisional pressure).
+        ..Summary::of_scene(
+            n,
+            scenario.box_edge,
+            scenario.packing_fraction,
+            scenario.seed,
+        )
     };
     Ok(DsmcOutcome {
         summary,

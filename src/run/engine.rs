@@ -218,17 +218,12 @@ fn run_engine<R: CollisionRule>(
     let duration = report.final_time;
     let counters = &report.counters;
     let summary = Summary {
-        edgas_version: env!("CARGO_PKG_VERSION").to_string(),
         stop_reason: match report.stop {
             StopReason::Completed => "completed",
             StopReason::EventStorm { .. } => "event_storm",
             StopReason::Interrupted => "interrupted",
         }
         .to_string(),
-        particles: n,
-        box_edge: scenario.box_edge,
-        packing_fraction: scenario.packing_fraction,
-        seed: scenario.seed,
         collisions: counters.collisions,
         collisions_per_particle: 2.0 * counters.collisions as f64 / n as f64,
         events: counters.events,
@@ -271,6 +266,12 @@ fn run_engine<R: CollisionRule>(
         table_misses: R::DELAYED.then_some(counters.table_misses),
         rule: resolved::rule_echo(resolved_rule),
         material: scenario.material.as_ref().map(resolved::material_echo),
+        ..Summary::of_scene(
+            n,
+            scenario.box_edge,
+            scenario.packing_fraction,
+            scenario.seed,
+        )
     };
     let positions = engine.positions();
     Ok((
