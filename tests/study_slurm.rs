@@ -449,9 +449,19 @@ fn a_failed_task_is_reported_and_resubmitted_alone() {
     let out = study(&args, &["--slurm"]);
     assert_eq!(out.status.code(), Some(2));
     let message = String::from_utf8_lossy(&out.stderr);
+    // Task 1 runs; others may still be pending or running too.
+    let listed = message
+        .split_once(&format!("array job {array} (tasks "))
+        .and_then(|(_, rest)| rest.split_once(')'))
+        .map(|(tasks, _)| tasks.to_string())
+        .unwrap_or_else(|| panic!("no array job {array} in: {message}"));
+    let includes_1 = listed.split(',').any(|part| {
+        let (a, b) = part.split_once('-').unwrap_or((part, part));
+        (a.parse::<usize>().unwrap()..=b.parse::<usize>().unwrap()).contains(&1)
+    });
     assert!(
-        message.contains(&format!("array job {array} (tasks 1")),
-        "{message}"
+        includes_1,
+        "task 1 not among the listed {listed}: {message}"
     );
     assert!(message.contains(&format!("merge job {merge}")), "{message}");
     let jobs = std::fs::read_to_string(cluster.join("slurm/jobs.json")).unwrap();

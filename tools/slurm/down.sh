@@ -12,7 +12,8 @@ if [ ! -e "$dir/pids" ]; then
 fi
 export SLURM_CONF="$dir/slurm.conf"
 
-jobs="$(squeue -h -o %A 2>/dev/null | sort -u)"
+# %F: the array's job id for array tasks (scancel refuses an element's own id)
+jobs="$(squeue -h -o %F 2>/dev/null | sort -u)"
 if [ -n "$jobs" ]; then
   # shellcheck disable=SC2086
   scancel $jobs
