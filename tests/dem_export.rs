@@ -155,7 +155,7 @@ fn the_viscoelastic_damping_maps_to_lammps_eta() {
         words[5].parse().unwrap(),
         words[6].parse().unwrap(),
     );
-    // η = A·Y/((1 − ν²)·m_eff), m_eff = m/2 (issue 20's measured mapping).
+    // η = A·Y/((1 − ν²)·m_eff), m_eff = m/2 (the mapping measured against the solver, docs/dem.md).
     let m = 1140.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-3;
     let expected = 1e-4 * 1e7 / ((1.0 - 0.09) * (m / 2.0));
     assert_eq!((young, poisson), (1e7, 0.3));

@@ -1,4 +1,4 @@
-//! Checks that run LAMMPS (issue 20, item 4). Without `lmp` on PATH each
+//! Checks that run LAMMPS. Without `lmp` on PATH each
 //! test prints "skipped: LAMMPS (lmp) not found" to stderr and returns,
 //! unless EDGAS_REQUIRE_LAMMPS=1 (set by .ci/run), under which a missing
 //! LAMMPS fails the test.
@@ -6,8 +6,8 @@
 //! Binary collisions: the reference is the contact solver (seed Eq. 6 to
 //! the F_n = 0 end of Eq. 8, accurate to 1e-10); LAMMPS's velocity Verlet
 //! evaluates the damping force with the half-step velocity, so its ε_n^HS
-//! is off by O(dt): at τ/2000 by up to 1e-4 for the dashpot (issue 20's
-//! measurement), and halving dt halves the error.
+//! is off by O(dt): at τ/2000 by up to 1e-4 for the dashpot (measured,
+//! docs/dem.md), and halving dt halves the error.
 
 mod support;
 

@@ -1,5 +1,5 @@
-//! Soft-sphere DEM through LAMMPS (issue 20): the referee of the
-//! hard-sphere methods (DESIGN.md §9).
+//! Soft-sphere DEM through LAMMPS: the referee of the hard-sphere methods
+//! (docs/dem.md).
 //!
 //! - [`export`]: the LAMMPS input script and data file of a scenario's gas
 //!   (`edgas export lammps`): same N, box, radius, density, initial state,
