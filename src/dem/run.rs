@@ -23,6 +23,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use super::export::{self, DemPlan};
+use crate::observe::summary::{collisions_per_particle, per_second};
 use crate::observe::timeseries::Row;
 use crate::observe::{Summary, TimeSeries};
 use crate::scenario::Scenario;
@@ -263,7 +264,7 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
                 if c.step == 0 || reached {
                     return Ok(());
                 }
-                reached = 2.0 * c.onsets as f64 / n as f64 >= target;
+                reached = collisions_per_particle(c.onsets, n) >= target;
                 answer(
                     &control,
                     &format!("variable done equal {}\n", u8::from(reached)),
@@ -363,7 +364,7 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
                 dir.display()
             )));
         };
-        let c_now = 2.0 * c.onsets as f64 / n as f64;
+        let c_now = collisions_per_particle(c.onsets, n);
         series.rows.push(Row {
             time: step as f64 * plan.timestep,
             temperature: 2.0 * (kinetic + c.elastic_energy) / (3.0 * n as f64),
@@ -396,11 +397,7 @@ pub fn simulate_dem(scenario: &Scenario, stop: Option<&AtomicBool>) -> Result<De
         collisions_per_particle: last.collisions_per_particle,
         simulated_time: last.time,
         wall_seconds: wall.elapsed().as_secs_f64(),
-        collisions_per_second: if cpu_seconds > 0.0 {
-            total_onsets as f64 / cpu_seconds
-        } else {
-            0.0
-        },
+        collisions_per_second: per_second(total_onsets, cpu_seconds),
         temperature_initial: first.temperature,
         temperature_final: last.temperature,
         kinetic_energy_initial: first.kinetic_energy,

@@ -137,7 +137,10 @@ impl Observer for StatsSink<'_> {
             temperature: moments.temperature,
             kinetic_energy: moments.kinetic_energy,
             collisions: s.counters.collisions,
-            collisions_per_particle: 2.0 * s.counters.collisions as f64 / s.particles.max(1) as f64,
+            collisions_per_particle: super::summary::collisions_per_particle(
+                s.counters.collisions,
+                s.particles,
+            ),
             tc_collisions: self.run.tc_model.then_some(s.counters.tc_collisions),
             contact_conflicts: self.run.contact_rule.then_some(s.counters.conflicts),
         };

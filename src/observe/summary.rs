@@ -70,6 +70,22 @@ pub struct Summary {
     pub material: Option<serde_json::Value>,
 }
 
+/// C = 2 × collisions / N: collisions per particle, each collision counting
+/// for both partners (N taken as at least 1).
+pub fn collisions_per_particle(collisions: u64, particles: usize) -> f64 {
+    2.0 * collisions as f64 / particles.max(1) as f64
+}
+
+/// Collisions per second over `seconds` of measured time; 0 when no time
+/// was measured.
+pub fn per_second(collisions: u64, seconds: f64) -> f64 {
+    if seconds > 0.0 {
+        collisions as f64 / seconds
+    } else {
+        0.0
+    }
+}
+
 /// The pressure of a hard-sphere system over a run, Pa:
 /// p = (N ⟨T⟩ + Σ r_ij·Δp_j / (3 t)) / V, with ⟨T⟩ the mean sampled
 /// temperature (J), `virial` = Σ r_ij·Δp_j over the collisions of the run

@@ -63,7 +63,7 @@ impl TimeSeries {
             temperature: moments.temperature,
             kinetic_energy: moments.kinetic_energy,
             collisions,
-            collisions_per_particle: 2.0 * collisions as f64 / particles.max(1) as f64,
+            collisions_per_particle: super::summary::collisions_per_particle(collisions, particles),
             momentum_error: moments.momentum_error,
             a2: moments.a2,
             min_separation,

@@ -12,6 +12,7 @@ use rand_pcg::Pcg64;
 
 use crate::dsmc::kernel::constant_outgoing;
 use crate::dsmc::{Dsmc, DsmcGeometry, DsmcRule};
+use crate::observe::summary::{collisions_per_particle, per_second};
 use crate::observe::{self, Summary, TimeSeries};
 use crate::rule::resolved::{ResolvedRule, rule_echo};
 use crate::scenario::{InitialState, RunLength, Scenario};
@@ -225,14 +226,10 @@ pub fn simulate_dsmc<R: DsmcRule>(
     let counters = dsmc.counters;
     let summary = Summary {
         collisions: counters.collisions,
-        collisions_per_particle: 2.0 * counters.collisions as f64 / n as f64,
+        collisions_per_particle: collisions_per_particle(counters.collisions, n),
         simulated_time: dsmc.time,
         wall_seconds,
-        collisions_per_second: if loop_seconds > 0.0 {
-            counters.collisions as f64 / loop_seconds
-        } else {
-            0.0
-        },
+        collisions_per_second: per_second(counters.collisions, loop_seconds),
         temperature_initial: first.temperature,
         temperature_final: last.temperature,
         kinetic_energy_initial: first.kinetic_energy,

@@ -11,7 +11,8 @@ use crate::engine::{
     CentralRule, CollisionRule, ConstantRestitution, Engine, GeometricRule, RunPlan, StopAt,
     StopReason, StormCriterion, SystemGeometry,
 };
-use crate::observe::{self, Summary, TimeSeries, summary::pressure};
+use crate::observe::summary::{collisions_per_particle, per_second, pressure};
+use crate::observe::{self, Summary, TimeSeries};
 use crate::rule::resolved::{self, ResolvedRule};
 use crate::scenario::{InitialState, Placement, RunLength, Scenario};
 use crate::theory::gas;
@@ -225,17 +226,13 @@ fn run_engine<R: CollisionRule>(
         }
         .to_string(),
         collisions: counters.collisions,
-        collisions_per_particle: 2.0 * counters.collisions as f64 / n as f64,
+        collisions_per_particle: collisions_per_particle(counters.collisions, n),
         events: counters.events,
         cell_crossings: counters.crossings,
         stale_events: counters.stale,
         simulated_time: duration,
         wall_seconds,
-        collisions_per_second: if report.loop_seconds > 0.0 {
-            counters.collisions as f64 / report.loop_seconds
-        } else {
-            0.0
-        },
+        collisions_per_second: per_second(counters.collisions, report.loop_seconds),
         temperature_initial: first.temperature,
         temperature_final: last.temperature,
         kinetic_energy_initial: first.kinetic_energy,
