@@ -370,11 +370,7 @@ fn sweep_zero_crossing_equals_the_quadrature_root_for_fig4() {
         ]
         .concat(),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["rows"], 50);
     let reported = v["zero_crossings"][0]["eccentricity"].as_f64().unwrap();
@@ -424,11 +420,7 @@ fn sweep_output_is_deterministic_and_written_whole() {
             )
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        support::ok(&out);
         let svg = std::fs::read_to_string(&svg).unwrap();
         assert!(svg.starts_with("<svg"));
         support::assert_round_ticks(&svg, "sweep --plot");
@@ -460,11 +452,7 @@ fn paper_figures_script_regenerates_every_figure() {
         .env("EDGAS", env!("CARGO_BIN_EXE_edgas"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     for fig in [
         "fig3", "fig4a", "fig4b", "fig4c", "fig5a", "fig5b", "fig6a", "fig6b", "fig6c", "fig7",
         "fig8a", "fig8b", "fig8c", "fig9a", "fig9b", "fig9c", "fig10a", "fig10b",

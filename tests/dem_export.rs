@@ -44,7 +44,7 @@ fn the_data_file_holds_the_engines_initial_state_and_the_script_the_dashpot() {
         file.to_str().unwrap(),
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    support::ok(&o);
     let script = std::fs::read_to_string(out.join("in.lammps")).unwrap();
     assert!(script.contains("read_data data.lammps"));
     assert!(script.contains(
@@ -97,7 +97,7 @@ fn the_data_file_holds_the_engines_initial_state_and_the_script_the_dashpot() {
         "--set",
         "output.final_state=\"state.csv\"",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    support::ok(&o);
     let state = std::fs::read_to_string(state_run.join("state.csv")).unwrap();
     let rows: Vec<Vec<f64>> = state
         .lines()
@@ -142,7 +142,7 @@ fn the_viscoelastic_damping_maps_to_lammps_eta() {
         file.to_str().unwrap(),
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    support::ok(&o);
     let script = std::fs::read_to_string(out.join("in.lammps")).unwrap();
     let line = script
         .lines()

@@ -160,6 +160,28 @@ fn halving_the_timestep_halves_the_error() {
     }
 }
 
+/// The cooling rates γ0 (study.json `runs[].cooling_rate`, 1/s) of the runs
+/// that `keep` selects, in replica order (so that two methods pair up).
+fn rates_by_replica(
+    study: &serde_json::Value,
+    keep: impl Fn(&serde_json::Value) -> bool,
+) -> Vec<f64> {
+    let mut runs: Vec<(u64, f64)> = study["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| keep(r))
+        .map(|r| {
+            (
+                r["replica"].as_u64().unwrap(),
+                r["cooling_rate"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    runs.sort_by_key(|r| r.0);
+    runs.into_iter().map(|r| r.1).collect()
+}
+
 /// Mean and standard error of `xs`.
 fn mean_se(xs: &[f64]) -> (f64, f64) {
     let n = xs.len() as f64;
@@ -195,28 +217,11 @@ fn dem_gas_cools_like_the_geometric_rule_and_not_the_classic_one() {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     let study: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap();
-    let rates = |rule: &str, method: &str| -> Vec<f64> {
-        let mut runs: Vec<(u64, f64)> = study["runs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|r| r["rule"] == rule && r["method"] == method)
-            .map(|r| {
-                (
-                    r["replica"].as_u64().unwrap(),
-                    r["cooling_rate"].as_f64().unwrap(),
-                )
-            })
-            .collect();
-        runs.sort_by_key(|r| r.0);
-        runs.into_iter().map(|r| r.1).collect()
+    let rates = |rule: &str, method: &str| {
+        rates_by_replica(&study, |r| r["rule"] == rule && r["method"] == method)
     };
     let dem = rates("material", "dem");
     let geometric = rates("geometric", "event-driven");
@@ -257,11 +262,7 @@ fn dem_run(dir: &Path, sets: &[&str]) -> (serde_json::Value, Vec<(f64, f64, u64)
         command.args(["--set", set]);
     }
     let out = command.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
@@ -480,11 +481,7 @@ grid = {{ "scene.packing_fraction" = [0.01, 0.02] }}
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(
         table.contains("| γ0 / first rule | γ0 / DEM | ν/ν_E |"),
@@ -500,20 +497,7 @@ grid = {{ "scene.packing_fraction" = [0.01, 0.02] }}
             .find(|c| c["method"] == method && c["point_index"] == point)
             .unwrap()["configuration"]
             .clone();
-        let mut runs: Vec<(u64, f64)> = study["runs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|r| r["configuration"] == index)
-            .map(|r| {
-                (
-                    r["replica"].as_u64().unwrap(),
-                    r["cooling_rate"].as_f64().unwrap(),
-                )
-            })
-            .collect();
-        runs.sort_by_key(|r| r.0);
-        runs.into_iter().map(|r| r.1).collect()
+        rates_by_replica(&study, |r| r["configuration"] == index)
     };
     let mut checked = 0;
     for c in configurations {

@@ -135,11 +135,7 @@ fn run(
         .env("EDGAS_CACHE", &cache)
         .output()
         .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    support::ok(&output);
     let csv = std::fs::read_to_string(dir.join("out/timeseries.csv")).unwrap();
     (serde_json::from_slice(&output.stdout).unwrap(), csv)
 }

@@ -52,11 +52,7 @@ fn run_json(file: &Path) -> serde_json::Value {
         .args(["run", file.to_str().unwrap(), "--json"])
         .output()
         .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    support::ok(&output);
     serde_json::from_slice(&output.stdout).unwrap()
 }
 

@@ -38,11 +38,7 @@ fn run_ok(file: &Path, extra: &[&str]) {
     let mut args = vec!["run", file.to_str().unwrap(), "--quiet"];
     args.extend_from_slice(extra);
     let output = edgas(&args);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    support::ok(&output);
 }
 
 /// timeseries.csv as rows of (time, temperature, kinetic_energy, collisions).

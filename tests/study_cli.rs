@@ -228,11 +228,7 @@ fn study_json(file: &str, dir: &Path, sets: &[&str], extra: &[&str]) -> Value {
         .current_dir(root)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -801,11 +797,7 @@ fn the_shipped_validity_map_parses_and_plans() {
         .current_dir(root)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::ok(&out);
     let manifest: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("slurm/manifest.json")).unwrap())
             .unwrap();

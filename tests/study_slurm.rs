@@ -13,21 +13,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use serde_json::Value;
-use support::{edgas, without_clock};
+use support::{edgas, ok, without_clock};
 
 /// A scratch folder under the test target dir, emptied (the study makes
 /// it).
 fn scratch(name: &str) -> PathBuf {
     support::fresh("study_slurm", name)
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).to_string()
 }
 
 /// The small study: the dashpot with both rules and methods, 2 replicas,

@@ -42,7 +42,7 @@ fn build_small(out: &str) -> PathBuf {
         path.to_str().unwrap(),
     ]);
     let o = edgas(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    support::ok(&o);
     path
 }
 

@@ -27,6 +27,13 @@ pub fn edgas(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// Assert that the command succeeded (its standard error in the panic
+/// message) and return its standard output.
+pub fn ok(output: &Output) -> String {
+    assert!(output.status.success(), "{}", stderr(output));
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
 /// Its standard error, as text.
 pub fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
